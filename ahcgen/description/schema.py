@@ -1,0 +1,166 @@
+"""The validated, immutable robot description (RobotSpec) that everything downstream reads.
+
+Produced once by :func:`ahcgen.description.load.load_robot`; nothing downstream re-reads
+the YAML or the URDF.  Vectors and matrices are stored as tuples so the objects are
+hashable and cannot be mutated; ``as_array`` helpers give numpy views.
+
+Frames (Pinocchio's convention, used for DH and URDF alike): every joint i has a joint
+frame; ``placement`` is the constant pose of joint frame i in the frame of joint i-1
+(the base frame for the first joint), and the joint's motion (rotation about / translation
+along ``axis``) acts after that placement:  ^{i-1}T_i(q_i) = placement_i * motion(q_i).
+The inertia of the body moved by joint i is expressed in joint frame i.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import numpy as np
+import sympy
+
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[Vec3, Vec3, Vec3]
+
+REVOLUTE = "revolute"
+PRISMATIC = "prismatic"
+JOINT_KINDS = (REVOLUTE, PRISMATIC)
+
+#: the time symbol of trajectory expressions
+T = sympy.Symbol("t", real=True)
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Rigid-body inertia: mass, centre of mass and rotational inertia about the COM,
+    both in the body's joint frame."""
+
+    mass: float
+    com: Vec3
+    inertia_com: Mat3  # symmetric, about the COM, joint-frame axes
+
+    def parameters(self) -> np.ndarray:
+        """The 10 standard inertial parameters in Pinocchio's order
+        [m, mcx, mcy, mcz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz], inertia about the frame origin
+        (parallel-axis theorem), as ``pinocchio.Inertia.toDynamicParameters()``."""
+        m = self.mass
+        c = np.asarray(self.com, dtype=float)
+        i_o = np.asarray(self.inertia_com, dtype=float) + m * (c @ c * np.eye(3) - np.outer(c, c))
+        return np.array([m, m * c[0], m * c[1], m * c[2],
+                         i_o[0, 0], i_o[0, 1], i_o[1, 1], i_o[0, 2], i_o[1, 2], i_o[2, 2]])
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    kind: str  # REVOLUTE or PRISMATIC (URDF continuous joints are revolute)
+    axis: Vec3  # unit vector in the joint frame
+    rotation: Mat3  # placement of this joint frame in the previous joint's frame
+    translation: Vec3
+    inertia: Inertia  # of the body this joint moves, in this joint frame
+
+    def placement(self) -> np.ndarray:
+        """4x4 homogeneous placement of this joint frame in its parent's frame."""
+        h = np.eye(4)
+        h[:3, :3] = np.asarray(self.rotation, dtype=float)
+        h[:3, 3] = np.asarray(self.translation, dtype=float)
+        return h
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """q1 = Omega(q2) (2.1).  ``dependent`` and ``independent`` are joint indices in the
+    robot's joint order, each sorted ascending (the public order of q1 and q2)."""
+
+    dependent: tuple[int, ...]
+    independent: tuple[int, ...]
+    #: one sympy expression per dependent joint (same order as ``dependent``), in the
+    #: symbols ``joint_symbols[j]`` of the independent joints only
+    omega: tuple[sympy.Expr, ...]
+    #: sympy Symbol per joint (robot order); only the independent ones appear in omega
+    joint_symbols: tuple[sympy.Symbol, ...]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Desired independent motion q2d(t) and contact force lambda_d(t), expressions in T."""
+
+    q2d: tuple[sympy.Expr, ...]  # order of Constraint.independent
+    lambda_d: tuple[sympy.Expr, ...]  # order of Constraint.dependent
+    duration: float
+    dt: float
+
+    @property
+    def n_ticks(self) -> int:
+        """Ticks k = 0..N-1 at t_k = k dt covering [0, duration]."""
+        return int(round(self.duration / self.dt)) + 1
+
+
+#: a gain as written: a scalar (times identity), a diagonal, or a full matrix
+GainValue = float | tuple[float, ...] | tuple[tuple[float, ...], ...]
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Default gains from robot.yaml (controllers take them at run time too).
+    Matrix gains keep the form they were written in; :func:`gain_matrix` expands them."""
+
+    kr: float = 5.0
+    Kv: GainValue = 20.0
+    Kp: GainValue = 100.0
+    Kf: GainValue = 1.0
+    Gamma: GainValue = 10.0
+    sigma: float = 1.0
+    rho: float = 5.0
+
+
+def gain_matrix(value: GainValue, size: int) -> np.ndarray:
+    """Expand a scalar / diagonal / full gain to a size x size matrix (no validation of
+    definiteness here; the loader and the controllers validate)."""
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        return float(a) * np.eye(size)
+    if a.ndim == 1:
+        if a.shape != (size,):
+            raise ValueError(f"expected {size} diagonal entries, got {a.shape[0]}")
+        return np.diag(a)
+    if a.shape != (size, size):
+        raise ValueError(f"expected a {size}x{size} matrix, got {a.shape[0]}x{a.shape[1]}")
+    return a
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    name: str  # [a-z][a-z0-9_]*
+    source: str  # path of the robot.yaml, for messages and the manifest
+    input_hash: str  # sha256 over the yaml bytes and any file it references (URDF)
+    gravity: Vec3  # base frame
+    joints: tuple[Joint, ...]  # robot joint order, a serial chain from the base
+    constraint: Constraint
+    trajectory: Trajectory
+    gains: Gains = field(default_factory=Gains)
+
+    @property
+    def n(self) -> int:
+        return len(self.joints)
+
+    @property
+    def m(self) -> int:
+        return len(self.constraint.independent)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    def pi_nominal(self) -> np.ndarray:
+        """(10n,) standard inertial parameters, Pinocchio order, link by link."""
+        return np.concatenate([j.inertia.parameters() for j in self.joints])
+
+
+def freeze_vec(v) -> tuple[float, ...]:
+    return tuple(float(x) for x in np.asarray(v, dtype=float).ravel())
+
+
+def freeze_mat(a) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(float(x) for x in row) for row in np.asarray(a, dtype=float))
+
+
+__all__ = ["Inertia", "Joint", "Constraint", "Trajectory", "Gains", "RobotSpec", "GainValue",
+           "gain_matrix", "freeze_vec", "freeze_mat", "REVOLUTE", "PRISMATIC", "JOINT_KINDS", "T"]
