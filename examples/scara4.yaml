@@ -10,7 +10,7 @@ kinematics:
     joints:
       - {name: q1, type: revolute, a: 0.35, alpha: 0.0, d: 0.4, offset: 0.0}
       - {name: q2, type: revolute, a: 0.25, alpha: 3.141592653589793, d: 0.0, offset: 0.0}
-      - {name: q3, type: prismatic, a: 0.0, alpha: 0.0, d: 0.0, theta: 0.0, offset: 0.0}
+      - {name: q3, type: prismatic, a: 0.0, alpha: 0.0, theta: 0.0, offset: 0.0}
       - {name: q4, type: revolute, a: 0.0, alpha: 0.0, d: 0.1, offset: 0.0}
 links:
   # standard DH: link i's com and inertia in DH frame i (at the distal end of link i)
