@@ -1,0 +1,120 @@
+"""``ahcgen build``: robot.yaml -> RobotSpec -> ConstrainedModel -> kernels -> files.
+
+Everything is rendered in memory first; files are written in one atomic swap, so a
+failed build leaves the previous output untouched."""
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import __version__
+from .codegen.python import function_context, math_imports
+from .codegen.render import diff_against_disk, render, write_atomically
+from .controllers.model import Regressors, base_regressors, model_kernels
+from .description.load import load_robot
+from .description.schema import RobotSpec
+from .kernel import Kernel
+from .symbolic.reduced import ConstrainedModel, derive
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class Build:
+    spec: RobotSpec
+    model: ConstrainedModel
+    regressors: Regressors
+    kernels: dict[str, Kernel]
+    files: dict[str, bytes]
+
+
+def _quiet(_: str) -> None:
+    pass
+
+
+def _pylist(a) -> str:
+    return repr([float(x) for x in np.asarray(a, dtype=float).ravel()])
+
+
+def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> dict:
+    c = spec.constraint
+    g = spec.gains
+    return {
+        "name": spec.name,
+        "math_names": math_imports(),
+        "joint_names": repr(spec.joint_names),
+        "dependent": repr(tuple(c.dependent)),
+        "independent": repr(tuple(c.independent)),
+        "n": spec.n,
+        "m": spec.m,
+        "gravity": _pylist(spec.gravity),
+        "pi_nominal": _pylist(spec.pi_nominal()),
+        "p1": len(reg.base1.columns),
+        "p2": len(reg.base2.columns),
+        "base_columns1": repr(reg.base1.columns),
+        "base_columns2": repr(reg.base2.columns),
+        "T1": _pylist(reg.base1.T),
+        "T2": _pylist(reg.base2.T),
+        "gains": repr({k: getattr(g, k) for k in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")}),
+        "dt": repr(float(spec.trajectory.dt)),
+        "duration": repr(float(spec.trajectory.duration)),
+        "functions": [function_context(k, vector_outputs=None) for k in kernels],
+    }
+
+
+def manifest(spec: RobotSpec, reg: Regressors, kernels: dict[str, Kernel], files: dict[str, bytes]) -> bytes:
+    import casadi
+    import sympy
+
+    doc = {
+        "ahcgen": __version__,
+        "robot": spec.name,
+        "source": Path(spec.source).name,
+        "input_sha256": spec.input_hash,
+        "dimensions": {"n": spec.n, "m": spec.m, "p1": len(reg.base1.columns), "p2": len(reg.base2.columns)},
+        # only the tools whose version can change the generated text
+        "versions": {"sympy": sympy.__version__, "casadi": casadi.__version__},
+        "operations": {name: k.op_counts() for name, k in sorted(kernels.items())},
+        "files": {rel: hashlib.sha256(data).hexdigest() for rel, data in sorted(files.items())},
+    }
+    return (json.dumps(doc, indent=2, sort_keys=True) + "\n").encode()
+
+
+def build(spec: RobotSpec, progress: Progress = _quiet) -> Build:
+    progress(f"{spec.name}: deriving the constrained model (n={spec.n}, m={spec.m})")
+    model = derive(spec)
+    progress(f"{spec.name}: reducing the regressors to base parameters")
+    reg = base_regressors(model)
+    progress(f"{spec.name}: generating kernels")
+    kernel_list = model_kernels(model, reg)
+    kernels = {k.name: k for k in kernel_list}
+    progress(f"{spec.name}: rendering")
+    files = {
+        "__init__.py": render("__init__.py.jinja", name=spec.name).encode(),
+        "model.py": render("model.py.jinja", **model_context(spec, reg, kernel_list)).encode(),
+    }
+    files["manifest.json"] = manifest(spec, reg, kernels, files)
+    return Build(spec, model, reg, kernels, files)
+
+
+def build_file(path: str | Path, outdir: str | Path = "generated", check: bool = False,
+               progress: Progress = _quiet) -> tuple[Build, list[str]]:
+    """Load, build and write (or, with ``check``, diff against disk).  Returns the build
+    and the diff lines (empty when written, or when the check found no difference)."""
+    spec = load_robot(path)
+    result = build(spec, progress)
+    target = Path(outdir) / spec.name
+    if check:
+        return result, diff_against_disk(result.files, target)
+    write_atomically(result.files, target)
+    return result, []
+
+
+def progress_to_stderr(message: str) -> None:
+    print(f"ahcgen: {message}", file=sys.stderr, flush=True)

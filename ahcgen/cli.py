@@ -1,0 +1,54 @@
+"""Command line: ``ahcgen build | flops | simulate``.  Parses arguments and calls down.
+
+Exit codes: 0 success; 1 a check failed; 2 bad input (one line naming file, key, problem)."""
+from __future__ import annotations
+
+import sys
+
+import click
+
+from .errors import InputError
+
+
+class _Group(click.Group):
+    """Turn every InputError into its one line and exit code 2, without a traceback."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except InputError as exc:
+            click.echo(f"ahcgen: error: {exc}", err=True)
+            ctx.exit(2)
+
+
+@click.group(cls=_Group)
+@click.version_option(package_name="ahcgen")
+def main() -> None:
+    """Adaptive hybrid position/force controllers for constrained robots (Jean & Fu 1993)."""
+
+
+@main.command("build")
+@click.argument("robot", type=click.Path(dir_okay=False))
+@click.option("-o", "--outdir", default="generated", show_default=True, type=click.Path(file_okay=False),
+              help="Write OUTDIR/<name>/.")
+@click.option("--check", is_flag=True, help="Build in memory and diff against OUTDIR/<name>; exit 1 if stale.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress messages.")
+def build_cmd(robot: str, outdir: str, check: bool, quiet: bool) -> None:
+    """Derive and emit everything for ROBOT.yaml into OUTDIR/<name>/."""
+    from .build import _quiet, build_file, progress_to_stderr
+
+    result, diff = build_file(robot, outdir, check=check, progress=_quiet if quiet else progress_to_stderr)
+    name = result.spec.name
+    if check:
+        if diff:
+            sys.stdout.writelines(diff)
+            click.echo(f"ahcgen: {outdir}/{name} is stale; rebuild with: ahcgen build {robot} -o {outdir}", err=True)
+            sys.exit(1)
+        click.echo(f"ahcgen: {outdir}/{name} is up to date", err=True)
+        return
+    if not quiet:
+        click.echo(f"ahcgen: wrote {outdir}/{name}/ ({len(result.files)} files)", err=True)
+
+
+if __name__ == "__main__":
+    main()

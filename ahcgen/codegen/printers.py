@@ -1,0 +1,96 @@
+"""Print kernels as straight-line Python (floats + math, one numpy array per output) and as
+C99 statements.  Templates only lay out what is printed here."""
+from __future__ import annotations
+
+from ..kernel import Instr, Kernel
+
+PY_FUNCS = {"fabs": "abs", "pow": None}  # pow printed as **; the rest keep math's names
+MATH_NAMES = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh",
+              "exp", "log", "sqrt")
+
+
+def literal(x: float) -> str:
+    """Shortest round-trip decimal, valid in Python and C (always with '.' or 'e')."""
+    r = repr(float(x))
+    if r in ("inf", "-inf", "nan"):
+        raise ValueError(f"non-finite constant {r}")
+    return r if ("." in r or "e" in r) else r + ".0"
+
+
+def _expr(ins: Instr, lang: str) -> str:
+    a = [f"w{i}" for i in ins.args]
+    if ins.op == "binop":
+        return f"{a[0]} {ins.symbol} {a[1]}"
+    if ins.op == "neg":
+        return f"-{a[0]}"
+    if ins.op == "sq":
+        return f"{a[0]}*{a[0]}"
+    if ins.op == "twice":
+        return f"2.0*{a[0]}"
+    if ins.op == "inv":
+        return f"1.0/{a[0]}"
+    if ins.op == "call":
+        if ins.symbol == "pow":
+            return f"{a[0]}**{a[1]}" if lang == "py" else f"pow({a[0]}, {a[1]})"
+        name = PY_FUNCS.get(ins.symbol, ins.symbol) if lang == "py" else ins.symbol
+        return f"{name}({', '.join(a)})"
+    raise ValueError(ins.op)
+
+
+def python_statements(kernel: Kernel, input_names: list[str]) -> list[str]:
+    """Assignments of the kernel body; input element e of input i is read as
+    ``input_names[i][e]`` (the caller binds those names to flat sequences of floats)."""
+    lines = []
+    for ins in kernel.body:
+        if ins.op == "input":
+            i, e = ins.input
+            lines.append(f"w{ins.out} = {input_names[i]}[{e}]")
+        elif ins.op == "const":
+            lines.append(f"w{ins.out} = {literal(ins.value)}")
+        else:
+            lines.append(f"w{ins.out} = {_expr(ins, 'py')}")
+    return lines
+
+
+def result_ref(kernel: Kernel, o: int, e: int) -> str:
+    slot = kernel.results[o][e]
+    return "0.0" if slot is None else f"w{slot}"
+
+
+def python_result(kernel: Kernel, o: int, as_vector: bool | None = None) -> str:
+    """A numpy array expression for output o: 1-D for column vectors, else 2-D."""
+    port = kernel.outputs[o]
+    rows, cols = port.shape
+    refs = [result_ref(kernel, o, e) for e in range(port.size)]
+    if as_vector is None:
+        as_vector = cols == 1
+    if as_vector:
+        return f"_np.array([{', '.join(refs)}])"
+    body = ", ".join("[" + ", ".join(refs[r * cols:(r + 1) * cols]) + "]" for r in range(rows))
+    return f"_np.array([{body}])"
+
+
+def c_statements(kernel: Kernel, input_names: list[str], output_names: list[str]) -> list[str]:
+    """C99 body: declarations of the work slots, the assignments, the stores to outputs
+    (row-major).  Inputs and outputs are ``const double*`` / ``double*`` named as given."""
+    slots = sorted({ins.out for ins in kernel.body})
+    lines = []
+    for k in range(0, len(slots), 12):
+        lines.append("double " + ", ".join(f"w{s}" for s in slots[k:k + 12]) + ";")
+    for ins in kernel.body:
+        if ins.op == "input":
+            i, e = ins.input
+            lines.append(f"w{ins.out} = {input_names[i]}[{e}];")
+        elif ins.op == "const":
+            lines.append(f"w{ins.out} = {literal(ins.value)};")
+        else:
+            lines.append(f"w{ins.out} = {_expr(ins, 'c')};")
+    for o, port in enumerate(kernel.outputs):
+        for e in range(port.size):
+            lines.append(f"{output_names[o]}[{e}] = {result_ref(kernel, o, e)};")
+    return lines
+
+
+def ops_comment(kernel: Kernel) -> str:
+    c = kernel.op_counts()
+    return f"operations per call: {c['add']} add, {c['mul']} mul, {c['div']} div, {c['fun']} fun ({c['total']} total)"

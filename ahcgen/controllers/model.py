@@ -1,0 +1,93 @@
+"""The kernels of the generated ``<name>.model``: constraint, reduced dynamics, regressors,
+the full chain's M, C, G, and the desired trajectory."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..kernel import Kernel, make_kernel
+from ..symbolic.base_parameters import BaseParameters, reduce_columns
+from ..symbolic.newton_euler import CHRISTOFFEL, NEWTON_EULER
+from ..symbolic.reduced import ConstrainedModel
+from ..symbolic.trajectory import desired_trajectory, trajectory_function
+
+N_SAMPLES = 40  # random states for the base-parameter rank test (each gives n rows)
+
+
+@dataclass(frozen=True)
+class Regressors:
+    """w1, w2 in base parameters, with their maps from the standard parameters."""
+
+    base1: BaseParameters
+    base2: BaseParameters
+    w1: ca.SX  # (n-m) x p1
+    w2: ca.SX  # m x p2
+
+
+def sample_states(cm: ConstrainedModel, count: int, seed: int = 0) -> list[tuple[np.ndarray, ...]]:
+    """Random (q2, dq2, v, u) inside the constraint's valid region: q2 near points of the
+    desired trajectory (which the loader requires to be valid), kept where Omega is finite."""
+    rng = np.random.default_rng(seed)
+    desired = trajectory_function(cm.spec)
+    omega = ca.Function("omega", [cm.q2], [cm.ck.omega, cm.E])
+    tr, m = cm.spec.trajectory, cm.spec.m
+    states, tries = [], 0
+    while len(states) < count:
+        tries += 1
+        if tries > 50 * count:
+            raise ArithmeticError("could not find states where the constraint is defined")
+        t = rng.uniform(0.0, tr.duration)
+        scale = 0.3 if tries < 20 * count else 0.02
+        q2 = np.array(desired(t)[0]).ravel() + rng.normal(scale=scale, size=m)
+        om, E = (np.array(x) for x in omega(q2))
+        if not (np.all(np.isfinite(om)) and np.all(np.isfinite(E))):
+            continue
+        states.append((q2, rng.normal(size=m), rng.normal(size=m), rng.normal(size=m)))
+    return states
+
+
+def base_regressors(cm: ConstrainedModel) -> Regressors:
+    f = ca.Function("w", [cm.q2, cm.dq2, cm.v, cm.u], [cm.w1_std, cm.w2_std])
+    rows1, rows2 = [], []
+    for state in sample_states(cm, N_SAMPLES):
+        w1, w2 = (np.array(x) for x in f(*state))
+        rows1.append(w1)
+        rows2.append(w2)
+    b1, b2 = reduce_columns(np.vstack(rows1)), reduce_columns(np.vstack(rows2))
+    return Regressors(b1, b2, cm.w1_std[:, list(b1.columns)], cm.w2_std[:, list(b2.columns)])
+
+
+def model_kernels(cm: ConstrainedModel, reg: Regressors) -> list[Kernel]:
+    q2 = ("q2", cm.q2)
+    dq2 = ("dq2", cm.dq2)
+    slotine = [q2, dq2, ("v", cm.v), ("u", cm.u)]
+    d = desired_trajectory(cm.spec)
+    return [
+        make_kernel("omega", "q1 = Omega(q2), dependent joints in DEPENDENT order (2.1).", [q2],
+                    [("omega", cm.ck.omega)]),
+        make_kernel("E", "E = dOmega/dq2, (n-m) x m (2.2).", [q2], [("E", cm.E)]),
+        make_kernel("F", "F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).", [q2, dq2], [("F", cm.F)]),
+        make_kernel("X", "X = [E; I] (n x m), rows in [q1; q2] order.", [q2], [("X", cm.X)]),
+        make_kernel("Mbar", "Reduced inertia X' M X (2.6), nominal parameters.", [q2], [("Mbar", cm.Mbar)]),
+        make_kernel("Cbar", "Reduced Coriolis matrix X' M [F; 0] + X' C X (2.6), Christoffel C.",
+                    [q2, dq2], [("Cbar", cm.Cbar[CHRISTOFFEL])]),
+        make_kernel("Cbar_ne", "Reduced Coriolis matrix with the Newton-Euler factorization of C.",
+                    [q2, dq2], [("Cbar", cm.Cbar[NEWTON_EULER])]),
+        make_kernel("Gbar", "Reduced gravity X' G (2.6), nominal parameters.", [q2], [("Gbar", cm.Gbar)]),
+        make_kernel("w1", "Regressor of the force part (3.1): w1 @ theta1 = (M11 E + M12) u + "
+                    "(M11 F + C1 X) v + G1, Christoffel C, base parameters.", slotine, [("w1", reg.w1)]),
+        make_kernel("w2", "Regressor of the motion rows (3.2): w2 @ theta2 = (M21 E + M22) u + "
+                    "(M21 F + C2 X) v + G2, Christoffel C, base parameters.", slotine, [("w2", reg.w2)]),
+        make_kernel("M", "Joint-space inertia of the chain, robot joint order, nominal parameters.",
+                    [("q", cm.q)], [("M", cm.M)]),
+        make_kernel("C", "Christoffel Coriolis matrix C(q, dq) (Pinocchio's computeCoriolisMatrix).",
+                    [("q", cm.q), ("dq", cm.dq)], [("C", cm.C[CHRISTOFFEL])]),
+        make_kernel("C_ne", "Newton-Euler factorization of C(q, dq): C_ne dq = C dq, C_ne v = the "
+                    "recursion at reference velocity v, zero acceleration, minus G.",
+                    [("q", cm.q), ("dq", cm.dq)], [("C", cm.C[NEWTON_EULER])]),
+        make_kernel("G", "Generalized gravity G(q).", [("q", cm.q)], [("G", cm.G)]),
+        make_kernel("desired", "Desired q2d, dq2d, ddq2d and lambda_d at time t.", [("t", d.t)],
+                    [("q2d", d.q2d), ("dq2d", d.dq2d), ("ddq2d", d.ddq2d), ("lam_d", d.lam_d)]),
+    ]

@@ -1,0 +1,134 @@
+"""Kernels: named inputs and outputs, and the straight-line CSE'd assignments between them.
+
+A kernel is what every printer (Python, C) and every counter (flops) reads.  It is built
+from casadi SX expressions: casadi's SX Function with common-subexpression elimination
+turns the expression graph into a register-allocated instruction list, which we copy into
+plain Python tuples so that nothing downstream needs casadi.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import casadi as ca
+
+# opcode -> (kind, symbol or function name, arity); kind decides how printers render it
+#   "binop": infix a OP b;  "neg": -a;  "call": name(a[, b]);  "sq"/"twice"/"inv": fixed forms
+OPS = {
+    ca.OP_ADD: ("binop", "+", 2), ca.OP_SUB: ("binop", "-", 2),
+    ca.OP_MUL: ("binop", "*", 2), ca.OP_DIV: ("binop", "/", 2),
+    ca.OP_NEG: ("neg", "-", 1), ca.OP_SQ: ("sq", "sq", 1), ca.OP_TWICE: ("twice", "2*", 1),
+    ca.OP_INV: ("inv", "1/", 1),
+    ca.OP_SIN: ("call", "sin", 1), ca.OP_COS: ("call", "cos", 1), ca.OP_TAN: ("call", "tan", 1),
+    ca.OP_ASIN: ("call", "asin", 1), ca.OP_ACOS: ("call", "acos", 1), ca.OP_ATAN: ("call", "atan", 1),
+    ca.OP_ATAN2: ("call", "atan2", 2), ca.OP_SINH: ("call", "sinh", 1), ca.OP_COSH: ("call", "cosh", 1),
+    ca.OP_TANH: ("call", "tanh", 1), ca.OP_EXP: ("call", "exp", 1), ca.OP_LOG: ("call", "log", 1),
+    ca.OP_SQRT: ("call", "sqrt", 1), ca.OP_FABS: ("call", "fabs", 1),
+    ca.OP_POW: ("call", "pow", 2), ca.OP_CONSTPOW: ("call", "pow", 2),
+}
+
+#: which operation counter each kind of instruction adds to (see README, "What is counted")
+COUNT_CLASS = {"+": "add", "-": "add", "*": "mul", "/": "div", "neg": "add", "sq": "mul",
+               "twice": "mul", "inv": "div"}
+
+
+@dataclass(frozen=True)
+class Instr:
+    """One assignment ``w[out] = op(w[args...])``, or a load of an input element / constant."""
+
+    op: str  # "input", "const", "binop", "neg", "sq", "twice", "inv", "call"
+    out: int  # work slot written
+    args: tuple[int, ...] = ()  # work slots read
+    symbol: str = ""  # operator or function name
+    value: float = 0.0  # for "const"
+    input: tuple[int, int] = (0, 0)  # for "input": (input index, element)
+
+
+@dataclass(frozen=True)
+class Port:
+    """A named dense input or output; elements are addressed in row-major order."""
+
+    name: str
+    shape: tuple[int, int]
+
+    @property
+    def size(self) -> int:
+        return self.shape[0] * self.shape[1]
+
+
+@dataclass(frozen=True)
+class Kernel:
+    name: str
+    doc: str
+    inputs: tuple[Port, ...]
+    outputs: tuple[Port, ...]
+    body: tuple[Instr, ...]
+    #: per output, per row-major element: the work slot holding it, or None for a structural zero
+    results: tuple[tuple[int | None, ...], ...]
+    n_work: int
+
+    def op_counts(self) -> dict[str, int]:
+        """Arithmetic of one call: add (incl. subtraction and negation), mul (incl. squares
+        and doublings), div (incl. reciprocals), fun (sin, cos, sqrt, pow, ...)."""
+        c = Counter({"add": 0, "mul": 0, "div": 0, "fun": 0})
+        for ins in self.body:
+            if ins.op in ("input", "const"):
+                continue
+            key = ins.symbol if ins.op == "binop" else ins.op
+            c["fun" if ins.op == "call" else COUNT_CLASS[key]] += 1
+        out = dict(c)
+        out["total"] = sum(out.values())
+        return out
+
+    def used_inputs(self) -> set[int]:
+        return {ins.input[0] for ins in self.body if ins.op == "input"}
+
+
+def _shape(x) -> tuple[int, int]:
+    return int(x.shape[0]), int(x.shape[1])
+
+
+def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
+                outputs: list[tuple[str, ca.SX]]) -> Kernel:
+    """CSE the outputs and copy casadi's instruction list.  Inputs are SX symbol vectors or
+    matrices (row-major element order in the generated code); outputs any SX matrices."""
+    in_sx = [ca.vec(x.T) for _, x in inputs]  # row-major flattening
+    out_sx = [ca.vec(ca.densify(x).T) for _, x in outputs]
+    out_sx = [ca.cse(x) for x in out_sx]
+    fun = ca.Function(name, in_sx, out_sx, {"allow_free": False})
+    body: list[Instr] = []
+    results: list[list[int | None]] = [[None] * int(x.numel()) for x in out_sx]
+    for k in range(fun.n_instructions()):
+        op = fun.instruction_id(k)
+        ins = fun.instruction_input(k)
+        outs = fun.instruction_output(k)
+        if op == ca.OP_INPUT:
+            body.append(Instr("input", outs[0], input=(ins[0], ins[1])))
+        elif op == ca.OP_OUTPUT:
+            results[outs[0]][outs[1]] = ins[0]
+        elif op == ca.OP_CONST:
+            body.append(Instr("const", outs[0], value=float(fun.instruction_constant(k))))
+        elif op in OPS:
+            kind, sym, arity = OPS[op]
+            args = tuple(ins[:arity])
+            if op == ca.OP_CONSTPOW:
+                kind, sym = "call", "pow"
+            body.append(Instr(kind, outs[0], args, symbol=sym))
+        else:
+            raise NotImplementedError(f"{name}: casadi operation {op} has no printer")
+    body = _drop_dead(body, results)
+    return Kernel(name, doc, tuple(Port(n, _shape(x)) for n, x in inputs),
+                  tuple(Port(n, _shape(x)) for n, x in outputs), tuple(body),
+                  tuple(tuple(r) for r in results), int(fun.sz_w()))
+
+
+def _drop_dead(body: list[Instr], results) -> list[Instr]:
+    """Remove assignments whose value is never read (casadi keeps unused input loads)."""
+    live = {w for r in results for w in r if w is not None}
+    kept = []
+    for ins in reversed(body):
+        if ins.out in live:
+            kept.append(ins)
+            live.discard(ins.out)
+            live.update(ins.args)
+    return kept[::-1]

@@ -1,0 +1,54 @@
+"""Reduce a regressor block to base (identifiable) parameters.
+
+The columns of w1 (or w2) in the 10n standard parameters are linearly dependent for every
+robot (structurally zero columns, and parameters that only act in fixed combinations).
+Keep a maximal set B of independent columns, in their natural order, and express the others
+exactly through them: w_D = w_B K, so w pi = w_B (pi_B + K pi_D) = w_B theta with
+theta = T pi, T = [I | K] (columns permuted back).  B and K come from the regressor
+evaluated at random states (the rank of a structured regressor at generic points is its
+rank); K's entries are combinations of the robot's constants, recovered to rounding and
+checked to reproduce the dependent columns.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+RANK_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class BaseParameters:
+    columns: tuple[int, ...]  # indices of the kept standard parameters, ascending
+    T: np.ndarray  # (p, 10n): theta = T @ pi
+
+
+def reduce_columns(samples: np.ndarray) -> BaseParameters:
+    """``samples``: the regressor block at many random states stacked row-wise (K x P)."""
+    scale = np.linalg.norm(samples, axis=0)
+    big = scale.max() if scale.size else 0.0
+    nz = scale > RANK_TOL * max(big, 1.0)
+    a = np.where(nz, samples / np.where(nz, scale, 1.0), 0.0)
+    kept: list[int] = []
+    q = np.zeros((a.shape[0], 0))
+    for j in np.flatnonzero(nz):  # Gram-Schmidt in natural order: keep j if it adds a direction
+        col = a[:, j] - q @ (q.T @ a[:, j])
+        col -= q @ (q.T @ col)  # re-orthogonalize once for stability
+        r = np.linalg.norm(col)
+        if r > 1e-7:
+            kept.append(int(j))
+            q = np.column_stack([q, col / r])
+    p_all = samples.shape[1]
+    T = np.zeros((len(kept), p_all))
+    T[np.arange(len(kept)), kept] = 1.0
+    if kept:
+        wb = samples[:, kept]
+        others = [j for j in range(p_all) if j not in kept]
+        k, *_ = np.linalg.lstsq(wb, samples[:, others], rcond=None)
+        k[np.abs(k) < 1e-11] = 0.0
+        resid = np.abs(wb @ k - samples[:, others]).max(initial=0.0)
+        if resid > 1e-7 * max(np.abs(samples).max(), 1.0):
+            raise ArithmeticError(f"base-parameter reduction is not exact (residual {resid:.3g})")
+        T[:, others] = k
+    return BaseParameters(tuple(kept), T)

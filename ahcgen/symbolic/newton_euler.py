@@ -1,0 +1,110 @@
+"""Recursive symbolic Newton-Euler with two velocities (Slotine-Li form), section 5 C2).
+
+One outward pass gives v_i (from the measured rates), v_ir (from the reference rates) and
+a_ir; one inward pass gives joint torques, either for given parameters or as the
+joint-torque regressor, column by column (numeric unit parameters let casadi drop every
+structural zero).  Everything is built by recursion on shared SX nodes, never as one
+closed-form Lagrangian.
+
+Two factorizations of the Coriolis term (spec section 2 ii):
+- ``NEWTON_EULER``: a_ir gets v_i x s_i dq_ir and F gets v_i x* I v_ir (C2 verbatim).
+- ``CHRISTOFFEL``: the same recursion with the two velocity roles averaged; since the
+  Christoffel C(q, x) y is the symmetric bilinear form whose diagonal C(q, x) x is the
+  Newton-Euler one, C_ch(q, dq) v = (C_ne(q, dq) v + C_ne(q, v) dq) / 2.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from . import spatial as sp
+from .chain import ChainLink, gravity_acceleration
+
+NEWTON_EULER = "newton-euler"
+CHRISTOFFEL = "christoffel"
+FACTORIZATIONS = (CHRISTOFFEL, NEWTON_EULER)
+
+Motion = tuple[ca.SX, ca.SX]
+
+
+@dataclass(frozen=True)
+class Outward:
+    v: list[Motion]  # v_i, link velocities from dq
+    vr: list[Motion]  # v_ir, from the reference rates dq_r
+    a: list[Motion]  # a_ir + g_i (gravity enters as the base acceleration -g)
+
+
+def outward(links: list[ChainLink], qd, qdr, qddr, gravity, mode: str) -> Outward:
+    """C2) outward loop, i = 1..n: v_i, v_ir, a_ir."""
+    v, vr, a = sp.zero_motion(), sp.zero_motion(), gravity_acceleration(gravity)
+    out = Outward([], [], [])
+    for i, link in enumerate(links):
+        s = link.subspace
+        v = sp.add(link.transform.motion_to_child(v), sp.scale(s, qd[i]))
+        vr = sp.add(link.transform.motion_to_child(vr), sp.scale(s, qdr[i]))
+        a = sp.add(link.transform.motion_to_child(a), sp.scale(s, qddr[i]))
+        if mode == NEWTON_EULER:
+            a = sp.add(a, sp.motion_cross(v, sp.scale(s, qdr[i])))
+        else:
+            a = sp.add(a, sp.scale(sp.add(sp.motion_cross(v, sp.scale(s, qdr[i])),
+                                          sp.motion_cross(vr, sp.scale(s, qd[i]))), 0.5))
+        out.v.append(v)
+        out.vr.append(vr)
+        out.a.append(a)
+    return out
+
+
+def body_wrench(params, acc: Motion, v: Motion, vr: Motion, mode: str) -> Motion:
+    """F = I acc + v x* I v_r (or its Christoffel symmetrization)."""
+    f = sp.inertia_times(params, acc)
+    if mode == NEWTON_EULER:
+        return sp.add(f, sp.force_cross(v, sp.inertia_times(params, vr)))
+    sym = sp.add(sp.force_cross(v, sp.inertia_times(params, vr)),
+                 sp.force_cross(vr, sp.inertia_times(params, v)))
+    return sp.add(f, sp.scale(sym, 0.5))
+
+
+def inward_torques(links: list[ChainLink], wrenches: list[Motion]) -> ca.SX:
+    """f_i = F_i + (i+1)X_i' f_{i+1},  tau_i = s_i' f_i  (3.16)."""
+    n = len(links)
+    tau = [None] * n
+    f = None
+    for i in reversed(range(n)):
+        f = wrenches[i] if f is None else sp.add(wrenches[i], links[i + 1].transform.force_to_parent(f))
+        tau[i] = sp.dot(links[i].subspace, f)
+    return ca.vertcat(*tau)
+
+
+def link_regressor(acc: Motion, v: Motion, vr: Motion, mode: str) -> list[Motion]:
+    """The 10 columns of the body wrench's parameter regressor: F = sum_k col_k m_k."""
+    return [body_wrench(sp.unit_parameters(k), acc, v, vr, mode) for k in range(10)]
+
+
+def torque_regressor(links: list[ChainLink], accs: list[Motion], out: Outward, mode: str) -> ca.SX:
+    """Y (n x 10n) with tau = Y pi: column (i, k) is s_j' jX_i^* col_k for j <= i."""
+    n = len(links)
+    cols = []
+    for i in range(n):
+        for wrench in link_regressor(accs[i], out.v[i], out.vr[i], mode):
+            col = [ca.SX(0)] * n
+            u = wrench
+            for j in range(i, -1, -1):
+                col[j] = sp.dot(links[j].subspace, u)
+                if j > 0:
+                    u = links[j].transform.force_to_parent(u)
+            cols.append(ca.vertcat(*col))
+    return ca.horzcat(*cols)
+
+
+def torques(links, qd, qdr, qddr, gravity, params, mode: str) -> ca.SX:
+    """M qddr + C(q, qd) qdr + G for parameters ``params`` (n lists of 10)."""
+    out = outward(links, qd, qdr, qddr, gravity, mode)
+    wrenches = [body_wrench(params[i], out.a[i], out.v[i], out.vr[i], mode) for i in range(len(links))]
+    return inward_torques(links, wrenches)
+
+
+def regressor(links, qd, qdr, qddr, gravity, mode: str) -> ca.SX:
+    """Y(q, qd, qdr, qddr) with M qddr + C(q, qd) qdr + G = Y pi."""
+    out = outward(links, qd, qdr, qddr, gravity, mode)
+    return torque_regressor(links, out.a, out, mode)

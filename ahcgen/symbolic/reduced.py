@@ -1,0 +1,101 @@
+"""The symbolic constrained model (spec sections 1-2): X, the full M, C, G of the chain,
+the reduced Mbar, Cbar, Gbar (2.6) and the regressors w1, w2 of (3.1)-(3.3).
+
+All quantities are casadi SX in a handful of symbol vectors, built by one recursive
+Newton-Euler pass per quantity (shared nodes, no closed-form Lagrangian)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..description.schema import RobotSpec
+from . import newton_euler as ne
+from .chain import chain_links
+from .constraint import ConstraintKinematics, assemble, constraint_kinematics, split_rows
+
+
+@dataclass(frozen=True)
+class ConstrainedModel:
+    spec: RobotSpec
+    # independent-state symbols: q2, dq2 and the Slotine-Li arguments v (a velocity), u (an acceleration)
+    q2: ca.SX
+    dq2: ca.SX
+    v: ca.SX
+    u: ca.SX
+    ck: ConstraintKinematics
+    X: ca.SX  # [E; I] in [q1; q2] row order
+    # the full chain, in symbols q, dq (robot order), nominal parameters
+    q: ca.SX
+    dq: ca.SX
+    M: ca.SX
+    C: dict  # factorization -> C(q, dq)
+    G: ca.SX
+    # reduced dynamics (2.6), nominal parameters
+    Mbar: ca.SX
+    Cbar: dict  # factorization -> Cbar(q2, dq2)
+    Gbar: ca.SX
+    # regressors of (3.1)-(3.2) in the 10n standard parameters (Christoffel C)
+    w1_std: ca.SX
+    w2_std: ca.SX
+
+    @property
+    def E(self) -> ca.SX:
+        return self.ck.E
+
+    @property
+    def F(self) -> ca.SX:
+        return self.ck.F
+
+
+def nominal_parameters(spec: RobotSpec) -> list[list[float]]:
+    return [[float(x) for x in j.inertia.parameters()] for j in spec.joints]
+
+
+def constrained_state(spec: RobotSpec, ck: ConstraintKinematics, v: ca.SX, u: ca.SX):
+    """q = P[Omega; q2], dq = P X dq2, v_full = P X v, a_full = P (X u + [F v; 0])  (2.2), (3.1)."""
+    q = assemble(spec, ck.omega, ck.q2)
+    dq = assemble(spec, ca.mtimes(ck.E, ck.dq2), ck.dq2)
+    v_full = assemble(spec, ca.mtimes(ck.E, v), v)
+    a_full = assemble(spec, ca.mtimes(ck.E, u) + ca.mtimes(ck.F, v), u)
+    return q, dq, v_full, a_full
+
+
+def derive(spec: RobotSpec) -> ConstrainedModel:
+    n, m = spec.n, spec.m
+    q2, dq2, v, u = (ca.SX.sym(name, m) for name in ("q2", "dq2", "v", "u"))
+    ck = constraint_kinematics(spec, q2, dq2)
+    X = ca.vertcat(ck.E, ca.SX.eye(m))
+    params = nominal_parameters(spec)
+    g = spec.gravity
+
+    # the full chain: M qdd + C(q, qd) v + G as one recursion, then read off the blocks
+    q, dq, vf, af = (ca.SX.sym(name, n) for name in ("q", "dq", "vf", "af"))
+    links = chain_links(spec.joints, q)
+    G = ne.torques(links, ca.SX.zeros(n), ca.SX.zeros(n), ca.SX.zeros(n), g, params, ne.CHRISTOFFEL)
+    M = ca.jacobian(ne.torques(links, ca.SX.zeros(n), ca.SX.zeros(n), af, [0, 0, 0], params,
+                               ne.CHRISTOFFEL), af)
+    C = {mode: ca.jacobian(ne.torques(links, dq, vf, ca.SX.zeros(n), [0, 0, 0], params, mode), vf)
+         for mode in ne.FACTORIZATIONS}
+
+    # the constrained state and the reduced dynamics: Mbar u + Cbar v + Gbar = X' (M a + C v + G)  (2.6)
+    qc, dqc, vc, ac = constrained_state(spec, ck, v, u)
+    links_c = chain_links(spec.joints, qc)
+
+    def xt(full):  # X' applied to a robot-order quantity: E' h1 + h2
+        h1, h2 = split_rows(spec, full)
+        return ca.mtimes(ck.E.T, h1) + h2
+
+    Gbar = xt(ne.torques(links_c, ca.SX.zeros(n), ca.SX.zeros(n), ca.SX.zeros(n), g, params, ne.CHRISTOFFEL))
+    Mbar = ca.jacobian(xt(ne.torques(links_c, ca.SX.zeros(n), ca.SX.zeros(n),
+                                     assemble(spec, ca.mtimes(ck.E, u), u), [0, 0, 0], params,
+                                     ne.CHRISTOFFEL)), u)
+    Cbar = {mode: ca.jacobian(xt(ne.torques(links_c, dqc, vc,
+                                            assemble(spec, ca.mtimes(ck.F, v), ca.SX.zeros(m)),
+                                            [0, 0, 0], params, mode)), v)
+            for mode in ne.FACTORIZATIONS}
+
+    # (3.1)-(3.2): the q1 rows and the q2 rows of Y at the constrained state
+    Y = ne.regressor(links_c, dqc, vc, ac, g, ne.CHRISTOFFEL)
+    w1_std, w2_std = split_rows(spec, Y)
+    return ConstrainedModel(spec, q2, dq2, v, u, ck, X, q, dq, M, C, G, Mbar, Cbar, Gbar, w1_std, w2_std)

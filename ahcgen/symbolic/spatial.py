@@ -1,0 +1,143 @@
+"""Spatial (6D) algebra on casadi SX, written to exploit a robot's structure.
+
+Vectors are pairs ``(angular, linear)`` of 3x1 SX columns (Featherstone's order).  All
+constant data (placements, axes) enters as exact numbers with near-zeros and near-ones
+snapped, so casadi's construction-time simplification (``0*x -> 0``, ``1*x -> x``,
+``x + 0 -> x``) removes every product with a known zero, as customized symbolic
+Newton-Euler does (Khalil & Kleinfinger).  A joint about a coordinate axis gets its exact
+rotation matrix, so a z-axis joint costs one sin and one cos and no further arithmetic.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+SNAP = 1e-12
+
+
+def snap(x: float) -> float:
+    """Snap a constant to exactly 0, +1 or -1 when it is within rounding of it, so that
+    e.g. cos(pi/2) in a DH table is a structural zero, not 6e-17."""
+    for target in (0.0, 1.0, -1.0):
+        if abs(x - target) < SNAP:
+            return target
+    return float(x)
+
+
+def const_matrix(a) -> ca.SX:
+    """A numeric array as a dense SX of snapped constants."""
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    return ca.SX(ca.DM([[snap(x) for x in row] for row in a]))
+
+
+def const_vector(v) -> ca.SX:
+    return ca.SX(ca.DM([snap(x) for x in np.asarray(v, dtype=float).ravel()]))
+
+
+def cross(a: ca.SX, b: ca.SX) -> ca.SX:
+    """3-vector cross product, element by element so zeros simplify away."""
+    return ca.vertcat(a[1] * b[2] - a[2] * b[1],
+                      a[2] * b[0] - a[0] * b[2],
+                      a[0] * b[1] - a[1] * b[0])
+
+
+def coordinate_axis(axis) -> int | None:
+    """Index k when ``axis`` is +e_k (exactly, after snapping), else None."""
+    a = [snap(x) for x in axis]
+    for k in range(3):
+        if a[k] == 1.0 and all(a[j] == 0.0 for j in range(3) if j != k):
+            return k
+    return None
+
+
+def axis_rotation(axis, c: ca.SX, s: ca.SX) -> ca.SX:
+    """Rotation by angle theta (given as c = cos, s = sin) about a unit ``axis``.
+    Exact sparse matrices for coordinate axes, Rodrigues' formula otherwise."""
+    k = coordinate_axis(axis)
+    one, zero = ca.SX(1), ca.SX(0)
+    if k == 0:
+        rows = [[one, zero, zero], [zero, c, -s], [zero, s, c]]
+    elif k == 1:
+        rows = [[c, zero, s], [zero, one, zero], [-s, zero, c]]
+    elif k == 2:
+        rows = [[c, -s, zero], [s, c, zero], [zero, zero, one]]
+    else:
+        a = [snap(x) for x in axis]
+        kx = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]
+        rows = [[(c if i == j else 0) + s * kx[i][j] + (1 - c) * (a[i] * a[j]) for j in range(3)]
+                for i in range(3)]
+    return ca.vertcat(*[ca.horzcat(*r) for r in rows])
+
+
+@dataclass(frozen=True)
+class Transform:
+    """Pose of a child frame in its parent: rotation ``R`` (parent <- child) and origin ``p``
+    (child origin in parent coordinates)."""
+
+    R: ca.SX
+    p: ca.SX
+
+    def motion_to_child(self, m: tuple[ca.SX, ca.SX]) -> tuple[ca.SX, ca.SX]:
+        """childX_parent applied to a motion vector: (R'w, R'(v + w x p))."""
+        w, v = m
+        rt = self.R.T
+        return ca.mtimes(rt, w), ca.mtimes(rt, v + cross(w, self.p))
+
+    def force_to_parent(self, f: tuple[ca.SX, ca.SX]) -> tuple[ca.SX, ca.SX]:
+        """parentX_child^* applied to a force (moment n, force f): (R n + p x R f, R f)."""
+        n, fl = f
+        rf = ca.mtimes(self.R, fl)
+        return ca.mtimes(self.R, n) + cross(self.p, rf), rf
+
+
+def motion_cross(v: tuple[ca.SX, ca.SX], m: tuple[ca.SX, ca.SX]) -> tuple[ca.SX, ca.SX]:
+    """Spatial motion cross product v x m."""
+    w, vl = v
+    mw, mv = m
+    return cross(w, mw), cross(w, mv) + cross(vl, mw)
+
+
+def force_cross(v: tuple[ca.SX, ca.SX], f: tuple[ca.SX, ca.SX]) -> tuple[ca.SX, ca.SX]:
+    """Spatial force cross product v x* f = -(v x)' f."""
+    w, vl = v
+    n, fl = f
+    return cross(w, n) + cross(vl, fl), cross(w, fl)
+
+
+def add(a: tuple[ca.SX, ca.SX], b: tuple[ca.SX, ca.SX]) -> tuple[ca.SX, ca.SX]:
+    return a[0] + b[0], a[1] + b[1]
+
+
+def sub(a: tuple[ca.SX, ca.SX], b: tuple[ca.SX, ca.SX]) -> tuple[ca.SX, ca.SX]:
+    return a[0] - b[0], a[1] - b[1]
+
+
+def scale(a: tuple[ca.SX, ca.SX], k) -> tuple[ca.SX, ca.SX]:
+    return a[0] * k, a[1] * k
+
+
+def dot(a: tuple[ca.SX, ca.SX], b: tuple[ca.SX, ca.SX]) -> ca.SX:
+    return ca.dot(a[0], b[0]) + ca.dot(a[1], b[1])
+
+
+def zero_motion() -> tuple[ca.SX, ca.SX]:
+    return ca.SX.zeros(3, 1), ca.SX.zeros(3, 1)
+
+
+def inertia_times(params, m: tuple[ca.SX, ca.SX]) -> tuple[ca.SX, ca.SX]:
+    """Spatial inertia with the 10 standard parameters [m, hx, hy, hz, Ixx, Ixy, Iyy, Ixz,
+    Iyz, Izz] (h = m c, inertia about the frame origin) applied to a motion (w, v):
+    (I_o w + h x v, m v - h x w).  Linear in ``params``, which may be numbers or SX;
+    numeric unit vectors give the regressor's columns with their zeros removed."""
+    mass, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = params
+    w, v = m
+    h = ca.vertcat(hx, hy, hz)
+    io = ca.vertcat(ca.horzcat(ixx, ixy, ixz), ca.horzcat(ixy, iyy, iyz), ca.horzcat(ixz, iyz, izz))
+    return ca.mtimes(io, w) + cross(h, v), mass * v - cross(h, w)
+
+
+def unit_parameters(k: int) -> list[float]:
+    """The k-th standard inertial parameter set to one, the rest zero."""
+    return [1.0 if j == k else 0.0 for j in range(10)]
