@@ -64,7 +64,7 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> di
         "gains": repr({k: getattr(g, k) for k in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")}),
         "dt": repr(float(spec.trajectory.dt)),
         "duration": repr(float(spec.trajectory.duration)),
-        "functions": [function_context(k, vector_outputs=None) for k in kernels],
+        "functions": [function_context(k) for k in kernels],
     }
 
 

@@ -50,6 +50,7 @@ class Port:
 
     name: str
     shape: tuple[int, int]
+    matrix: bool = False  # a matrix even when it has one column (printed 2-D)
 
     @property
     def size(self) -> int:
@@ -89,15 +90,19 @@ def _shape(x) -> tuple[int, int]:
 
 
 def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
-                outputs: list[tuple[str, ca.SX]]) -> Kernel:
+                outputs: list[tuple[str, ca.SX]], matrices: tuple[str, ...] = ()) -> Kernel:
     """CSE the outputs and copy casadi's instruction list.  Inputs are SX symbol vectors or
-    matrices (row-major element order in the generated code); outputs any SX matrices."""
+    matrices (row-major element order in the generated code); outputs any SX matrices;
+    outputs named in ``matrices`` are matrices even with one column (e.g. a (1, 1) E)."""
     in_sx = [ca.vec(x.T) for _, x in inputs]  # row-major flattening
     out_sx = [ca.vec(ca.densify(x).T) for _, x in outputs]
     out_sx = [ca.cse(x) for x in out_sx]
-    fun = ca.Function(name, in_sx, out_sx, {"allow_free": False})
+    # SSA: one work slot per value (no register reuse), so outputs can be read at the end
+    fun = ca.Function(name, in_sx, out_sx, {"allow_free": False, "live_variables": False})
     body: list[Instr] = []
     results: list[list[int | None]] = [[None] * int(x.numel()) for x in out_sx]
+    # casadi addresses output nonzeros; map them to dense (row-major) element indices
+    dense_index = [fun.sparsity_out(o).row() for o in range(len(out_sx))]
     for k in range(fun.n_instructions()):
         op = fun.instruction_id(k)
         ins = fun.instruction_input(k)
@@ -105,7 +110,7 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
         if op == ca.OP_INPUT:
             body.append(Instr("input", outs[0], input=(ins[0], ins[1])))
         elif op == ca.OP_OUTPUT:
-            results[outs[0]][outs[1]] = ins[0]
+            results[outs[0]][dense_index[outs[0]][outs[1]]] = ins[0]
         elif op == ca.OP_CONST:
             body.append(Instr("const", outs[0], value=float(fun.instruction_constant(k))))
         elif op in OPS:
@@ -118,7 +123,7 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
             raise NotImplementedError(f"{name}: casadi operation {op} has no printer")
     body = _drop_dead(body, results)
     return Kernel(name, doc, tuple(Port(n, _shape(x)) for n, x in inputs),
-                  tuple(Port(n, _shape(x)) for n, x in outputs), tuple(body),
+                  tuple(Port(n, _shape(x), n in matrices or _shape(x)[1] > 1) for n, x in outputs), tuple(body),
                   tuple(tuple(r) for r in results), int(fun.sz_w()))
 
 

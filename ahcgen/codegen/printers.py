@@ -57,14 +57,12 @@ def result_ref(kernel: Kernel, o: int, e: int) -> str:
     return "0.0" if slot is None else f"w{slot}"
 
 
-def python_result(kernel: Kernel, o: int, as_vector: bool | None = None) -> str:
-    """A numpy array expression for output o: 1-D for column vectors, else 2-D."""
+def python_result(kernel: Kernel, o: int) -> str:
+    """A numpy array expression for output o: 1-D for vectors, 2-D for matrices."""
     port = kernel.outputs[o]
     rows, cols = port.shape
     refs = [result_ref(kernel, o, e) for e in range(port.size)]
-    if as_vector is None:
-        as_vector = cols == 1
-    if as_vector:
+    if not port.matrix:
         return f"_np.array([{', '.join(refs)}])"
     body = ", ".join("[" + ", ".join(refs[r * cols:(r + 1) * cols]) + "]" for r in range(rows))
     return f"_np.array([{body}])"

@@ -5,10 +5,10 @@ from ..kernel import Kernel
 from .printers import MATH_NAMES, ops_comment, python_result, python_statements
 
 
-def function_context(kernel: Kernel, name: str | None = None, vector_outputs: bool | None = None) -> dict:
+def function_context(kernel: Kernel, name: str | None = None) -> dict:
     """A module-level function ``name(<inputs>)`` returning the output (or a tuple of them)."""
     args = [p.name for p in kernel.inputs]
-    results = [python_result(kernel, o, vector_outputs) for o in range(len(kernel.outputs))]
+    results = [python_result(kernel, o) for o in range(len(kernel.outputs))]
     return {
         "name": name or kernel.name,
         "args": args,

@@ -59,35 +59,42 @@ def base_regressors(cm: ConstrainedModel) -> Regressors:
     return Regressors(b1, b2, cm.w1_std[:, list(b1.columns)], cm.w2_std[:, list(b2.columns)])
 
 
+MATRICES = ("E", "F", "X", "Mbar", "Cbar", "w1", "w2", "M", "C")
+
+
+def _kernel(name, doc, inputs, outputs):
+    return make_kernel(name, doc, inputs, outputs, matrices=MATRICES)
+
+
 def model_kernels(cm: ConstrainedModel, reg: Regressors) -> list[Kernel]:
     q2 = ("q2", cm.q2)
     dq2 = ("dq2", cm.dq2)
     slotine = [q2, dq2, ("v", cm.v), ("u", cm.u)]
     d = desired_trajectory(cm.spec)
     return [
-        make_kernel("omega", "q1 = Omega(q2), dependent joints in DEPENDENT order (2.1).", [q2],
+        _kernel("omega", "q1 = Omega(q2), dependent joints in DEPENDENT order (2.1).", [q2],
                     [("omega", cm.ck.omega)]),
-        make_kernel("E", "E = dOmega/dq2, (n-m) x m (2.2).", [q2], [("E", cm.E)]),
-        make_kernel("F", "F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).", [q2, dq2], [("F", cm.F)]),
-        make_kernel("X", "X = [E; I] (n x m), rows in [q1; q2] order.", [q2], [("X", cm.X)]),
-        make_kernel("Mbar", "Reduced inertia X' M X (2.6), nominal parameters.", [q2], [("Mbar", cm.Mbar)]),
-        make_kernel("Cbar", "Reduced Coriolis matrix X' M [F; 0] + X' C X (2.6), Christoffel C.",
+        _kernel("E", "E = dOmega/dq2, (n-m) x m (2.2).", [q2], [("E", cm.E)]),
+        _kernel("F", "F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).", [q2, dq2], [("F", cm.F)]),
+        _kernel("X", "X = [E; I] (n x m), rows in [q1; q2] order.", [q2], [("X", cm.X)]),
+        _kernel("Mbar", "Reduced inertia X' M X (2.6), nominal parameters.", [q2], [("Mbar", cm.Mbar)]),
+        _kernel("Cbar", "Reduced Coriolis matrix X' M [F; 0] + X' C X (2.6), Christoffel C.",
                     [q2, dq2], [("Cbar", cm.Cbar[CHRISTOFFEL])]),
-        make_kernel("Cbar_ne", "Reduced Coriolis matrix with the Newton-Euler factorization of C.",
+        _kernel("Cbar_ne", "Reduced Coriolis matrix with the Newton-Euler factorization of C.",
                     [q2, dq2], [("Cbar", cm.Cbar[NEWTON_EULER])]),
-        make_kernel("Gbar", "Reduced gravity X' G (2.6), nominal parameters.", [q2], [("Gbar", cm.Gbar)]),
-        make_kernel("w1", "Regressor of the force part (3.1): w1 @ theta1 = (M11 E + M12) u + "
+        _kernel("Gbar", "Reduced gravity X' G (2.6), nominal parameters.", [q2], [("Gbar", cm.Gbar)]),
+        _kernel("w1", "Regressor of the force part (3.1): w1 @ theta1 = (M11 E + M12) u + "
                     "(M11 F + C1 X) v + G1, Christoffel C, base parameters.", slotine, [("w1", reg.w1)]),
-        make_kernel("w2", "Regressor of the motion rows (3.2): w2 @ theta2 = (M21 E + M22) u + "
+        _kernel("w2", "Regressor of the motion rows (3.2): w2 @ theta2 = (M21 E + M22) u + "
                     "(M21 F + C2 X) v + G2, Christoffel C, base parameters.", slotine, [("w2", reg.w2)]),
-        make_kernel("M", "Joint-space inertia of the chain, robot joint order, nominal parameters.",
+        _kernel("M", "Joint-space inertia of the chain, robot joint order, nominal parameters.",
                     [("q", cm.q)], [("M", cm.M)]),
-        make_kernel("C", "Christoffel Coriolis matrix C(q, dq) (Pinocchio's computeCoriolisMatrix).",
+        _kernel("C", "Christoffel Coriolis matrix C(q, dq) (Pinocchio's computeCoriolisMatrix).",
                     [("q", cm.q), ("dq", cm.dq)], [("C", cm.C[CHRISTOFFEL])]),
-        make_kernel("C_ne", "Newton-Euler factorization of C(q, dq): C_ne dq = C dq, C_ne v = the "
+        _kernel("C_ne", "Newton-Euler factorization of C(q, dq): C_ne dq = C dq, C_ne v = the "
                     "recursion at reference velocity v, zero acceleration, minus G.",
                     [("q", cm.q), ("dq", cm.dq)], [("C", cm.C[NEWTON_EULER])]),
-        make_kernel("G", "Generalized gravity G(q).", [("q", cm.q)], [("G", cm.G)]),
-        make_kernel("desired", "Desired q2d, dq2d, ddq2d and lambda_d at time t.", [("t", d.t)],
+        _kernel("G", "Generalized gravity G(q).", [("q", cm.q)], [("G", cm.G)]),
+        _kernel("desired", "Desired q2d, dq2d, ddq2d and lambda_d at time t.", [("t", d.t)],
                     [("q2d", d.q2d), ("dq2d", d.dq2d), ("ddq2d", d.ddq2d), ("lam_d", d.lam_d)]),
     ]

@@ -1,0 +1,443 @@
+"""robot.yaml -> RobotSpec: the only reader of robot.yaml, and the place it is validated.
+
+Every problem is an :class:`ahcgen.errors.InputError` ``(file, key, problem)`` with ``key``
+a dotted path into the document (``kinematics.dh.joints[2].type``, ``gains.Kv``), so the
+CLI can print one line and exit 2.  Unknown keys are errors everywhere (typos would
+otherwise silently fall back to defaults).
+
+Numbers may be written as YAML numbers or as constant expressions (``alpha: pi/2``,
+``dt: 1e-3`` which YAML 1.1 reads as a string); they go through the same whitelist
+parser as Omega and the trajectories, never through eval.
+"""
+from __future__ import annotations
+
+import hashlib
+import keyword
+import math
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import sympy
+import yaml
+
+from ahcgen.description import dh as dh_module
+from ahcgen.description.expressions import RESERVED_NAMES, parse_expression
+from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, Constraint, Gains,
+                                       Inertia, Joint, RobotSpec, Trajectory, freeze_mat,
+                                       freeze_vec)
+from ahcgen.description.urdf import UrdfError, load_urdf_chain, read_urdf_text
+from ahcgen.errors import ExpressionError, InputError
+
+ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
+JOINT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+MAX_YAML_BYTES = 1_000_000
+MAX_TICKS = 10_000_000
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+#: relative tolerance of the symmetry and triangle-inequality checks
+TOLERANCE = 1e-9
+
+TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains")
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate mapping keys (the last would silently win)."""
+
+
+def _construct_unique_mapping(loader, node, deep=False):
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, (str, int, float, bool)):
+            continue  # unhashable or odd keys are refused later by the validator
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                                 _construct_unique_mapping)
+
+
+def load_robot(path) -> RobotSpec:
+    """Read, validate and freeze one robot.yaml."""
+    return _Loader(path).load()
+
+
+def _join(key: str, sub: str | int) -> str:
+    """Dotted key paths: ``a`` + ``b`` -> ``a.b``, ``a`` + 2 -> ``a[2]``."""
+    if isinstance(sub, int):
+        return f"{key}[{sub}]"
+    return f"{key}.{sub}" if key else sub
+
+
+class _Loader:
+    """One load: holds the file name for the messages and the document's parts."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.file = str(path)
+
+    # ---- errors and primitive readers -------------------------------------------------
+    def fail(self, key: str, problem: str):
+        raise InputError(self.file, key, problem)
+
+    def mapping(self, value, key: str, required: Sequence[str] = (),
+                optional: Sequence[str] = ()) -> dict:
+        """A mapping with string keys, exactly the allowed ones."""
+        if not isinstance(value, dict):
+            self.fail(key or "<document>", f"expected a mapping, got {_kind(value)}")
+        allowed = (*required, *optional)
+        for k in value:
+            if not isinstance(k, str):
+                self.fail(key or "<document>", f"keys must be strings, got {k!r}")
+            if k not in allowed:
+                self.fail(_join(key, k), f"unknown key (allowed: {', '.join(allowed)})")
+        for k in required:
+            if k not in value:
+                self.fail(_join(key, k), "missing required key")
+        return value
+
+    def sequence(self, value, key: str, nonempty: bool = True) -> list:
+        if not isinstance(value, list):
+            self.fail(key, f"expected a list, got {_kind(value)}")
+        if nonempty and not value:
+            self.fail(key, "must not be empty")
+        return value
+
+    def string(self, value, key: str) -> str:
+        if not isinstance(value, str):
+            self.fail(key, f"expected a string, got {_kind(value)}")
+        return value
+
+    def number(self, value, key: str, positive: bool = False) -> float:
+        """A finite real number: a YAML number or a constant expression ("pi/2")."""
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            self.fail(key, f"expected a number, got {_kind(value)}")
+        x = self._constant(value, key)
+        if not math.isfinite(x):
+            self.fail(key, f"must be finite, got {value!r}")
+        if positive and not x > 0:
+            self.fail(key, f"must be > 0, got {value!r}")
+        return x
+
+    def _constant(self, value, key: str) -> float:
+        if isinstance(value, (int, float)):
+            return float(value)
+        expr = self.expression(value, key, {})
+        if expr.free_symbols:
+            self.fail(key, "expected a constant")
+        z = complex(expr.evalf(30))
+        if z.imag != 0:
+            self.fail(key, f"{value!r} is not a real number")
+        return z.real
+
+    def vector(self, value, key: str, size: int) -> tuple[float, ...]:
+        items = self.sequence(value, key)
+        if len(items) != size:
+            self.fail(key, f"expected {size} numbers, got {len(items)}")
+        return tuple(self.number(x, _join(key, i)) for i, x in enumerate(items))
+
+    def expression(self, value, key: str, symbols: Mapping[str, sympy.Symbol],
+                   forbidden: Mapping[str, str] | None = None) -> sympy.Expr:
+        try:
+            return parse_expression(value, symbols, forbidden)
+        except ExpressionError as exc:
+            self.fail(key, str(exc))
+
+    # ---- the document -------------------------------------------------------------------
+    def load(self) -> RobotSpec:
+        raw = self._read_bytes()
+        doc = self.mapping(self._parse_yaml(raw), "", required=("name", "kinematics",
+                           "constraint", "trajectory"), optional=TOP_KEYS)
+        name = self.robot_name(doc["name"])
+        gravity = (self.vector(doc["gravity"], "gravity", 3) if "gravity" in doc
+                   else DEFAULT_GRAVITY)
+        joints, extra_bytes = self.kinematics(doc)
+        names = tuple(j.name for j in joints)
+        symbols = tuple(sympy.Symbol(n, real=True) for n in names)
+        constraint = self.constraint(doc["constraint"], names, symbols)
+        trajectory = self.trajectory(doc["trajectory"], names, constraint)
+        n_dep = len(constraint.dependent)
+        gains = self.gains(doc.get("gains", {}), len(names) - n_dep, n_dep)
+        digest = hashlib.sha256(raw)
+        digest.update(extra_bytes)
+        return RobotSpec(name=name, source=self.file, input_hash=digest.hexdigest(),
+                         gravity=gravity, joints=joints, constraint=constraint,
+                         trajectory=trajectory, gains=gains)
+
+    def _read_bytes(self) -> bytes:
+        if not self.path.is_file():
+            self.fail("", "file not found")
+        if self.path.stat().st_size > MAX_YAML_BYTES:
+            self.fail("", f"file larger than {MAX_YAML_BYTES} bytes")
+        try:
+            return self.path.read_bytes()
+        except OSError as exc:
+            self.fail("", f"cannot read: {exc.strerror}")
+
+    def _parse_yaml(self, raw: bytes):
+        try:
+            return yaml.load(raw.decode("utf-8"), Loader=_UniqueKeyLoader)
+        except UnicodeDecodeError:
+            self.fail("<yaml>", "not UTF-8 text")
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f"line {mark.line + 1}" if mark is not None else "<yaml>"
+            problem = getattr(exc, "problem", None) or str(exc)
+            self.fail(where, f"YAML syntax error: {' '.join(str(problem).split())}")
+
+    def robot_name(self, value) -> str:
+        name = self.string(value, "name")
+        if not ROBOT_NAME.match(name) or keyword.iskeyword(name):
+            self.fail("name", f"{name!r} must match [a-z][a-z0-9_]* and not be a Python keyword")
+        return name
+
+    # ---- kinematics and inertias ------------------------------------------------------
+    def kinematics(self, doc: dict) -> tuple[tuple[Joint, ...], bytes]:
+        """The joints and the bytes of any referenced file (for the input hash)."""
+        kin = self.mapping(doc["kinematics"], "kinematics", optional=("dh", "urdf"))
+        if len(kin) != 1:
+            self.fail("kinematics", "give exactly one of dh / urdf")
+        if "dh" in kin:
+            joints = self.dh(kin["dh"], doc.get("links"), "links" in doc)
+            return joints, b""
+        if "links" in doc:
+            self.fail("links", "not allowed with a URDF (the URDF carries the inertias)")
+        return self.urdf(kin["urdf"])
+
+    def dh(self, value, links, has_links: bool) -> tuple[Joint, ...]:
+        key = "kinematics.dh"
+        dh = self.mapping(value, key, required=("convention", "joints"))
+        convention = self.string(dh["convention"], _join(key, "convention"))
+        if convention not in dh_module.CONVENTIONS:
+            self.fail(_join(key, "convention"),
+                      f"must be one of {', '.join(dh_module.CONVENTIONS)}, got {convention!r}")
+        rows_raw = self.sequence(dh["joints"], _join(key, "joints"))
+        rows = [self.dh_row(r, _join(_join(key, "joints"), i)) for i, r in enumerate(rows_raw)]
+        self.check_joint_names([r.name for r in rows],
+                               [_join(_join(key, "joints"), i) + ".name" for i in range(len(rows))])
+        if not has_links:
+            self.fail("links", "missing required key (one entry per DH joint)")
+        inertias = self.links(links, len(rows))
+        return dh_module.dh_joints(convention, rows, inertias)
+
+    def dh_row(self, value, key: str) -> dh_module.DHRow:
+        row = self.mapping(value, key, required=("name", "type"),
+                           optional=("a", "alpha", "d", "offset", "theta"))
+        name = self.string(row["name"], _join(key, "name"))
+        kind = self.string(row["type"], _join(key, "type"))
+        if kind not in JOINT_KINDS:
+            self.fail(_join(key, "type"), f"must be revolute or prismatic, got {kind!r}")
+        if kind == REVOLUTE and "theta" in row:
+            self.fail(_join(key, "theta"),
+                      "theta is the joint variable of a revolute joint; give its constant part as offset")
+        if kind == PRISMATIC and "d" in row:
+            self.fail(_join(key, "d"),
+                      "d is the joint variable of a prismatic joint; give its constant part as offset")
+        params = {k: self.number(row[k], _join(key, k))
+                  for k in ("a", "alpha", "d", "offset", "theta") if k in row}
+        return dh_module.DHRow(name=name, kind=kind, **params)
+
+    def check_joint_names(self, names: list[str], keys: list[str]) -> None:
+        seen = set()
+        for name, key in zip(names, keys):
+            if not JOINT_NAME.match(name) or keyword.iskeyword(name):
+                self.fail(key, f"joint name {name!r} is not a valid identifier")
+            if name in RESERVED_NAMES:
+                self.fail(key, f"joint name {name!r} is reserved (t, pi and function names)")
+            if name in seen:
+                self.fail(key, f"duplicate joint name {name!r}")
+            seen.add(name)
+
+    def links(self, value, n: int) -> list[Inertia]:
+        items = self.sequence(value, "links")
+        if len(items) != n:
+            self.fail("links", f"expected {n} entries (one per joint), got {len(items)}")
+        return [self.link(item, _join("links", i)) for i, item in enumerate(items)]
+
+    def link(self, value, key: str) -> Inertia:
+        link = self.mapping(value, key, required=("mass", "com", "inertia"))
+        mass = self.number(link["mass"], _join(key, "mass"), positive=True)
+        com = self.vector(link["com"], _join(key, "com"), 3)
+        inertia = self.inertia_matrix(link["inertia"], _join(key, "inertia"))
+        return Inertia(mass=mass, com=com, inertia_com=freeze_mat(inertia))
+
+    def inertia_matrix(self, value, key: str) -> np.ndarray:
+        """Inertia about the COM; xy, xz, yz are the matrix entries (URDF's ixy...).
+        Must be physical: positive definite and the principal moments satisfy the
+        triangle inequalities."""
+        entries = self.mapping(value, key, required=("xx", "yy", "zz"),
+                               optional=("xy", "xz", "yz"))
+        e = {k: self.number(entries.get(k, 0.0), _join(key, k))
+             for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
+        inertia = np.array([[e["xx"], e["xy"], e["xz"]],
+                            [e["xy"], e["yy"], e["yz"]],
+                            [e["xz"], e["yz"], e["zz"]]])
+        moments = np.linalg.eigvalsh(inertia)
+        if moments[0] <= 0:
+            self.fail(key, "not positive definite (principal moments "
+                           f"{', '.join(f'{x:.6g}' for x in moments)})")
+        a, b, c = moments
+        if a + b < c * (1 - TOLERANCE):
+            self.fail(key, f"not physical: principal moments {a:.6g} + {b:.6g} < {c:.6g} "
+                           "(triangle inequality)")
+        return inertia
+
+    def urdf(self, value) -> tuple[tuple[Joint, ...], bytes]:
+        key = "kinematics.urdf"
+        spec = self.mapping(value, key, required=("file", "root", "tip"))
+        file = self.string(spec["file"], _join(key, "file"))
+        root = self.string(spec["root"], _join(key, "root"))
+        tip = self.string(spec["tip"], _join(key, "tip"))
+        urdf_path = self.path.parent / file
+        try:
+            data = read_urdf_text(urdf_path).encode("utf-8")
+            joints = load_urdf_chain(urdf_path, root, tip)
+        except UrdfError as exc:
+            self.fail(_join(key, exc.field), exc.problem)
+        names = [j.name for j in joints]
+        self.check_joint_names(names, [_join(key, "file")] * len(names))
+        return joints, data
+
+    # ---- constraint and trajectory ----------------------------------------------------
+    def constraint(self, value, names: tuple[str, ...], symbols) -> Constraint:
+        key = "constraint"
+        c = self.mapping(value, key, required=("dependent", "omega"))
+        dependent = self.dependent_joints(c["dependent"], names)
+        independent = tuple(i for i in range(len(names)) if i not in dependent)
+        dep_names = [names[i] for i in dependent]
+        ind_names = [names[i] for i in independent]
+        omega_raw = self.joint_mapping(c["omega"], _join(key, "omega"), dep_names, ind_names,
+                                       "dependent", "omega gives only the dependent joints")
+        ind_symbols = {names[i]: symbols[i] for i in independent}
+        forbidden = {n: f"{n} is a dependent joint; omega may use only the independent joints "
+                        f"({', '.join(ind_names)})" for n in dep_names}
+        forbidden["t"] = "omega cannot depend on time t (the constraint is q1 = Omega(q2))"
+        omega = tuple(self.expression(omega_raw[n], _join(_join(key, "omega"), n),
+                                      ind_symbols, forbidden) for n in dep_names)
+        return Constraint(dependent=dependent, independent=independent, omega=omega,
+                          joint_symbols=symbols)
+
+    def dependent_joints(self, value, names: tuple[str, ...]) -> tuple[int, ...]:
+        key = "constraint.dependent"
+        items = self.sequence(value, key)
+        seen: list[str] = []
+        for i, item in enumerate(items):
+            name = self.string(item, _join(key, i))
+            if name not in names:
+                self.fail(_join(key, i), f"unknown joint {name!r} (joints: {', '.join(names)})")
+            if name in seen:
+                self.fail(_join(key, i), f"joint {name!r} listed twice")
+            seen.append(name)
+        if len(seen) >= len(names):
+            self.fail(key, f"{len(seen)} dependent joints but only {len(names)} joints; "
+                           "at least one joint must be independent")
+        return tuple(sorted(names.index(n) for n in seen))
+
+    def joint_mapping(self, value, key: str, wanted: list[str], others: list[str],
+                      wanted_kind: str, why: str) -> dict:
+        """A mapping whose keys are exactly the ``wanted`` joints."""
+        if not isinstance(value, dict):
+            self.fail(key, f"expected a mapping of joint name -> expression, got {_kind(value)}")
+        for k in value:
+            sub = _join(key, str(k))
+            if k in others:
+                other_kind = "independent" if wanted_kind == "dependent" else "dependent"
+                self.fail(sub, f"{k} is {other_kind}; {why}")
+            if k not in wanted:
+                self.fail(sub, f"unknown joint {k!r} (expected {', '.join(wanted)})")
+        for k in wanted:
+            if k not in value:
+                self.fail(_join(key, k), f"missing: {why}")
+        return value
+
+    def trajectory(self, value, names: tuple[str, ...], constraint: Constraint) -> Trajectory:
+        key = "trajectory"
+        tr = self.mapping(value, key, required=("q2d", "lambda_d", "duration", "dt"))
+        dep = [names[i] for i in constraint.dependent]
+        ind = [names[i] for i in constraint.independent]
+        time_only = {n: f"{n}: trajectories are functions of t only" for n in names}
+        q2d_raw = self.joint_mapping(tr["q2d"], _join(key, "q2d"), ind, dep, "independent",
+                                     "q2d gives the independent joints only (the dependent "
+                                     "ones follow from the constraint)")
+        lam_raw = self.joint_mapping(tr["lambda_d"], _join(key, "lambda_d"), dep, ind,
+                                     "dependent", "lambda_d gives one force per dependent joint")
+        q2d = tuple(self.expression(q2d_raw[n], _join(_join(key, "q2d"), n), {"t": T}, time_only)
+                    for n in ind)
+        lam = tuple(self.expression(lam_raw[n], _join(_join(key, "lambda_d"), n), {"t": T},
+                                    time_only) for n in dep)
+        duration = self.number(tr["duration"], _join(key, "duration"), positive=True)
+        dt = self.number(tr["dt"], _join(key, "dt"), positive=True)
+        if dt > duration:
+            self.fail(_join(key, "dt"), f"dt = {dt:g} is longer than duration = {duration:g}")
+        trajectory = Trajectory(q2d=q2d, lambda_d=lam, duration=duration, dt=dt)
+        if trajectory.n_ticks > MAX_TICKS:
+            self.fail(_join(key, "dt"), f"{trajectory.n_ticks} ticks (duration/dt) exceed "
+                                        f"{MAX_TICKS}")
+        return trajectory
+
+    # ---- gains ----------------------------------------------------------------------------
+    def gains(self, value, m: int, n_dep: int) -> Gains:
+        names = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
+        g = self.mapping(value, "gains", optional=names)
+        out = {}
+        for k in ("kr", "sigma", "rho"):
+            if k in g:
+                out[k] = self.number(g[k], _join("gains", k), positive=True)
+        for k, size in (("Kv", m), ("Kp", m), ("Kf", n_dep)):
+            if k in g:
+                out[k] = self.gain_matrix(g[k], _join("gains", k), size)
+        if "Gamma" in g:
+            out["Gamma"] = self.gamma(g["Gamma"], "gains.Gamma")
+        return Gains(**out)
+
+    def gain_matrix(self, value, key: str, size: int):
+        """Scalar > 0, a positive diagonal of length ``size``, or a symmetric positive
+        definite size x size matrix; kept in the form written."""
+        if not isinstance(value, list):
+            return self.number(value, key, positive=True)
+        if not value or not isinstance(value[0], list):
+            items = self.sequence(value, key)
+            if len(items) != size:
+                self.fail(key, f"expected {size} diagonal entries, got {len(items)}")
+            return tuple(self.number(x, _join(key, i), positive=True) for i, x in enumerate(items))
+        return self.spd_matrix(value, key, size)
+
+    def spd_matrix(self, value: list, key: str, size: int) -> tuple[tuple[float, ...], ...]:
+        if len(value) != size:
+            self.fail(key, f"expected a {size}x{size} matrix, got {len(value)} rows")
+        rows = []
+        for i, row in enumerate(value):
+            if not isinstance(row, list) or len(row) != size:
+                self.fail(_join(key, i), f"expected a row of {size} numbers")
+            rows.append([self.number(x, f"{_join(key, i)}[{j}]") for j, x in enumerate(row)])
+        a = np.array(rows)
+        scale = max(1.0, float(np.abs(a).max()))
+        if not np.allclose(a, a.T, rtol=0.0, atol=TOLERANCE * scale):
+            self.fail(key, "matrix is not symmetric")
+        if np.linalg.eigvalsh(0.5 * (a + a.T))[0] <= 0:
+            self.fail(key, "matrix is not positive definite")
+        return freeze_mat(a)
+
+    def gamma(self, value, key: str):
+        """Adaptation gain: scalar > 0 or a list of positives (its length depends on the
+        parameter count, which is known only at build time)."""
+        if not isinstance(value, list):
+            return self.number(value, key, positive=True)
+        items = self.sequence(value, key)
+        return tuple(self.number(x, _join(key, i), positive=True) for i, x in enumerate(items))
+
+
+def _kind(value) -> str:
+    """A user-facing name of a YAML value's type."""
+    if value is None:
+        return "nothing (null)"
+    return {bool: "a boolean", int: "a number", float: "a number", str: "a string",
+            list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
+
+
+__all__ = ["load_robot", "MAX_TICKS", "DEFAULT_GRAVITY"]

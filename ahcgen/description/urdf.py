@@ -1,0 +1,192 @@
+"""URDF -> the serial chain of schema.Joint between a root link and a tip link.
+
+Pinocchio parses the URDF (fixed joints become frames and their bodies are folded into
+the parent joint's inertia).  Joints not on the root->tip path are locked at zero with
+``pin.buildReducedModel`` (their bodies then ride rigidly on the chain), so what remains
+is exactly the chain, in Pinocchio's joint-frame convention that schema.py uses.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ahcgen.description.schema import (Inertia, Joint, PRISMATIC, REVOLUTE, freeze_mat,
+                                       freeze_vec)
+from ahcgen.errors import AhcgenError
+
+#: Pinocchio joint models we can represent as one revolute / prismatic DOF
+REVOLUTE_MODELS = frozenset({
+    "JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
+    "JointModelRUBX", "JointModelRUBY", "JointModelRUBZ",
+    "JointModelRevoluteUnboundedUnaligned"})
+PRISMATIC_MODELS = frozenset({
+    "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"})
+
+
+class UrdfError(AhcgenError):
+    """A problem with the URDF or the root/tip choice; ``field`` is one of
+    ``file``, ``root``, ``tip`` (the loader turns it into ``kinematics.urdf.<field>``)."""
+
+    def __init__(self, field: str, problem: str):
+        self.field, self.problem = field, problem
+        super().__init__(f"{field}: {problem}")
+
+
+def load_urdf_chain(path: str | os.PathLike, root: str, tip: str) -> tuple[Joint, ...]:
+    """The joints between link ``root`` and link ``tip`` of the URDF at ``path``.
+    The base frame of the result is the root link's frame."""
+    model = parse_urdf(read_urdf_text(path))
+    root_frame = _body_frame(model, root, "root")
+    if model.frames[root_frame].parentJoint != 0:
+        raise UrdfError("root", f"link {root!r} is not the URDF root link nor fixed to it")
+    tip_frame = _body_frame(model, tip, "tip")
+    if not _frame_is_below(model, tip_frame, root_frame):
+        raise UrdfError("tip", f"link {tip!r} is not reachable from root link {root!r}")
+    path_ids = [int(j) for j in model.supports[model.frames[tip_frame].parentJoint]][1:]
+    if not path_ids:
+        raise UrdfError("tip", f"no moving joint between {root!r} and {tip!r}")
+    for jid in path_ids:
+        _check_supported(model, jid)
+    chain = _reduce_to_path(model, path_ids)
+    base = model.frames[root_frame].placement.inverse()
+    return tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
+                 for i in range(1, chain.njoints))
+
+
+def read_urdf_text(path: str | os.PathLike) -> str:
+    """The URDF file's text (missing / unreadable / not UTF-8 -> UrdfError)."""
+    p = Path(path)
+    if not p.is_file():
+        raise UrdfError("file", f"URDF file {str(path)!r} not found")
+    try:
+        return p.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise UrdfError("file", f"cannot read URDF {str(path)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise UrdfError("file", f"URDF {str(path)!r} is not UTF-8 text") from None
+
+
+def parse_urdf(text: str) -> pin.Model:
+    """Pinocchio model of a URDF string.  urdfdom prints its diagnostics straight to
+    file descriptor 2; capture them so the CLI keeps its one-line error contract, and use
+    them to say what is wrong."""
+    with _captured_stderr() as captured:
+        try:
+            return pin.buildModelFromXML(text)
+        except Exception as exc:  # pinocchio raises ValueError/RuntimeError; keep it one line
+            error = exc
+    detail = _first_diagnostic(captured.read()) or str(error)
+    raise UrdfError("file", f"malformed URDF: {_one_line(detail)}")
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator:
+    """Redirect the process-level stderr (fd 2) into a temporary file."""
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        saved = os.dup(2)
+        try:
+            os.dup2(tmp.fileno(), 2)
+            reader = _Reader(tmp)
+            yield reader
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            reader.snapshot()
+
+
+class _Reader:
+    """Reads what was written to the captured fd (before the temp file goes away)."""
+
+    def __init__(self, tmp):
+        self.tmp, self.text = tmp, None
+
+    def snapshot(self) -> None:
+        if self.text is None:
+            self.tmp.flush()
+            self.tmp.seek(0)
+            self.text = self.tmp.read().decode("utf-8", "replace")
+
+    def read(self) -> str:
+        self.snapshot()
+        return self.text
+
+
+def _first_diagnostic(text: str) -> str:
+    """urdfdom's 'Error: ...' messages, joined on one line."""
+    messages = [line.split("Error:", 1)[1].strip() for line in text.splitlines()
+                if line.strip().startswith("Error:")]
+    return "; ".join(m for m in messages if m)
+
+
+def _one_line(text: str, limit: int = 200) -> str:
+    flat = " ".join(text.split())
+    return flat if len(flat) <= limit else flat[: limit - 3] + "..."
+
+
+def _body_frame(model: pin.Model, link: str, field: str) -> int:
+    if not isinstance(link, str) or not model.existFrame(link, pin.BODY):
+        raise UrdfError(field, f"no link named {link!r} in the URDF")
+    return model.getFrameId(link, pin.BODY)
+
+
+def _frame_is_below(model: pin.Model, frame: int, ancestor: int) -> bool:
+    """Is ``ancestor`` on the frame tree path from ``frame`` up to the universe?"""
+    while True:
+        if frame == ancestor:
+            return True
+        if frame == 0:
+            return False
+        frame = model.frames[frame].parentFrame
+
+
+def _check_supported(model: pin.Model, jid: int) -> None:
+    kind = model.joints[jid].shortname()
+    if kind not in REVOLUTE_MODELS and kind not in PRISMATIC_MODELS:
+        raise UrdfError("file", f"joint {model.names[jid]!r} is a {kind.removeprefix('JointModel')}"
+                                " joint; only revolute, continuous and prismatic are supported")
+
+
+def _reduce_to_path(model: pin.Model, path_ids: list[int]) -> pin.Model:
+    """Lock every joint off the path at its neutral (zero) configuration."""
+    keep = set(path_ids)
+    lock = [j for j in range(1, model.njoints) if j not in keep]
+    if not lock:
+        return model
+    return pin.buildReducedModel(model, lock, pin.neutral(model))
+
+
+def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
+    """One schema Joint; ``pre`` re-bases the first joint onto the root link frame."""
+    jmodel = model.joints[jid]
+    kind, axis = _kind_and_axis(jmodel)
+    placement = pre * model.jointPlacements[jid]
+    inertia = model.inertias[jid]
+    return Joint(
+        name=model.names[jid], kind=kind, axis=freeze_vec(axis),
+        rotation=freeze_mat(placement.rotation), translation=freeze_vec(placement.translation),
+        inertia=Inertia(mass=float(inertia.mass), com=freeze_vec(inertia.lever),
+                        inertia_com=freeze_mat(inertia.inertia)))
+
+
+def _kind_and_axis(jmodel) -> tuple[str, np.ndarray]:
+    """Read the axis from the motion subspace S (6x1: linear, angular) at the neutral
+    configuration: generic over aligned, unaligned and unbounded (continuous) models."""
+    kind = REVOLUTE if jmodel.shortname() in REVOLUTE_MODELS else PRISMATIC
+    data = jmodel.createData()
+    q0 = np.zeros(jmodel.nq)
+    if jmodel.nq == 2:  # unbounded revolute: q = (cos, sin)
+        q0[0] = 1.0
+    jmodel.calc(data, q0)
+    s = np.asarray(data.S.matrix() if hasattr(data.S, "matrix") else data.S).reshape(6)
+    axis = s[3:] if kind == REVOLUTE else s[:3]
+    return kind, axis / np.linalg.norm(axis)
+
+
+__all__ = ["load_urdf_chain", "read_urdf_text", "parse_urdf", "UrdfError",
+           "REVOLUTE_MODELS", "PRISMATIC_MODELS"]

@@ -1,0 +1,61 @@
+"""Shared fixtures: every shipped example built once per test session into a temp dir."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = {
+    "planar3": ROOT / "examples" / "planar3.yaml",
+    "ur6": ROOT / "examples" / "ur6" / "ur6.yaml",
+    "scara4": ROOT / "examples" / "scara4.yaml",
+    "chain7": ROOT / "benchmarks" / "chain7.yaml",
+}
+SHIPPED = ("planar3", "ur6", "scara4")  # those with checked-in generated/ output
+
+
+@pytest.fixture(scope="session")
+def built(tmp_path_factory):
+    """name -> (Build, loaded package); built lazily, once per session."""
+    from ahcgen import load
+    from ahcgen.build import build
+    from ahcgen.codegen.render import write_atomically
+    from ahcgen.description.load import load_robot
+
+    out = tmp_path_factory.mktemp("generated")
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            b = build(load_robot(EXAMPLES[name]))
+            write_atomically(b.files, out / b.spec.name)
+            cache[name] = (b, load(out / b.spec.name))
+        return cache[name]
+
+    return get
+
+
+def rel_err(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    return float(np.abs(a - b).max(initial=0.0) / max(np.abs(b).max(initial=0.0), 1.0))
+
+
+def valid_states(pkg, count=20, seed=1, spread=0.05):
+    """Random (q2, dq2, v, u) near the desired trajectory, where Omega is defined."""
+    model = pkg.model
+    rng = np.random.default_rng(seed)
+    states = []
+    while len(states) < count:
+        t = rng.uniform(0, model.DURATION)
+        q2 = model.desired(t)[0] + rng.normal(scale=spread, size=model.N_INDEPENDENT)
+        try:
+            om = model.omega(q2)
+        except ValueError:  # outside the domain of acos etc.
+            continue
+        if np.all(np.isfinite(om)):
+            m = model.N_INDEPENDENT
+            states.append((q2, rng.normal(size=m), rng.normal(size=m), rng.normal(size=m)))
+    return states
