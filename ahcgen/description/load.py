@@ -25,9 +25,7 @@ import yaml
 from ahcgen.description import dh as dh_module
 from ahcgen.description.expressions import RESERVED_NAMES, parse_expression
 from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, Constraint, Gains,
-                                       Inertia, Joint, RobotSpec, Trajectory, freeze_mat,
-                                       freeze_vec)
-from ahcgen.description.urdf import UrdfError, load_urdf_chain, read_urdf_text
+                                       Inertia, Joint, RobotSpec, Trajectory, freeze_mat)
 from ahcgen.errors import ExpressionError, InputError
 
 ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
@@ -90,7 +88,7 @@ class _Loader:
         """A mapping with string keys, exactly the allowed ones."""
         if not isinstance(value, dict):
             self.fail(key or "<document>", f"expected a mapping, got {_kind(value)}")
-        allowed = (*required, *optional)
+        allowed = tuple(dict.fromkeys((*required, *optional)))
         for k in value:
             if not isinstance(k, str):
                 self.fail(key or "<document>", f"keys must be strings, got {k!r}")
@@ -293,15 +291,17 @@ class _Loader:
         file = self.string(spec["file"], _join(key, "file"))
         root = self.string(spec["root"], _join(key, "root"))
         tip = self.string(spec["tip"], _join(key, "tip"))
-        urdf_path = self.path.parent / file
+        # imported here: pinocchio is only needed for URDF robots (and a bad DH input
+        # should fail fast)
+        from ahcgen.description.urdf import UrdfError, read_urdf_text, urdf_chain_from_text
         try:
-            data = read_urdf_text(urdf_path).encode("utf-8")
-            joints = load_urdf_chain(urdf_path, root, tip)
+            text = read_urdf_text(self.path.parent / file)
+            joints = urdf_chain_from_text(text, root, tip)
         except UrdfError as exc:
             self.fail(_join(key, exc.field), exc.problem)
         names = [j.name for j in joints]
         self.check_joint_names(names, [_join(key, "file")] * len(names))
-        return joints, data
+        return joints, text.encode("utf-8")
 
     # ---- constraint and trajectory ----------------------------------------------------
     def constraint(self, value, names: tuple[str, ...], symbols) -> Constraint:

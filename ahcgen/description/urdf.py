@@ -41,13 +41,18 @@ class UrdfError(AhcgenError):
 def load_urdf_chain(path: str | os.PathLike, root: str, tip: str) -> tuple[Joint, ...]:
     """The joints between link ``root`` and link ``tip`` of the URDF at ``path``.
     The base frame of the result is the root link's frame."""
-    model = parse_urdf(read_urdf_text(path))
+    return urdf_chain_from_text(read_urdf_text(path), root, tip)
+
+
+def urdf_chain_from_text(text: str, root: str, tip: str) -> tuple[Joint, ...]:
+    """As :func:`load_urdf_chain`, from the URDF's text (so the caller can hash exactly
+    the bytes that were parsed)."""
+    model = parse_urdf(text)
     root_frame = _body_frame(model, root, "root")
     if model.frames[root_frame].parentJoint != 0:
         raise UrdfError("root", f"link {root!r} is not the URDF root link nor fixed to it")
+    # root is rigidly attached to the universe, so every link is reachable from it
     tip_frame = _body_frame(model, tip, "tip")
-    if not _frame_is_below(model, tip_frame, root_frame):
-        raise UrdfError("tip", f"link {tip!r} is not reachable from root link {root!r}")
     path_ids = [int(j) for j in model.supports[model.frames[tip_frame].parentJoint]][1:]
     if not path_ids:
         raise UrdfError("tip", f"no moving joint between {root!r} and {tip!r}")
@@ -89,10 +94,10 @@ def parse_urdf(text: str) -> pin.Model:
 def _captured_stderr() -> Iterator:
     """Redirect the process-level stderr (fd 2) into a temporary file."""
     with tempfile.TemporaryFile(mode="w+b") as tmp:
+        reader = _Reader(tmp)
         saved = os.dup(2)
         try:
             os.dup2(tmp.fileno(), 2)
-            reader = _Reader(tmp)
             yield reader
         finally:
             os.dup2(saved, 2)
@@ -133,16 +138,6 @@ def _body_frame(model: pin.Model, link: str, field: str) -> int:
     if not isinstance(link, str) or not model.existFrame(link, pin.BODY):
         raise UrdfError(field, f"no link named {link!r} in the URDF")
     return model.getFrameId(link, pin.BODY)
-
-
-def _frame_is_below(model: pin.Model, frame: int, ancestor: int) -> bool:
-    """Is ``ancestor`` on the frame tree path from ``frame`` up to the universe?"""
-    while True:
-        if frame == ancestor:
-            return True
-        if frame == 0:
-            return False
-        frame = model.frames[frame].parentFrame
 
 
 def _check_supported(model: pin.Model, jid: int) -> None:
@@ -188,5 +183,5 @@ def _kind_and_axis(jmodel) -> tuple[str, np.ndarray]:
     return kind, axis / np.linalg.norm(axis)
 
 
-__all__ = ["load_urdf_chain", "read_urdf_text", "parse_urdf", "UrdfError",
+__all__ = ["load_urdf_chain", "urdf_chain_from_text", "read_urdf_text", "parse_urdf", "UrdfError",
            "REVOLUTE_MODELS", "PRISMATIC_MODELS"]

@@ -1,0 +1,263 @@
+"""Every bad robot.yaml is refused with one located message (file, key, problem).
+
+Each case runs twice: through ``load_robot`` (InputError with the exact key), and through
+the CLI as a subprocess (exit code 2, exactly one stderr line naming file and key, no
+traceback, nothing written).  The CLI twins are skipped only while ahcgen/cli.py does not
+exist yet; the subprocesses are started together so the file stays fast.
+"""
+from __future__ import annotations
+
+import copy
+import os
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+import yaml
+
+from ahcgen.description.load import load_robot
+from ahcgen.errors import InputError
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).parent / "data"
+CLI_EXISTS = (REPO / "ahcgen" / "cli.py").exists()
+
+LINK = {"mass": 1.0, "com": [0.5, 0, 0], "inertia": {"xx": 0.01, "yy": 0.08, "zz": 0.08}}
+DH_BASE = {
+    "name": "planar3",
+    "gravity": [0, -9.81, 0],
+    "kinematics": {"dh": {"convention": "modified", "joints": [
+        {"name": "q1", "type": "revolute"},
+        {"name": "q2", "type": "revolute", "a": 1.0},
+        {"name": "q3", "type": "prismatic", "a": 1.0, "offset": 0.1}]}},
+    "links": [copy.deepcopy(LINK) for _ in range(3)],
+    "constraint": {"dependent": ["q1"], "omega": {"q1": "0.2*sin(q2) - q3"}},
+    "trajectory": {"q2d": {"q2": "0.3*sin(t)", "q3": "0.2*cos(2*t)"},
+                   "lambda_d": {"q1": "5 + sin(t)"}, "duration": 1.0, "dt": 0.01},
+    "gains": {"kr": 5, "Kv": 20, "Kp": 100, "Kf": 2, "Gamma": 10, "sigma": 1, "rho": 5},
+}
+URDF_BASE = {
+    "name": "branch3",
+    "kinematics": {"urdf": {"file": "branch3.urdf", "root": "base_link", "tip": "tool0"}},
+    "constraint": {"dependent": ["j2"], "omega": {"j2": "0.3*j1"}},
+    "trajectory": {"q2d": {"j1": "sin(t)", "j3": "0.05*t"}, "lambda_d": {"j2": "2"},
+                   "duration": 1.0, "dt": 0.01},
+}
+
+
+def edit(path: str, value=None, base=DH_BASE, delete=False):
+    """A case document: ``base`` with the dotted ``path`` set to ``value`` (or deleted)."""
+    doc = copy.deepcopy(base)
+    *parents, last = path.split(".")
+    node = doc
+    for p in parents:
+        node = node[int(p)] if isinstance(node, list) else node[p]
+    if isinstance(node, list):
+        last = int(last)
+    if delete:
+        del node[last]
+    else:
+        node[last] = value
+    return doc
+
+
+def omega(expr):
+    return edit("constraint.omega.q1", expr)
+
+
+DH_SYNTAX = "name: planar3\nkinematics: {dh: {convention: modified, joints: [\n"  # unclosed
+DUP_KEY = "name: planar3\nname: again\n"
+
+# (id, document or raw yaml text, expected key, a word the message must contain)
+CASES = [
+    ("missing_name", edit("name", delete=True), "name", "missing"),
+    ("bad_robot_name", edit("name", "Planar-3"), "name", "[a-z]"),
+    ("missing_trajectory", edit("trajectory", delete=True), "trajectory", "missing"),
+    ("unknown_top_key", edit("gravty", [0, 0, -9.81]), "gravty", "unknown"),
+    ("gravity_wrong_type", edit("gravity", "down"), "gravity", "list"),
+    ("gravity_wrong_length", edit("gravity", [0, 0]), "gravity", "3"),
+    ("both_dh_and_urdf", edit("kinematics.urdf", {"file": "x", "root": "a", "tip": "b"}),
+     "kinematics", "exactly one"),
+    ("bad_convention", edit("kinematics.dh.convention", "craig"), "kinematics.dh.convention",
+     "modified"),
+    ("bad_joint_type", edit("kinematics.dh.joints.2.type", "spherical"),
+     "kinematics.dh.joints[2].type", "revolute"),
+    ("missing_joint_type", edit("kinematics.dh.joints.1.type", delete=True),
+     "kinematics.dh.joints[1].type", "missing"),
+    ("unknown_joint_key", edit("kinematics.dh.joints.0.alpa", 1.0),
+     "kinematics.dh.joints[0].alpa", "unknown"),
+    ("dh_number_wrong_type", edit("kinematics.dh.joints.1.a", [1.0]),
+     "kinematics.dh.joints[1].a", "number"),
+    ("theta_on_revolute", edit("kinematics.dh.joints.1.theta", 0.5),
+     "kinematics.dh.joints[1].theta", "offset"),
+    ("duplicate_joint_names", edit("kinematics.dh.joints.2.name", "q2"),
+     "kinematics.dh.joints[2].name", "duplicate"),
+    ("reserved_joint_name", edit("kinematics.dh.joints.0.name", "t"),
+     "kinematics.dh.joints[0].name", "reserved"),
+    ("invalid_joint_name", edit("kinematics.dh.joints.0.name", "joint-1"),
+     "kinematics.dh.joints[0].name", "identifier"),
+    ("links_count_mismatch", edit("links", [LINK, LINK]), "links", "3"),
+    ("links_missing", edit("links", delete=True), "links", "missing"),
+    ("negative_mass", edit("links.0.mass", -1.0), "links[0].mass", "> 0"),
+    ("triangle_inequality", edit("links.1.inertia", {"xx": 0.01, "yy": 0.01, "zz": 0.08}),
+     "links[1].inertia", "triangle"),
+    ("inertia_not_pd", edit("links.2.inertia", {"xx": -0.01, "yy": 0.08, "zz": 0.08}),
+     "links[2].inertia", "positive definite"),
+    ("inertia_unknown_key", edit("links.0.inertia", {"xx": 1, "yy": 1, "zz": 1, "ixy": 0}),
+     "links[0].inertia.ixy", "unknown"),
+    ("unknown_dependent_joint", edit("constraint.dependent", ["q9"]),
+     "constraint.dependent[0]", "unknown joint"),
+    ("duplicate_dependent", edit("constraint.dependent", ["q1", "q1"]),
+     "constraint.dependent[1]", "twice"),
+    ("all_joints_dependent", edit("constraint.dependent", ["q1", "q2", "q3"]),
+     "constraint.dependent", "independent"),
+    ("empty_dependent", edit("constraint.dependent", []), "constraint.dependent", "empty"),
+    ("omega_missing_joint", edit("constraint.omega", {}), "constraint.omega.q1", "missing"),
+    ("omega_for_independent", edit("constraint.omega.q2", "0"), "constraint.omega.q2",
+     "independent"),
+    ("dependent_given_q2d", edit("trajectory.q2d.q1", "0"), "trajectory.q2d.q1",
+     "q1 is dependent"),
+    ("q2d_missing_joint", edit("trajectory.q2d", {"q2": "t"}), "trajectory.q2d.q3", "missing"),
+    ("lambda_d_missing", edit("trajectory.lambda_d", {}), "trajectory.lambda_d.q1", "missing"),
+    ("q2d_uses_joint", edit("trajectory.q2d.q2", "q3*t"), "trajectory.q2d.q2", "t only"),
+    ("negative_duration", edit("trajectory.duration", -1.0), "trajectory.duration", "> 0"),
+    ("dt_longer_than_duration", edit("trajectory.dt", 2.0), "trajectory.dt", "duration"),
+    ("too_many_ticks", edit("trajectory.dt", "1e-9"), "trajectory.dt", "ticks"),
+    ("negative_gain", edit("gains.kr", -1), "gains.kr", "> 0"),
+    ("wrong_sized_Kv", edit("gains.Kv", [1, 2, 3]), "gains.Kv", "2 diagonal"),
+    ("non_spd_Kf", edit("gains.Kf", [[-1.0]]), "gains.Kf", "positive definite"),
+    ("non_symmetric_Kp", edit("gains.Kp", [[1, 2], [0, 1]]), "gains.Kp", "symmetric"),
+    ("unknown_gain", edit("gains.Kd", 3), "gains.Kd", "unknown"),
+    ("yaml_syntax_error", DH_SYNTAX, "line 3", "YAML"),
+    ("yaml_duplicate_key", DUP_KEY, "line 2", "duplicate"),
+    ("yaml_not_a_mapping", "- 1\n- 2\n", "<document>", "mapping"),
+    # refused expression forms
+    ("expr_import", omega("__import__('os').system('touch PWNED')"), "constraint.omega.q1",
+     "not allowed"),
+    ("expr_attribute", omega("q2.real"), "constraint.omega.q1", "attribute"),
+    ("expr_subscript", omega("q2[0]"), "constraint.omega.q1", "subscript"),
+    ("expr_lambda", omega("lambda: q2"), "constraint.omega.q1", "lambda"),
+    ("expr_comprehension", omega("[x for x in q2]"), "constraint.omega.q1", "comprehension"),
+    ("expr_string", omega("'q2'"), "constraint.omega.q1", "string"),
+    ("expr_unknown_function", omega("foo(q2)"), "constraint.omega.q1", "foo"),
+    ("expr_dependent_in_omega", omega("q1 + q2"), "constraint.omega.q1",
+     "q1 is a dependent joint"),
+    ("expr_tower_power", omega("9**9**9"), "constraint.omega.q1", "exponent"),
+    ("expr_huge_exponent", omega("q2**100000"), "constraint.omega.q1", "too large"),
+    ("expr_comparison", omega("q2 < 1"), "constraint.omega.q1", "comparison"),
+    ("expr_keyword_arg", omega("sin(x=q2)"), "constraint.omega.q1", "keyword"),
+    ("expr_time_in_omega", omega("sin(t)"), "constraint.omega.q1", "time"),
+    ("expr_not_a_string", omega([1, 2]), "constraint.omega.q1", "expression"),
+    ("expr_syntax", omega("q2 +* 1"), "constraint.omega.q1", "syntax"),
+    # URDF robots (the fixture is copied beside the yaml)
+    ("urdf_missing_file", edit("kinematics.urdf.file", "nope.urdf", base=URDF_BASE),
+     "kinematics.urdf.file", "not found"),
+    ("urdf_malformed_xml", edit("kinematics.urdf.file", "broken.urdf", base=URDF_BASE),
+     "kinematics.urdf.file", "malformed"),
+    ("urdf_root_not_root", edit("kinematics.urdf.root", "link1", base=URDF_BASE),
+     "kinematics.urdf.root", "root"),
+    ("urdf_unknown_tip", edit("kinematics.urdf.tip", "gripper", base=URDF_BASE),
+     "kinematics.urdf.tip", "gripper"),
+    ("urdf_unsupported_joint", edit("kinematics.urdf", {"file": "planar.urdf", "root": "base",
+                                                        "tip": "l1"}, base=URDF_BASE),
+     "kinematics.urdf.file", "slide"),
+    ("urdf_with_links", edit("links", [LINK], base=URDF_BASE), "links", "URDF"),
+]
+IDS = [c[0] for c in CASES]
+assert len(set(IDS)) == len(IDS)
+
+#: the cases also run through the CLI (a subprocess each costs ~1 s of CPU, so not all)
+CLI_IDS = {
+    "missing_name", "missing_trajectory", "gravity_wrong_type", "dh_number_wrong_type",
+    "unknown_top_key", "unknown_dependent_joint", "duplicate_joint_names",
+    "dependent_given_q2d", "links_count_mismatch", "negative_mass", "triangle_inequality",
+    "negative_gain", "wrong_sized_Kv", "non_spd_Kf", "urdf_missing_file",
+    "urdf_malformed_xml", "yaml_syntax_error", "expr_import", "expr_attribute",
+    "expr_subscript", "expr_lambda", "expr_comprehension", "expr_string",
+    "expr_unknown_function", "expr_dependent_in_omega", "expr_tower_power",
+    "expr_huge_exponent", "expr_comparison", "expr_keyword_arg",
+}
+assert CLI_IDS <= set(IDS)
+CLI_CASES = [c for c in CASES if c[0] in CLI_IDS]
+
+
+PLANAR_URDF = """<robot name="p"><link name="base"/><link name="l1"><inertial><mass value="1"/>
+<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="slide" type="planar"><parent link="base"/><child link="l1"/></joint></robot>"""
+
+
+def write_case(directory: Path, document) -> Path:
+    """The case's robot.yaml (plus the URDF fixtures) in ``directory``."""
+    directory.mkdir(parents=True, exist_ok=True)
+    shutil.copy(DATA / "branch3.urdf", directory / "branch3.urdf")
+    (directory / "broken.urdf").write_text("<robot name='x'><link name='a'></robot")
+    (directory / "planar.urdf").write_text(PLANAR_URDF)
+    text = document if isinstance(document, str) else yaml.safe_dump(document)
+    path = directory / "robot.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("case_id, document, key, word", CASES, ids=IDS)
+def test_load_robot_refuses(tmp_path, monkeypatch, case_id, document, key, word):
+    monkeypatch.chdir(tmp_path)
+    path = write_case(tmp_path, document)
+    with pytest.raises(InputError) as info:
+        load_robot(path)
+    err = info.value
+    assert err.file == str(path)
+    assert err.key == key, str(err)
+    assert word in err.problem, str(err)
+    assert "\n" not in str(err)
+    assert not (tmp_path / "PWNED").exists()
+
+
+def test_missing_yaml_file(tmp_path):
+    with pytest.raises(InputError, match="not found"):
+        load_robot(tmp_path / "nothing.yaml")
+
+
+def test_valid_bases_load(tmp_path):
+    """The bases the cases break are themselves valid (so each case tests one thing)."""
+    assert load_robot(write_case(tmp_path / "dh", DH_BASE)).n == 3
+    assert load_robot(write_case(tmp_path / "urdf", URDF_BASE)).joint_names == ("j1", "j2", "j3")
+
+
+# ---- the same cases through the CLI --------------------------------------------------------
+def _run_cli(directory: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    return subprocess.run(
+        [sys.executable, "-m", "ahcgen.cli", "build", "robot.yaml", "-o", "out"],
+        cwd=directory, env=env, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def cli_results(tmp_path_factory):
+    """Run every case's CLI subprocess concurrently, once for the module."""
+    root = tmp_path_factory.mktemp("cli_cases")
+    dirs = {}
+    for case_id, document, _, _ in CLI_CASES:
+        dirs[case_id] = root / case_id
+        write_case(dirs[case_id], document)
+    with ThreadPoolExecutor(max_workers=max(2, (os.cpu_count() or 2) * 2)) as pool:
+        results = dict(zip(dirs, pool.map(_run_cli, dirs.values())))
+    return dirs, results
+
+
+@pytest.mark.skipif(not CLI_EXISTS, reason="ahcgen/cli.py not written yet")
+@pytest.mark.parametrize("case_id, document, key, word", CLI_CASES, ids=[c[0] for c in CLI_CASES])
+def test_cli_refuses(cli_results, case_id, document, key, word):
+    dirs, results = cli_results
+    result, directory = results[case_id], dirs[case_id]
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "robot.yaml" in lines[0] and key in lines[0] and word in lines[0], lines[0]
+    assert "Traceback" not in result.stderr
+    out = directory / "out"
+    assert not out.exists() or not any(out.iterdir())
+    assert not (directory / "PWNED").exists()
