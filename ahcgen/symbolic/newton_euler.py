@@ -108,3 +108,23 @@ def regressor(links, qd, qdr, qddr, gravity, mode: str) -> ca.SX:
     """Y(q, qd, qdr, qddr) with M qddr + C(q, qd) qdr + G = Y pi."""
     out = outward(links, qd, qdr, qddr, gravity, mode)
     return torque_regressor(links, out.a, out, mode)
+
+
+def inertia_bilinear(x: Motion, y: Motion) -> list[ca.SX]:
+    """The 10 coefficients of x' I(m) y in the standard parameters m (I symmetric, so this
+    is symmetric in x, y): m x_v'y_v + h'(y_v x x_w - y_w x x_v) + x_w' I_o y_w."""
+    xw, xv = x
+    yw, yv = y
+    h = sp.cross(yv, xw) - sp.cross(yw, xv)
+    return [ca.dot(xv, yv), h[0], h[1], h[2],
+            xw[0] * yw[0], xw[0] * yw[1] + xw[1] * yw[0], xw[1] * yw[1],
+            xw[0] * yw[2] + xw[2] * yw[0], xw[1] * yw[2] + xw[2] * yw[1], xw[2] * yw[2]]
+
+
+def adaptation_regressor(acc: Motion, v: Motion, vr: Motion, vt: Motion) -> ca.SX:
+    """w_ik = v~_i' (R_k acc + v_i x* R_k v_ir), k = 1..10 (section 5 C2), computed as
+    bilinear forms: v~' I acc - (v x v~)' I v_r, since (v x*)' = -(v x).  This costs a
+    few products per parameter instead of the 6x10 body regressor times v~."""
+    a = inertia_bilinear(vt, acc)
+    b = inertia_bilinear(sp.motion_cross(v, vt), vr)
+    return ca.vertcat(*[ak - bk for ak, bk in zip(a, b)])

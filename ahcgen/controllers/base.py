@@ -1,0 +1,65 @@
+"""What a controller generator hands to the printers: one per-tick kernel plus how its
+inputs split into run-time gains and per-tick signals, and the structure of Gamma."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..kernel import Kernel
+from ..symbolic.constraint import split_rows
+from ..symbolic.reduced import ConstrainedModel
+
+
+@dataclass(frozen=True)
+class Controller:
+    name: str  # "lagrange", "table", "newton_euler"
+    kernel: Kernel  # outputs: tau (n), y (adaptation before Gamma^{-1})
+    signals: tuple[str, ...]  # per-tick kernel inputs, in step() order
+    gains: tuple[str, ...]  # kernel inputs that are gains (a struct in C)
+    #: d/dt estimate = Gamma^{-1} y with Gamma block-diagonal with these block sizes:
+    #: (p,) for the Lagrange forms, (10,) * n for Newton-Euler (one Gamma_i per link)
+    gamma_blocks: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Measured:
+    """Per-tick measured and desired signals as SX symbols, and the error signals of
+    (3.4) built from them: shared by the three controllers."""
+
+    q: ca.SX
+    dq: ca.SX
+    lam: ca.SX
+    q2: ca.SX
+    dq2: ca.SX
+    q2_err: ca.SX  # q2~ = q2 - q2d
+    dq2r: ca.SX  # (3.4)
+    ddq2r: ca.SX
+    s: ca.SX  # dq2 - dq2r = dq2~ + kr q2~
+    K: ca.SX  # Kf (lambda - lambda_d) - lambda                 (3.5)
+
+
+def gain_symbols(cm: ConstrainedModel) -> dict[str, ca.SX]:
+    m, nd = cm.spec.m, cm.spec.n - cm.spec.m
+    return {"kr": ca.SX.sym("kr"), "Kv": ca.SX.sym("Kv", m, m), "Kp": ca.SX.sym("Kp", m, m),
+            "Kf": ca.SX.sym("Kf", nd, nd), "sigma": ca.SX.sym("sigma"), "rho": ca.SX.sym("rho")}
+
+
+def measured(cm: ConstrainedModel, q2d: ca.SX, dq2d: ca.SX, ddq2d: ca.SX, lam_d: ca.SX,
+             g: dict[str, ca.SX]) -> Measured:
+    n, nd = cm.spec.n, cm.spec.n - cm.spec.m
+    q, dq, lam = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("lam", nd)
+    _, q2 = split_rows(cm.spec, q)
+    _, dq2 = split_rows(cm.spec, dq)
+    kr = g["kr"]
+    q2_err = q2 - q2d
+    dq2r = dq2d - kr * q2_err  # (3.4)
+    ddq2r = ddq2d - kr * (dq2 - dq2d)
+    s = dq2 - dq2r
+    K = ca.mtimes(g["Kf"], lam - lam_d) - lam  # (3.5), (3.17)
+    return Measured(q, dq, lam, q2, dq2, q2_err, dq2r, ddq2r, s, K)
+
+
+def on_model(cm: ConstrainedModel, exprs: list[ca.SX], x: Measured, v: ca.SX, u: ca.SX) -> list[ca.SX]:
+    """Evaluate model expressions in (q2, dq2, v, u) at the measured q2, dq2."""
+    return ca.substitute(exprs, [cm.q2, cm.dq2, cm.v, cm.u], [x.q2, x.dq2, v, u])

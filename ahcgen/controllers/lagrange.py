@@ -1,0 +1,33 @@
+"""The Lagrange adaptive hybrid controller (3.4)-(3.7) as one per-tick kernel."""
+from __future__ import annotations
+
+import casadi as ca
+
+from ..kernel import make_kernel
+from ..symbolic.constraint import assemble
+from ..symbolic.reduced import ConstrainedModel
+from .base import Controller, gain_symbols, measured, on_model
+from .model import Regressors
+
+
+def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
+    m, nd = cm.spec.m, cm.spec.n - cm.spec.m
+    p1, p2 = reg.w1.shape[1], reg.w2.shape[1]
+    q2d, dq2d, ddq2d, lam_d = (ca.SX.sym(nm, k) for nm, k in
+                               (("q2d", m), ("dq2d", m), ("ddq2d", m), ("lam_d", nd)))
+    theta = ca.SX.sym("theta", p1 + p2)
+    g = gain_symbols(cm)
+    x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
+    W1, W2, E = on_model(cm, [reg.w1, reg.w2, cm.E], x, x.dq2r, x.ddq2r)
+    tau1 = ca.mtimes(W1, theta[:p1]) + x.K  # (3.5)
+    tau2 = (ca.mtimes(W2, theta[p1:]) - ca.mtimes(E.T, x.K)  # (3.6)
+            - ca.mtimes(g["Kv"], x.s) - ca.mtimes(g["Kp"], x.q2_err))
+    y = -ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, x.s)), ca.mtimes(W2.T, x.s))  # (3.7): -w s
+    signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
+               ("ddq2d", ddq2d), ("lam_d", lam_d), ("theta", theta))
+    gains = tuple((k, g[k]) for k in ("kr", "Kv", "Kp", "Kf"))
+    kernel = make_kernel("lagrange", "Lagrange adaptive hybrid controller (3.4)-(3.7): tau and "
+                         "y = -w(q2, dq2, dq2r, ddq2r) s, so that d/dt theta_hat = Gamma^-1 y.",
+                         list(signals + gains), [("tau", assemble(cm.spec, tau1, tau2)), ("y", y)])
+    return Controller("lagrange", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
+                      (p1 + p2,))

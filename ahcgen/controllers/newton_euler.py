@@ -1,0 +1,52 @@
+"""The Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18), unrolled for the
+robot: one outward and one inward pass on the robot's own constant placements and axes,
+with the per-link adaptation regressor sharing the recursion's nodes."""
+from __future__ import annotations
+
+import casadi as ca
+
+from ..kernel import make_kernel
+from ..symbolic import newton_euler as ne
+from ..symbolic.chain import chain_links
+from ..symbolic.constraint import assemble, split_rows
+from ..symbolic.reduced import ConstrainedModel
+from .base import Controller, gain_symbols, measured, on_model
+
+
+def newton_euler_controller(cm: ConstrainedModel) -> Controller:
+    spec = cm.spec
+    n, m, nd = spec.n, spec.m, spec.n - spec.m
+    q2d, dq2d, ddq2d, lam_d = (ca.SX.sym(nm, k) for nm, k in
+                               (("q2d", m), ("dq2d", m), ("ddq2d", m), ("lam_d", nd)))
+    m_hat = ca.SX.sym("m_hat", n, 10)
+    g = gain_symbols(cm)
+    x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
+    zero = ca.SX.zeros(m)
+    omega, E, F = on_model(cm, [cm.ck.omega, cm.E, cm.F], x, zero, zero)
+    # C1) reference joint rates of the dependent joints (3.14)-(3.15)
+    qdr = assemble(spec, ca.mtimes(E, x.dq2r), x.dq2r)
+    qddr = assemble(spec, ca.mtimes(E, x.ddq2r) + ca.mtimes(F, x.dq2r), x.ddq2r)
+    # the configuration and rates on the constraint, from the independent joints (2.1)-(2.2)
+    links = chain_links(spec.joints, assemble(spec, omega, x.q2))
+    dq_full = assemble(spec, ca.mtimes(E, x.dq2), x.dq2)
+    # C2) outward loop: v_i, v_ir, a_ir (+ g_i); inward loop with the rho term (3.16)
+    out = ne.outward(links, dq_full, qdr, qddr, spec.gravity, ne.NEWTON_EULER)
+    wrenches, w = [], []
+    for i in range(n):
+        vt = ne.sp.sub(out.v[i], out.vr[i])  # v~_i
+        acc = ne.sp.sub(out.a[i], ne.sp.scale(vt, g["rho"]))  # a_ir - rho v~_i + g_i
+        params = [m_hat[i, k] for k in range(10)]
+        wrenches.append(ne.body_wrench(params, acc, out.v[i], out.vr[i], ne.NEWTON_EULER))
+        w.append(ne.adaptation_regressor(acc, out.v[i], out.vr[i], vt).T)
+    tau1r, tau2r = split_rows(spec, ne.inward_torques(links, wrenches))
+    # C3) (3.17)-(3.18)
+    tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
+    y = -ca.vertcat(*w)  # d/dt m_hat_i = -Gamma_i^-1 w_i
+    signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
+               ("ddq2d", ddq2d), ("lam_d", lam_d), ("m_hat", m_hat))
+    gains = tuple((k, g[k]) for k in ("kr", "rho", "Kf"))
+    kernel = make_kernel("newton_euler", "Newton-Euler adaptive hybrid controller C1)-C3) "
+                         "(3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.",
+                         list(signals + gains), [("tau", tau), ("y", y)], matrices=("y",))
+    return Controller("newton_euler", kernel, tuple(nm for nm, _ in signals), tuple(nm for nm, _ in gains),
+                      (10,) * n)

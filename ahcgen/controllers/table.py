@@ -1,0 +1,36 @@
+"""The desired-compensation variant (3.11)-(3.13): the regressor comes from off-line
+tables, the only on-line model term is E(q2)."""
+from __future__ import annotations
+
+import casadi as ca
+
+from ..kernel import make_kernel
+from ..symbolic.constraint import assemble
+from ..symbolic.reduced import ConstrainedModel
+from .base import Controller, gain_symbols, measured, on_model
+from .model import Regressors
+
+
+def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
+    m, nd = cm.spec.m, cm.spec.n - cm.spec.m
+    p1, p2 = reg.w1.shape[1], reg.w2.shape[1]
+    q2d, dq2d, ddq2d, lam_d = (ca.SX.sym(nm, k) for nm, k in
+                               (("q2d", m), ("dq2d", m), ("ddq2d", m), ("lam_d", nd)))
+    W1, W2 = ca.SX.sym("W1", nd, p1), ca.SX.sym("W2", m, p2)  # one table row, tick k
+    theta = ca.SX.sym("theta", p1 + p2)
+    g = gain_symbols(cm)
+    x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
+    (E,) = on_model(cm, [cm.E], x, x.dq2r, x.ddq2r)
+    tau1 = ca.mtimes(W1, theta[:p1]) + x.K  # (3.11)
+    tau2 = (ca.mtimes(W2, theta[p1:]) - ca.mtimes(E.T, x.K) - ca.mtimes(g["Kv"], x.s)  # (3.12)
+            - ca.mtimes(g["Kp"], x.q2_err) - g["sigma"] * ca.sumsqr(x.q2_err) * x.s)
+    # (3.13) with the measured E(q2) in the first block (spec section 4: exact cancellation)
+    y = -ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, x.s)), ca.mtimes(W2.T, x.s))
+    signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("theta", theta), ("q2d", q2d),
+               ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1), ("W2", W2))
+    gains = tuple((k, g[k]) for k in ("kr", "Kv", "Kp", "Kf", "sigma"))
+    kernel = make_kernel("table", "Desired-compensation controller (3.11)-(3.13) on one table row: "
+                         "tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.",
+                         list(signals + gains), [("tau", assemble(cm.spec, tau1, tau2)), ("y", y)])
+    return Controller("table", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
+                      (p1 + p2,))
