@@ -16,7 +16,12 @@ import numpy as np
 from . import __version__
 from .codegen.python import function_context, math_imports
 from .codegen.render import diff_against_disk, render, write_atomically
+from .codegen.controllers import c_context, c_prefix, python_context
+from .controllers.base import Controller
+from .controllers.lagrange import lagrange_controller
 from .controllers.model import Regressors, base_regressors, model_kernels
+from .controllers.newton_euler import newton_euler_controller
+from .controllers.table import table_controller
 from .description.load import load_robot
 from .description.schema import RobotSpec
 from .kernel import Kernel
@@ -31,6 +36,7 @@ class Build:
     model: ConstrainedModel
     regressors: Regressors
     kernels: dict[str, Kernel]
+    controllers: dict[str, Controller]
     files: dict[str, bytes]
 
 
@@ -93,14 +99,34 @@ def build(spec: RobotSpec, progress: Progress = _quiet) -> Build:
     reg = base_regressors(model)
     progress(f"{spec.name}: generating kernels")
     kernel_list = model_kernels(model, reg)
-    kernels = {k.name: k for k in kernel_list}
+    progress(f"{spec.name}: generating the controllers (Lagrange, table, Newton-Euler)")
+    controllers = {c.name: c for c in (lagrange_controller(model, reg), table_controller(model, reg),
+                                       newton_euler_controller(model))}
+    kernels = {k.name: k for k in kernel_list} | {f"controller_{c.name}": c.kernel for c in controllers.values()}
     progress(f"{spec.name}: rendering")
     files = {
         "__init__.py": render("__init__.py.jinja", name=spec.name).encode(),
         "model.py": render("model.py.jinja", **model_context(spec, reg, kernel_list)).encode(),
+        "_gains.py": render("_gains.py.jinja", name=spec.name).encode(),
     }
+    files |= controller_files(spec, reg, controllers)
     files["manifest.json"] = manifest(spec, reg, kernels, files)
-    return Build(spec, model, reg, kernels, files)
+    return Build(spec, model, reg, kernels, controllers, files)
+
+
+def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller]) -> dict[str, bytes]:
+    """Python module and C header/source of every controller, and the shared C header."""
+    name = spec.name
+    common = {"name": name, "NAME": name.upper(), "n": spec.n, "m": spec.m,
+              "p1": len(reg.base1.columns), "p2": len(reg.base2.columns), "input_hash": spec.input_hash}
+    files = {f"c/{name}_common.h": render("c/common.h.jinja", **common).encode()}
+    for c in controllers.values():
+        files[f"{c.name}.py"] = render("controller.py.jinja", **python_context(spec, c)).encode()
+        ctx = c_context(spec, c)
+        prefix = c_prefix(spec, c)
+        files[f"c/{prefix}.h"] = render("c/controller.h.jinja", **ctx).encode()
+        files[f"c/{prefix}.c"] = render("c/controller.c.jinja", **ctx).encode()
+    return files
 
 
 def build_file(path: str | Path, outdir: str | Path = "generated", check: bool = False,

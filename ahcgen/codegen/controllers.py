@@ -1,0 +1,117 @@
+"""Template contexts of the controllers, for the Python modules and the C sources.
+
+Both are rendered from the same Controller (kernel + how its inputs split into gains and
+signals + the block structure of Gamma), so the two backends cannot drift apart."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..controllers.base import Controller
+from ..description.schema import RobotSpec, gain_matrix
+from ..errors import InputError
+from .printers import c_statements, literal, ops_comment
+from .python import function_context
+
+TITLES = {
+    "lagrange": ("LagrangeController", "Lagrange adaptive hybrid controller (3.4)-(3.7)"),
+    "table": ("TableController", "Desired-compensation controller with off-line tables (3.11)-(3.13)"),
+    "newton_euler": ("NewtonEulerController", "Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18)"),
+}
+ESTIMATE = {"lagrange": ("dtheta", "theta_hat"), "table": ("dtheta", "theta_hat"),
+            "newton_euler": ("dm_hat", "m_hat (n x 10, one row per link)")}
+GAIN_DOCS = {"kr": "k_r > 0 of (3.4)", "Kv": "Kv (m x m, SPD)", "Kp": "Kp (m x m, SPD)",
+             "Kf": "Kf ((n-m) x (n-m), positive definite)", "sigma": "sigma > 0 of (3.12)",
+             "rho": "rho > 0 of C2)"}
+SIGNAL_DOCS = {"q": "measured joint positions (n)", "dq": "measured joint rates (n)",
+               "lam": "measured contact force lambda (n-m)", "q2d": "desired q2 (m)",
+               "dq2d": "desired dq2 (m)", "ddq2d": "desired ddq2 (m)", "lam_d": "desired lambda (n-m)",
+               "theta": "estimate theta_hat = [theta1; theta2] (p1+p2)",
+               "m_hat": "estimate m_hat, n x 10 row-major (Pinocchio order per link)"}
+TABLE_ROW = ("q2d", "dq2d", "ddq2d", "lam_d", "W1", "W2")
+
+
+def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], int]:
+    """Gamma^-1 of robot.yaml's Gamma in the controller's block layout, and whether it is
+    diagonal.  A scalar fits every controller; a list must match the controller's size."""
+    gamma = spec.gains.Gamma
+    total = sum(c.gamma_blocks)
+    diag = np.asarray(gamma, dtype=float).ravel()
+    if diag.size == 1:
+        diag = np.full(total, float(diag[0]))
+    elif diag.size == c.gamma_blocks[0] and len(c.gamma_blocks) > 1:
+        diag = np.tile(diag, len(c.gamma_blocks))
+    elif diag.size != total:
+        raise InputError(spec.source, "gains.Gamma",
+                         f"a list must have {total} entries for the {c.name} controller "
+                         f"(or be a scalar), it has {diag.size}")
+    blocks = []
+    for b, size in enumerate(c.gamma_blocks):
+        blocks.append(np.diag(1.0 / diag[b * size:(b + 1) * size]).ravel())
+    return [literal(x) for x in np.concatenate(blocks)], 1
+
+
+def _gain_entries(spec: RobotSpec, c: Controller) -> list[dict]:
+    ports = {p.name: p for p in c.kernel.inputs}
+    out = []
+    for g in c.gains:
+        rows = ports[g].shape[0]
+        value = getattr(spec.gains, g)
+        default = [value] if rows == 1 and ports[g].shape[1] == 1 else gain_matrix(value, rows).ravel()
+        out.append({"name": g, "size": ports[g].size, "dim": rows, "doc": GAIN_DOCS[g],
+                    "default": [literal(x) for x in np.asarray(default, dtype=float).ravel()]})
+    return out
+
+
+def c_prefix(spec: RobotSpec, c: Controller) -> str:
+    """C symbol prefix; the table controller's keeps clear of the table loader's <name>_table."""
+    return f"{spec.name}_table_controller" if c.name == "table" else f"{spec.name}_{c.name}"
+
+
+def c_context(spec: RobotSpec, c: Controller) -> dict:
+    name = spec.name
+    prefix = c_prefix(spec, c)
+    estimate_name, estimate_doc = ESTIMATE[c.name]
+    ports = {p.name: p for p in c.kernel.inputs}
+    kernel_args = [p.name for p in c.kernel.inputs]
+    if c.name == "table":
+        step_args = [{"name": "table", "ctype": f"{name}_table *", "doc": "the loaded table", "pointer": True},
+                     {"name": "k", "ctype": "long ", "doc": "control tick, t = k dt", "pointer": False}]
+        step_args += [{"name": s, "ctype": "double *", "doc": SIGNAL_DOCS[s], "pointer": True}
+                      for s in c.signals if s not in TABLE_ROW]
+    else:
+        step_args = [{"name": s, "ctype": "double *", "doc": SIGNAL_DOCS[s], "pointer": True}
+                     for s in c.signals]
+    call = []
+    for a in kernel_args:
+        if a in c.gains:
+            call.append(f"&gains->{a}" if ports[a].size == 1 else f"gains->{a}")
+        elif c.name == "table" and a in TABLE_ROW:
+            call.append(f"row + {name.upper()}_TABLE_{a.upper()}")
+        else:
+            call.append(a)
+    gamma_inv, diag = default_gamma_inverse(spec, c)
+    return {
+        "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
+        "title": TITLES[c.name][1], "doc": c.kernel.doc, "ops": ops_comment(c.kernel),
+        "gains": _gain_entries(spec, c), "gamma_blocks": list(c.gamma_blocks),
+        "gamma_storage": sum(b * b for b in c.gamma_blocks), "n_estimate": sum(c.gamma_blocks),
+        "gamma_inv_default": gamma_inv, "gamma_diagonal_default": diag,
+        "estimate_name": estimate_name, "estimate_doc": estimate_doc,
+        "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
+        "kernel_lines": c_statements(c.kernel, kernel_args, ["tau", "y"]),
+    }
+
+
+def python_context(spec: RobotSpec, c: Controller) -> dict:
+    class_name, title = TITLES[c.name]
+    ports = {p.name: p for p in c.kernel.inputs}
+    return {
+        "name": spec.name, "ctrl": c.name, "cprefix": c_prefix(spec, c), "class_name": class_name, "title": title,
+        "kernel": function_context(c.kernel, name="_kernel"),
+        "signals": [{"name": s, "size": ports[s].size, "doc": SIGNAL_DOCS.get(s, "")} for s in c.signals],
+        "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": ports[g].size == 1, "doc": GAIN_DOCS[g]}
+                  for g in c.gains],
+        "gamma_blocks": list(c.gamma_blocks),
+        "estimate_name": ESTIMATE[c.name][0],
+        "c_step_args": [a["name"] for a in c_context(spec, c)["step_args"]],
+    }
