@@ -26,6 +26,7 @@ from .description.load import load_robot
 from .description.schema import RobotSpec
 from .kernel import Kernel
 from .symbolic.reduced import ConstrainedModel, derive
+from .tables import table_files
 
 Progress = Callable[[str], None]
 
@@ -110,6 +111,9 @@ def build(spec: RobotSpec, progress: Progress = _quiet) -> Build:
         "_gains.py": render("_gains.py.jinja", name=spec.name).encode(),
     }
     files |= controller_files(spec, reg, controllers)
+    progress(f"{spec.name}: evaluating the desired-trajectory regressor tables "
+             f"({spec.trajectory.n_ticks} ticks)")
+    files |= table_files(Build(spec, model, reg, kernels, controllers, {}))
     files["manifest.json"] = manifest(spec, reg, kernels, files)
     return Build(spec, model, reg, kernels, controllers, files)
 
