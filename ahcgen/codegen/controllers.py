@@ -28,6 +28,7 @@ SIGNAL_DOCS = {"q": "measured joint positions (n)", "dq": "measured joint rates 
                "theta": "estimate theta_hat = [theta1; theta2] (p1+p2)",
                "m_hat": "estimate m_hat, n x 10 row-major (Pinocchio order per link)"}
 TABLE_ROW = ("q2d", "dq2d", "ddq2d", "lam_d", "W1", "W2")
+SCALAR_GAINS = ("kr", "sigma", "rho")  # everything else is a matrix, even when 1 x 1
 
 
 def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], int]:
@@ -56,8 +57,9 @@ def _gain_entries(spec: RobotSpec, c: Controller) -> list[dict]:
     for g in c.gains:
         rows = ports[g].shape[0]
         value = getattr(spec.gains, g)
-        default = [value] if rows == 1 and ports[g].shape[1] == 1 else gain_matrix(value, rows).ravel()
+        default = [value] if g in SCALAR_GAINS else gain_matrix(value, rows).ravel()
         out.append({"name": g, "size": ports[g].size, "dim": rows, "doc": GAIN_DOCS[g],
+                    "array": g not in SCALAR_GAINS,
                     "default": [literal(x) for x in np.asarray(default, dtype=float).ravel()]})
     return out
 
@@ -84,7 +86,7 @@ def c_context(spec: RobotSpec, c: Controller) -> dict:
     call = []
     for a in kernel_args:
         if a in c.gains:
-            call.append(f"&gains->{a}" if ports[a].size == 1 else f"gains->{a}")
+            call.append(f"&gains->{a}" if a in SCALAR_GAINS else f"gains->{a}")
         elif c.name == "table" and a in TABLE_ROW:
             call.append(f"row + {name.upper()}_TABLE_{a.upper()}")
         else:
@@ -109,7 +111,7 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "name": spec.name, "ctrl": c.name, "cprefix": c_prefix(spec, c), "class_name": class_name, "title": title,
         "kernel": function_context(c.kernel, name="_kernel"),
         "signals": [{"name": s, "size": ports[s].size, "doc": SIGNAL_DOCS.get(s, "")} for s in c.signals],
-        "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": ports[g].size == 1, "doc": GAIN_DOCS[g]}
+        "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS, "doc": GAIN_DOCS[g]}
                   for g in c.gains],
         "gamma_blocks": list(c.gamma_blocks),
         "estimate_name": ESTIMATE[c.name][0],
