@@ -50,5 +50,15 @@ def build_cmd(robot: str, outdir: str, check: bool, quiet: bool) -> None:
         click.echo(f"ahcgen: wrote {outdir}/{name}/ ({len(result.files)} files)", err=True)
 
 
+def _register() -> None:
+    from .commands.flops import flops_cmd
+    from .commands.simulate import simulate_cmd
+
+    main.add_command(flops_cmd)
+    main.add_command(simulate_cmd)
+
+
+_register()
+
 if __name__ == "__main__":
     main()
