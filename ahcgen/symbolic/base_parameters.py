@@ -18,6 +18,18 @@ import numpy as np
 RANK_TOL = 1e-9
 
 
+SIGNIFICANT = 12  # digits kept of the combination coefficients
+
+
+def _clean(k: np.ndarray) -> np.ndarray:
+    """Round the least-squares coefficients to 12 significant digits and drop rounding-level
+    ones: they are combinations of the robot's constants (lengths, offsets), so this recovers
+    e.g. 0.5 from 0.4999999999999994, and makes the generated text independent of the
+    LAPACK build that solved the least-squares problem."""
+    k = np.where(np.abs(k) < 1e-11, 0.0, k)
+    return np.array([float(f"{x:.{SIGNIFICANT}g}") for x in k.ravel()]).reshape(k.shape)
+
+
 @dataclass(frozen=True)
 class BaseParameters:
     columns: tuple[int, ...]  # indices of the kept standard parameters, ascending
@@ -46,7 +58,7 @@ def reduce_columns(samples: np.ndarray) -> BaseParameters:
         wb = samples[:, kept]
         others = [j for j in range(p_all) if j not in kept]
         k, *_ = np.linalg.lstsq(wb, samples[:, others], rcond=None)
-        k[np.abs(k) < 1e-11] = 0.0
+        k = _clean(k)
         resid = np.abs(wb @ k - samples[:, others]).max(initial=0.0)
         if resid > 1e-7 * max(np.abs(samples).max(), 1.0):
             raise ArithmeticError(f"base-parameter reduction is not exact (residual {resid:.3g})")
