@@ -108,7 +108,7 @@ def build(spec: RobotSpec, progress: Progress = _quiet) -> Build:
     files = {
         "__init__.py": render("__init__.py.jinja", name=spec.name).encode(),
         "model.py": render("model.py.jinja", **model_context(spec, reg, kernel_list)).encode(),
-        "_gains.py": render("_gains.py.jinja", name=spec.name).encode(),
+        "_runtime.py": render("_runtime.py.jinja", name=spec.name).encode(),
     }
     files |= controller_files(spec, reg, controllers)
     progress(f"{spec.name}: evaluating the desired-trajectory regressor tables "

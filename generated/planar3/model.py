@@ -9,6 +9,8 @@ from math import sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, 
 
 import numpy as _np
 
+from ._runtime import _flat
+
 NAME = "planar3"
 JOINT_NAMES = ('q1', 'q2', 'q3')
 DEPENDENT = (2,)
@@ -41,12 +43,6 @@ def theta_from_pi(pi):
         raise ValueError("pi must have 30 entries, got %d" % pi.size)
     return _T1 @ pi, _T2 @ pi
 
-
-def _flat(x, size, name):
-    a = _np.asarray(x, dtype=float).reshape(-1)
-    if a.size != size:
-        raise ValueError("%s must have %d entries, got %d" % (name, size, a.size))
-    return a.tolist()
 
 
 def omega(q2):

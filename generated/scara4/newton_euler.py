@@ -12,7 +12,7 @@ from math import sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, 
 import numpy as _np
 
 from . import model as _model
-from ._gains import _flat, gamma_inverse, matrix_gain, scalar_gain
+from ._runtime import _flat, gamma_inverse, matrix_gain, scalar_gain
 
 _STATUS = {1: "a NULL pointer", 2: "a non-finite input or output", 3: "a tick outside the table",
            10: "a gain that is not positive"}
