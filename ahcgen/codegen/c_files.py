@@ -1,0 +1,97 @@
+"""Support files of the C backend: the ctypes loader ``_cbackend.py``, ``c/Makefile`` and the
+example program ``c/main.c``.
+
+``c_support_files(build)`` needs only ``build.spec``, ``build.model``, ``build.regressors``
+and ``build.controllers`` (a Build whose ``files`` are not filled yet will do).  The example
+bakes in the state on the desired trajectory at t = 0, evaluated here from the model."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..symbolic.trajectory import trajectory_function
+from .controllers import TITLES, c_prefix
+from .printers import literal
+from .render import render
+
+#: the example keeps the table in a static buffer up to this size, else it skips the table
+STATIC_TABLE_LIMIT = 256 * 1024 * 1024
+EXAMPLE_TICKS = 3
+ESTIMATE_OUT = {"lagrange": "dtheta", "table": "dtheta", "newton_euler": "dm_hat"}
+
+
+def c_source_names(build) -> tuple[list[str], list[str]]:
+    """The library's C sources and headers (relative to c/), in a fixed order; main.c apart."""
+    name = build.spec.name
+    prefixes = [c_prefix(build.spec, c) for c in build.controllers.values()]
+    sources = sorted([f"{p}.c" for p in prefixes] + [f"{name}_table.c"])
+    headers = sorted([f"{p}.h" for p in prefixes] + [f"{name}_table.h", f"{name}_common.h"])
+    return sources, headers
+
+
+def initial_state(build) -> dict[str, np.ndarray]:
+    """q, dq on the constraint at the desired q2d(0), dq2d(0), the desired signals at t = 0,
+    lam = lam_d(0), and the nominal estimates theta = [T1 pi; T2 pi], m_hat = pi."""
+    spec, cm, reg = build.spec, build.model, build.regressors
+    q2d, dq2d, ddq2d, lam_d = (np.asarray(x.full(), dtype=float).ravel()
+                               for x in trajectory_function(spec)(0.0))
+    f = ca.Function("omega_E", [cm.q2], [cm.ck.omega, cm.E])
+    omega, E = (np.asarray(x.full(), dtype=float) for x in f(q2d))
+    c = spec.constraint
+    q, dq = np.zeros(spec.n), np.zeros(spec.n)
+    q[list(c.dependent)] = omega.ravel()
+    q[list(c.independent)] = q2d
+    dq[list(c.dependent)] = (E @ dq2d).ravel()
+    dq[list(c.independent)] = dq2d
+    pi = np.asarray(spec.pi_nominal(), dtype=float).ravel()
+    theta = np.concatenate([reg.base1.T @ pi, reg.base2.T @ pi])
+    out = {"q": q, "dq": dq, "lam": lam_d, "q2d": q2d, "dq2d": dq2d, "ddq2d": ddq2d,
+           "lam_d": lam_d, "theta": theta, "m_hat": pi}
+    for key, value in out.items():
+        if not np.isfinite(value).all():
+            raise ArithmeticError(f"{spec.name}: {key} at t = 0 is not finite")
+    return out
+
+
+def _lines(values, per_line: int = 4) -> list[str]:
+    lit = [literal(v) for v in values]
+    return [", ".join(lit[i:i + per_line]) + "," for i in range(0, len(lit), per_line)]
+
+
+def main_context(build) -> dict:
+    spec = build.spec
+    state = initial_state(build)
+    arrays = [{"name": f"{k}0", "size": len(v), "lines": _lines(v)} for k, v in state.items()]
+    controllers = []
+    for c in build.controllers.values():
+        prefix = c_prefix(spec, c)
+        estimate = "m_hat" if c.name == "newton_euler" else "theta"
+        call = []
+        for s in ([*c.signals] if c.name != "table" else ["table", "k", *c.signals]):
+            if c.name == "table" and s in ("q2d", "dq2d", "ddq2d", "lam_d", "W1", "W2"):
+                continue  # from the table row
+            call.append({"table": "table", "k": "k"}.get(s, "estimate" if s == estimate else f"{s}0"))
+        controllers.append({"ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
+                            "title": TITLES[c.name][1], "call": call,
+                            "estimate_name": ESTIMATE_OUT[c.name], "estimate_init": f"{estimate}0"})
+    n, m = spec.n, spec.m
+    p1, p2 = len(build.regressors.base1.columns), len(build.regressors.base2.columns)
+    row = 3 * m + (n - m) + (n - m) * p1 + m * p2
+    table_bytes = int(spec.trajectory.n_ticks) * row * 8
+    return {"name": spec.name, "NAME": spec.name.upper(), "ticks": EXAMPLE_TICKS,
+            "dt": literal(float(spec.trajectory.dt)), "arrays": arrays, "controllers": controllers,
+            "table_static": table_bytes <= STATIC_TABLE_LIMIT, "table_bytes": table_bytes}
+
+
+def c_support_files(build) -> dict[str, bytes]:
+    """{"_cbackend.py", "c/Makefile", "c/main.c"} of generated/<name>/."""
+    name = build.spec.name
+    sources, headers = c_source_names(build)
+    return {
+        "_cbackend.py": render("_cbackend.py.jinja", name=name, sources=repr(tuple(sources))).encode(),
+        "c/Makefile": render("c/Makefile.jinja", name=name, sources=sources, headers=headers).encode(),
+        "c/main.c": render("c/main.c.jinja", **main_context(build)).encode(),
+    }
+
+
+__all__ = ["c_support_files", "c_source_names", "initial_state", "main_context"]
