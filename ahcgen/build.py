@@ -16,6 +16,7 @@ import numpy as np
 from . import __version__
 from .codegen.python import function_context, math_imports
 from .codegen.render import diff_against_disk, render, write_atomically
+from .codegen.c_files import c_support_files
 from .codegen.controllers import c_context, c_prefix, python_context
 from .controllers.base import Controller
 from .controllers.lagrange import lagrange_controller
@@ -113,7 +114,9 @@ def build(spec: RobotSpec, progress: Progress = _quiet) -> Build:
     files |= controller_files(spec, reg, controllers)
     progress(f"{spec.name}: evaluating the desired-trajectory regressor tables "
              f"({spec.trajectory.n_ticks} ticks)")
-    files |= table_files(Build(spec, model, reg, kernels, controllers, {}))
+    partial = Build(spec, model, reg, kernels, controllers, {})
+    files |= table_files(partial)
+    files |= c_support_files(partial)
     files["manifest.json"] = manifest(spec, reg, kernels, files)
     return Build(spec, model, reg, kernels, controllers, files)
 

@@ -96,7 +96,7 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
     outputs named in ``matrices`` are matrices even with one column (e.g. a (1, 1) E)."""
     in_sx = [ca.vec(x.T) for _, x in inputs]  # row-major flattening
     out_sx = [ca.vec(ca.densify(x).T) for _, x in outputs]
-    out_sx = [ca.cse(x) for x in out_sx]
+    out_sx = ca.cse(out_sx)  # one CSE over all outputs: tau and y share their work
     # SSA: one work slot per value (no register reuse), so outputs can be read at the end
     fun = ca.Function(name, in_sx, out_sx, {"allow_free": False, "live_variables": False})
     body: list[Instr] = []

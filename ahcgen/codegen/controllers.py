@@ -115,5 +115,6 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
                   for g in c.gains],
         "gamma_blocks": list(c.gamma_blocks),
         "estimate_name": ESTIMATE[c.name][0],
-        "c_step_args": [a["name"] for a in c_context(spec, c)["step_args"]],
+        "c_signals": [{"name": s, "size": ports[s].size} for s in c.signals
+                      if not (c.name == "table" and s in TABLE_ROW)],
     }

@@ -68,12 +68,16 @@ def write_atomically(files: dict[str, bytes], target: Path) -> None:
         raise
 
 
+def _artefact(rel: str) -> bool:
+    return "__pycache__" in rel or rel.endswith((".o", ".a")) or rel == "c/example"
+
+
 def diff_against_disk(files: dict[str, bytes], target: Path) -> list[str]:
     """Unified diff lines between the rendered files and ``target`` (empty when equal).
     Files on disk that the build would not produce count as differences too."""
     target = Path(target)
     on_disk = {str(p.relative_to(target)) for p in target.rglob("*") if p.is_file()} if target.exists() else set()
-    on_disk = {p for p in on_disk if "__pycache__" not in p}
+    on_disk = {p for p in on_disk if not _artefact(p)}
     out: list[str] = []
     for rel in sorted(set(files) | on_disk):
         new = files.get(rel)

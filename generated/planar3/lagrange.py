@@ -21,7 +21,7 @@ _STATUS = {1: "a NULL pointer", 2: "a non-finite input or output", 3: "a tick ou
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Lagrange adaptive hybrid controller (3.4)-(3.7): tau and y = -w(q2, dq2, dq2r, ddq2r) s, so that d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 174 add, 225 mul, 6 div, 15 fun (420 total)
+    operations per call: 121 add, 154 mul, 3 div, 10 fun (288 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -327,177 +327,45 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w289 = w186 * w288
     w290 = w287 + w289
     w291 = w290 + w243
-    w292 = cos(w1)
-    w293 = w102 * w292
-    w294 = w101 + w293
-    w295 = acos(w294)
-    w296 = w295 - w98
-    w297 = cos(w296)
-    w298 = w0 * w292
-    w299 = w298 + w24
-    w300 = w22 * w299
-    w301 = w300 - w28
-    w302 = w301 - w47
-    w303 = w302 + w109
-    w304 = w297 * w303
-    w305 = sin(w296)
-    w306 = w27 * w299
-    w307 = w76 + w306
-    w308 = w307 + w82
-    w309 = w305 * w308
-    w310 = w304 - w309
-    w311 = w297 * w31
-    w312 = w305 * w117
-    w313 = w311 + w312
-    w314 = w294*w294
-    w315 = w121 - w314
-    w316 = sqrt(w315)
-    w317 = w120 / w316
-    w318 = w102 * w6
-    w319 = w127 + w318
-    w320 = w317 * w319
-    w321 = w120 - w320
-    w322 = w321 * w41
-    w323 = w317 * w127
-    w324 = w120 - w323
-    w325 = w324 * w36
-    w326 = w322 + w325
-    w327 = w313 * w326
-    w328 = w297 * w43
-    w329 = w305 * w140
-    w330 = w328 + w329
-    w331 = w321 * w13
-    w332 = w324 * w44
-    w333 = w331 + w332
-    w334 = w330 * w333
-    w335 = w327 + w334
-    w336 = w23 * w335
-    w337 = w310 - w336
-    w338 = w49 + w326
-    w339 = w313 * w338
-    w340 = w51 + w333
-    w341 = w330 * w340
-    w342 = w339 + w341
-    w343 = w23 * w342
-    w344 = w337 + w343
-    w345 = w321 * w247
-    w346 = w324 * w250
-    w347 = w345 + w346
-    w348 = w344 * w347
-    w349 = -w348
-    w350 = w297 * w117
-    w351 = w305 * w31
-    w352 = w350 - w351
-    w353 = w352 * w338
-    w354 = w297 * w140
-    w355 = w305 * w43
-    w356 = w354 - w355
-    w357 = w356 * w340
-    w358 = w353 + w357
-    w359 = w23 * w358
-    w360 = w297 * w308
-    w361 = w305 * w303
-    w362 = w360 + w361
-    w363 = w352 * w326
-    w364 = w356 * w333
-    w365 = w363 + w364
-    w366 = w23 * w365
-    w367 = w362 + w366
-    w368 = w359 - w367
-    w369 = w368 * w347
-    w370 = -w369
-    w371 = w321 * w17
-    w372 = w324 * w59
-    w373 = w371 + w372
-    w374 = w99 * w51
-    w375 = w97 * w374
-    w376 = w292 * w13
-    w377 = w102 * w376
-    w378 = w375 + w377
-    w379 = w317 * w378
-    w380 = w317 / w316
-    w381 = 2.0*w294
-    w382 = w126 * w51
-    w383 = w97 * w382
-    w384 = w6 * w13
-    w385 = w102 * w384
-    w386 = w383 + w385
-    w387 = w381 * w386
-    w388 = 2.0*w316
-    w389 = w387 / w388
-    w390 = w380 * w389
-    w391 = w319 * w390
-    w392 = w379 - w391
-    w393 = w392 * w41
-    w394 = w317 * w375
-    w395 = w127 * w390
-    w396 = w394 - w395
-    w397 = w396 * w36
-    w398 = w393 + w397
-    w399 = w373 - w398
-    w400 = w60 + w399
-    w401 = w400 * w347
-    w402 = -w401
-    w403 = w298 * w247
-    w404 = -w403
-    w405 = w7 * w247
-    w406 = w17 * w247
-    w407 = -w406
-    w408 = w302 + w54
-    w409 = w408 + w65
-    w410 = w409 * w247
-    w411 = w408 * w250
-    w412 = w410 + w411
-    w413 = -w412
-    w414 = w75 - w308
-    w415 = w22 * w62
-    w416 = w85 + w415
-    w417 = w23 * w416
-    w418 = w414 - w417
-    w419 = w418 * w247
-    w420 = w414 * w250
-    w421 = w419 + w420
-    w422 = -w421
-    w423 = w60 * w247
-    w424 = w60 * w250
-    w425 = w423 + w424
-    w426 = -w425
-    w427 = w297 * w400
-    w428 = w340 * w338
-    w429 = w305 * w428
-    w430 = w427 - w429
-    w431 = w108 * w430
-    w432 = w344 + w431
-    w433 = w22 * w430
-    w434 = w297 * w428
-    w435 = w305 * w400
-    w436 = w434 + w435
-    w437 = w27 * w436
-    w438 = w433 - w437
-    w439 = w23 * w438
-    w440 = w432 + w439
-    w441 = w440 * w247
-    w442 = w432 * w250
-    w443 = w441 + w442
-    w444 = -w443
-    w445 = w435 + w434
-    w446 = w108 * w445
-    w447 = w368 - w446
-    w448 = w429 - w427
-    w449 = w27 * w448
-    w450 = w22 * w445
-    w451 = w449 - w450
-    w452 = w23 * w451
-    w453 = w447 + w452
-    w454 = w453 * w247
-    w455 = w447 * w250
-    w456 = w454 + w455
-    w457 = -w456
-    w458 = w400 * w247
-    w459 = w400 * w250
-    w460 = w458 + w459
-    w461 = -w460
-    return _np.array([w259, w282, w291]), _np.array([w349, w370, w402, w404, w405, w407, w413, w422, w426, w444, w457, w461])
+    w292 = w131 * w247
+    w293 = w134 * w250
+    w294 = w292 + w293
+    w295 = w156 * w294
+    w296 = -w295
+    w297 = w222 * w294
+    w298 = -w297
+    w299 = w186 * w294
+    w300 = -w299
+    w301 = w3 * w247
+    w302 = -w301
+    w303 = w7 * w247
+    w304 = w17 * w247
+    w305 = -w304
+    w306 = w66 * w247
+    w307 = w55 * w250
+    w308 = w306 + w307
+    w309 = -w308
+    w310 = w89 * w247
+    w311 = w84 * w250
+    w312 = w310 + w311
+    w313 = -w312
+    w314 = w60 * w247
+    w315 = w60 * w250
+    w316 = w314 + w315
+    w317 = -w316
+    w318 = w200 * w247
+    w319 = w192 * w250
+    w320 = w318 + w319
+    w321 = -w320
+    w322 = w231 * w247
+    w323 = w225 * w250
+    w324 = w322 + w323
+    w325 = -w324
+    w326 = w186 * w247
+    w327 = w186 * w250
+    w328 = w326 + w327
+    w329 = -w328
+    return _np.array([w259, w282, w291]), _np.array([w296, w298, w300, w302, w303, w305, w309, w313, w317, w321, w325, w329])
 
 
 class _Gains(_ct.Structure):
@@ -569,26 +437,28 @@ class LagrangeController:
         g.Kf[:] = self.Kf.reshape(-1).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        arr = _np.ctypeslib.ndpointer(dtype=_np.float64, flags="C_CONTIGUOUS")
         fn = lib.planar3_lagrange_step
-        fn.argtypes = [_ct.POINTER(_Gains)] + [arr] * 10
+        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
+        # C tick itself, so inputs and outputs live in buffers allocated once, here
+        fn.argtypes = [_ct.c_void_p] * 11
         fn.restype = _ct.c_int
         self._cgains = g
+        self._cin = [_np.empty(size) for size in (3, 3, 1, 2, 2, 2, 1, 12, )]
+        self._ctau, self._cd = _np.empty(3), _np.empty(12)
+        self._caddr = [_ct.addressof(g)]
+        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
         return fn
 
+    def _c_inputs(self, values):
+        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "theta", )):
+            a = _np.asarray(x, dtype=float)
+            if a.size != buf.size:
+                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
+            buf[:] = a.reshape(-1)
+
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
-        args = [_np.ascontiguousarray(_flat(x, n, nm)) for x, n, nm in (
-            (q, 3, "q"),
-            (dq, 3, "dq"),
-            (lam, 1, "lam"),
-            (q2d, 2, "q2d"),
-            (dq2d, 2, "dq2d"),
-            (ddq2d, 2, "ddq2d"),
-            (lam_d, 1, "lam_d"),
-            (theta, 12, "theta"),
-        )]
-        tau, d = _np.empty(3), _np.empty(12)
-        status = self._c(_ct.byref(self._cgains), *args, tau, d)
+        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
+        status = self._c(self._caddr[0], *self._cargs)
         if status != 0:
             raise ArithmeticError("planar3_lagrange_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return tau, d
+        return self._ctau.copy(), self._cd.copy()

@@ -1688,7 +1688,7 @@ def G(q):
 def desired(t):
     """Desired q2d, dq2d, ddq2d and lambda_d at time t.
 
-    operations per call: 12 add, 24 mul, 0 div, 13 fun (49 total)
+    operations per call: 10 add, 16 mul, 0 div, 9 fun (35 total)
     """
     t = _flat(t, 1, "t")
     w0 = 0.6
@@ -1719,44 +1719,30 @@ def desired(t):
     w25 = w1 * w24
     w26 = w21 + w25
     w27 = 0.065
-    w28 = w2 * w3
-    w29 = cos(w28)
-    w30 = w27 * w29
-    w31 = 0.1
-    w32 = w9 * w3
-    w33 = cos(w32)
-    w34 = w31 * w33
-    w35 = w30 + w34
-    w36 = 0.175
-    w37 = w16 * w3
-    w38 = w9 + w37
-    w39 = cos(w38)
-    w40 = w36 * w39
-    w41 = -0.095
-    w42 = w22 * w3
-    w43 = sin(w42)
-    w44 = w41 * w43
-    w45 = w40 + w44
-    w46 = -0.05
-    w47 = w9 * w3
-    w48 = sin(w47)
-    w49 = w46 * w48
-    w50 = -0.0845
-    w51 = w2 * w3
-    w52 = sin(w51)
-    w53 = w50 * w52
-    w54 = w49 + w53
-    w55 = -0.1805
-    w56 = w22 * w3
-    w57 = cos(w56)
-    w58 = w55 * w57
-    w59 = -0.12249999999999998
-    w60 = w16 * w3
-    w61 = w9 + w60
-    w62 = sin(w61)
-    w63 = w59 * w62
-    w64 = w58 + w63
-    w65 = 5.0
-    w66 = sin(w3)
-    w67 = w65 + w66
-    return _np.array([w13, w26]), _np.array([w35, w45]), _np.array([w54, w64]), _np.array([w67])
+    w28 = cos(w4)
+    w29 = w27 * w28
+    w30 = 0.1
+    w31 = cos(w10)
+    w32 = w30 * w31
+    w33 = w29 + w32
+    w34 = 0.175
+    w35 = cos(w18)
+    w36 = w34 * w35
+    w37 = -0.095
+    w38 = sin(w23)
+    w39 = w37 * w38
+    w40 = w36 + w39
+    w41 = -0.05
+    w42 = w41 * w11
+    w43 = -0.0845
+    w44 = w43 * w5
+    w45 = w42 + w44
+    w46 = -0.1805
+    w47 = w46 * w24
+    w48 = -0.12249999999999998
+    w49 = w48 * w19
+    w50 = w47 + w49
+    w51 = 5.0
+    w52 = sin(w3)
+    w53 = w51 + w52
+    return _np.array([w13, w26]), _np.array([w33, w40]), _np.array([w45, w50]), _np.array([w53])

@@ -21,7 +21,7 @@ _STATUS = {1: "a NULL pointer", 2: "a non-finite input or output", 3: "a tick ou
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 157 add, 197 mul, 6 div, 14 fun (374 total)
+    operations per call: 125 add, 151 mul, 3 div, 10 fun (289 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -330,120 +330,35 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w293 = -w292
     w294 = w44 * w46
     w295 = -w294
-    w296 = w101 * w20
-    w297 = w100 + w296
-    w298 = acos(w297)
-    w299 = w298 - w97
-    w300 = cos(w299)
-    w301 = w300 * w58
-    w302 = sin(w299)
-    w303 = w302 * w171
-    w304 = w301 + w303
-    w305 = w300 * w74
-    w306 = w302 * w180
-    w307 = w305 + w306
-    w308 = w304 - w307
-    w309 = w300 * w73
-    w310 = w302 * w164
-    w311 = w309 + w310
-    w312 = w300 * w171
-    w313 = w302 * w58
+    w296 = w197 * w199
+    w297 = w184 * w186
+    w298 = w296 + w297
+    w299 = w178 * w154
+    w300 = w149 * w184
+    w301 = w299 - w300
+    w302 = w301 * w196
+    w303 = w149 * w197
+    w304 = w173 * w154
+    w305 = w303 - w304
+    w306 = w305 * w183
+    w307 = w302 + w306
+    w308 = w298 - w307
+    w309 = -w308
+    w310 = w186 * w154
+    w311 = w156 * w184
+    w312 = w310 + w311
+    w313 = w153 * w305
     w314 = w312 - w313
-    w315 = w297*w297
-    w316 = w94 - w315
-    w317 = sqrt(w316)
-    w318 = w93 / w317
-    w319 = w101 * w24
-    w320 = w109 + w319
-    w321 = w318 * w320
-    w322 = w93 - w321
-    w323 = w322 * w12
-    w324 = w318 * w109
-    w325 = w93 - w324
-    w326 = w325 * w42
-    w327 = w323 + w326
-    w328 = w314 * w327
-    w329 = w311 + w328
-    w330 = w308 * w14
-    w331 = w329 - w330
-    w332 = w308 * w331
-    w333 = w300 * w180
-    w334 = w302 * w74
-    w335 = w333 - w334
-    w336 = w314 - w335
-    w337 = w300 * w164
-    w338 = w302 * w73
-    w339 = w337 - w338
-    w340 = w304 * w327
-    w341 = w339 - w340
-    w342 = w336 * w14
-    w343 = w341 - w342
-    w344 = w336 * w343
-    w345 = w332 + w344
-    w346 = w322 * w3
-    w347 = w325 * w31
-    w348 = w346 + w347
-    w349 = w37 + w348
-    w350 = w43 + w327
-    w351 = w349 - w350
-    w352 = w314 * w351
-    w353 = w349 * w336
-    w354 = w352 - w353
-    w355 = w354 * w307
-    w356 = w349 * w308
-    w357 = w304 * w351
-    w358 = w356 - w357
-    w359 = w358 * w335
-    w360 = w355 + w359
-    w361 = w345 - w360
-    w362 = -w361
-    w363 = w343 * w351
-    w364 = w322 * w7
-    w365 = w325 * w35
-    w366 = w364 + w365
-    w367 = w98 * w37
-    w368 = w96 * w367
-    w369 = w20 * w3
-    w370 = w101 * w369
-    w371 = w368 + w370
-    w372 = w318 * w371
-    w373 = w318 / w317
-    w374 = 2.0*w297
-    w375 = w108 * w37
-    w376 = w96 * w375
-    w377 = w24 * w3
-    w378 = w101 * w377
-    w379 = w376 + w378
-    w380 = w374 * w379
-    w381 = 2.0*w317
-    w382 = w380 / w381
-    w383 = w373 * w382
-    w384 = w320 * w383
-    w385 = w372 - w384
-    w386 = w385 * w12
-    w387 = w318 * w368
-    w388 = w109 * w383
-    w389 = w387 - w388
-    w390 = w389 * w42
-    w391 = w386 + w390
-    w392 = w366 - w391
-    w393 = w36 + w392
-    w394 = w351 * w14
-    w395 = w393 - w394
-    w396 = w395 * w336
-    w397 = w363 + w396
-    w398 = w350 * w358
-    w399 = w397 - w398
-    w400 = -w399
-    w401 = w350 * w354
-    w402 = w331 * w351
-    w403 = w395 * w308
-    w404 = w402 + w403
-    w405 = w401 - w404
-    w406 = -w405
-    w407 = w351 * w395
-    w408 = -w407
-    return _np.array([w258, w260, w261]), _np.array([[w262, w264, w265, w262, w262, w262, w262, w262, w262, w267], [w281, w287, w293, w262, w262, w262, w262, w262, w262, w295], [w362, w400, w406, w262, w262, w262, w262, w262, w262, w408]])
+    w315 = -w314
+    w316 = w153 * w301
+    w317 = w199 * w154
+    w318 = w156 * w197
+    w319 = w317 + w318
+    w320 = w316 - w319
+    w321 = -w320
+    w322 = w154 * w156
+    w323 = -w322
+    return _np.array([w258, w260, w261]), _np.array([[w262, w264, w265, w262, w262, w262, w262, w262, w262, w267], [w281, w287, w293, w262, w262, w262, w262, w262, w262, w295], [w309, w315, w321, w262, w262, w262, w262, w262, w262, w323]])
 
 
 class _Gains(_ct.Structure):
@@ -511,26 +426,28 @@ class NewtonEulerController:
         g.Kf[:] = self.Kf.reshape(-1).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        arr = _np.ctypeslib.ndpointer(dtype=_np.float64, flags="C_CONTIGUOUS")
         fn = lib.planar3_newton_euler_step
-        fn.argtypes = [_ct.POINTER(_Gains)] + [arr] * 10
+        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
+        # C tick itself, so inputs and outputs live in buffers allocated once, here
+        fn.argtypes = [_ct.c_void_p] * 11
         fn.restype = _ct.c_int
         self._cgains = g
+        self._cin = [_np.empty(size) for size in (3, 3, 1, 2, 2, 2, 1, 30, )]
+        self._ctau, self._cd = _np.empty(3), _np.empty(30)
+        self._caddr = [_ct.addressof(g)]
+        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
         return fn
 
+    def _c_inputs(self, values):
+        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "m_hat", )):
+            a = _np.asarray(x, dtype=float)
+            if a.size != buf.size:
+                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
+            buf[:] = a.reshape(-1)
+
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
-        args = [_np.ascontiguousarray(_flat(x, n, nm)) for x, n, nm in (
-            (q, 3, "q"),
-            (dq, 3, "dq"),
-            (lam, 1, "lam"),
-            (q2d, 2, "q2d"),
-            (dq2d, 2, "dq2d"),
-            (ddq2d, 2, "ddq2d"),
-            (lam_d, 1, "lam_d"),
-            (m_hat, 30, "m_hat"),
-        )]
-        tau, d = _np.empty(3), _np.empty(30)
-        status = self._c(_ct.byref(self._cgains), *args, tau, d)
+        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
+        status = self._c(self._caddr[0], *self._cargs)
         if status != 0:
             raise ArithmeticError("planar3_newton_euler_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return tau, d.reshape(3, 10)
+        return self._ctau.copy(), self._cd.copy().reshape(3, 10)

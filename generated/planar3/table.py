@@ -22,7 +22,7 @@ _STATUS = {1: "a NULL pointer", 2: "a non-finite input or output", 3: "a tick ou
 def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, sigma):
     """Desired-compensation controller (3.11)-(3.13) on one table row: tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 70 add, 70 mul, 1 div, 5 fun (146 total)
+    operations per call: 69 add, 69 mul, 1 div, 5 fun (144 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -198,53 +198,51 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     w156 = w152 + w155
     w157 = w156 + w65
     w158 = w59 * w76
-    w159 = w52 * w54
-    w160 = w35 - w159
-    w161 = w160 * w85
-    w162 = w158 + w161
-    w163 = w146 * w162
+    w159 = w129 * w85
+    w160 = w158 + w159
+    w161 = w146 * w160
+    w162 = -w161
+    w163 = w149 * w160
     w164 = -w163
-    w165 = w149 * w162
+    w165 = w153 * w160
     w166 = -w165
-    w167 = w153 * w162
-    w168 = -w167
-    w169 = w0 * w76
-    w170 = w102 * w85
-    w171 = w169 + w170
-    w172 = -w171
-    w173 = w3 * w76
-    w174 = w104 * w85
-    w175 = w173 + w174
-    w176 = -w175
-    w177 = w7 * w76
-    w178 = w107 * w85
-    w179 = w177 + w178
-    w180 = -w179
-    w181 = w11 * w76
-    w182 = w110 * w85
-    w183 = w181 + w182
-    w184 = -w183
-    w185 = w15 * w76
-    w186 = w113 * w85
-    w187 = w185 + w186
-    w188 = -w187
-    w189 = w19 * w76
-    w190 = w116 * w85
-    w191 = w189 + w190
-    w192 = -w191
-    w193 = w23 * w76
-    w194 = w119 * w85
-    w195 = w193 + w194
-    w196 = -w195
-    w197 = w27 * w76
-    w198 = w122 * w85
-    w199 = w197 + w198
-    w200 = -w199
-    w201 = w31 * w76
-    w202 = w125 * w85
-    w203 = w201 + w202
-    w204 = -w203
-    return _np.array([w101, w145, w157]), _np.array([w164, w166, w168, w172, w176, w180, w184, w188, w192, w196, w200, w204])
+    w167 = w0 * w76
+    w168 = w102 * w85
+    w169 = w167 + w168
+    w170 = -w169
+    w171 = w3 * w76
+    w172 = w104 * w85
+    w173 = w171 + w172
+    w174 = -w173
+    w175 = w7 * w76
+    w176 = w107 * w85
+    w177 = w175 + w176
+    w178 = -w177
+    w179 = w11 * w76
+    w180 = w110 * w85
+    w181 = w179 + w180
+    w182 = -w181
+    w183 = w15 * w76
+    w184 = w113 * w85
+    w185 = w183 + w184
+    w186 = -w185
+    w187 = w19 * w76
+    w188 = w116 * w85
+    w189 = w187 + w188
+    w190 = -w189
+    w191 = w23 * w76
+    w192 = w119 * w85
+    w193 = w191 + w192
+    w194 = -w193
+    w195 = w27 * w76
+    w196 = w122 * w85
+    w197 = w195 + w196
+    w198 = -w197
+    w199 = w31 * w76
+    w200 = w125 * w85
+    w201 = w199 + w200
+    w202 = -w201
+    return _np.array([w101, w145, w157]), _np.array([w162, w164, w166, w170, w174, w178, w182, w186, w190, w194, w198, w202])
 
 
 class _Gains(_ct.Structure):
@@ -328,13 +326,25 @@ class TableController:
         g.sigma = self.sigma
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        arr = _np.ctypeslib.ndpointer(dtype=_np.float64, flags="C_CONTIGUOUS")
         fn = lib.planar3_table_controller_step
-        fn.argtypes = [_ct.POINTER(_Gains), _ct.POINTER(_CTable), _ct.c_long] + [arr] * 6
+        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
+        # C tick itself, so inputs and outputs live in buffers allocated once, here
+        fn.argtypes = [_ct.c_void_p, _ct.c_void_p, _ct.c_long] + [_ct.c_void_p] * 6
         self._ctable, self._cbuffer = self._load_c_table(lib)
         fn.restype = _ct.c_int
         self._cgains = g
+        self._cin = [_np.empty(size) for size in (3, 3, 1, 12, )]
+        self._ctau, self._cd = _np.empty(3), _np.empty(12)
+        self._caddr = [_ct.addressof(g)] + [_ct.addressof(self._ctable)]
+        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
         return fn
+
+    def _c_inputs(self, values):
+        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "theta", )):
+            a = _np.asarray(x, dtype=float)
+            if a.size != buf.size:
+                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
+            buf[:] = a.reshape(-1)
 
     def _load_c_table(self, lib):
         """Load the same table file through the generated C loader into numpy-owned memory."""
@@ -355,11 +365,10 @@ class TableController:
         return table, buffer
 
     def _step_c(self, k, q, dq, lam, theta):
-        args = [_np.ascontiguousarray(_flat(x, n, nm)) for x, n, nm in ((q, 3, "q"), (dq, 3, "dq"), (lam, 1, "lam"), (theta, 12, "theta"))]
-        tau, d = _np.empty(3), _np.empty(12)
-        status = self._c(_ct.byref(self._cgains), _ct.byref(self._ctable), int(k), *args, tau, d)
+        self._c_inputs((q, dq, lam, theta))
+        status = self._c(self._caddr[0], self._caddr[1], int(k), *self._cargs)
         if status == 3:
             raise _TickRangeError("%s: tick %d outside the table [0, %d)" % (self.table.path, k, self._ctable.n_ticks))
         if status != 0:
             raise ArithmeticError("planar3_table_controller_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return tau, d
+        return self._ctau.copy(), self._cd.copy()

@@ -21,7 +21,7 @@ _STATUS = {1: "a NULL pointer", 2: "a non-finite input or output", 3: "a tick ou
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Lagrange adaptive hybrid controller (3.4)-(3.7): tau and y = -w(q2, dq2, dq2r, ddq2r) s, so that d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 156 add, 176 mul, 0 div, 8 fun (340 total)
+    operations per call: 120 add, 138 mul, 0 div, 8 fun (266 total)
     """
     q = _flat(q, 4, "q")
     dq = _flat(dq, 4, "dq")
@@ -316,117 +316,43 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w278 = w277 * w92
     w279 = w276 + w278
     w280 = w271 - w279
-    w281 = w180 * w46
-    w282 = w241 + w281
-    w283 = w2 + w31
-    w284 = w247 * w283
-    w285 = w177 * w284
-    w286 = w246 + w285
-    w287 = w286 * w28
-    w288 = w285 * w22
+    w281 = w181 * w191
+    w282 = w180 * w194
+    w283 = w281 + w282
+    w284 = w255 * w283
+    w285 = w6 * w191
+    w286 = -w285
+    w287 = w53 * w191
+    w288 = w42 * w194
     w289 = w287 + w288
-    w290 = w282 + w289
-    w291 = w240 - w290
-    w292 = w181 * w191
-    w293 = w180 * w194
-    w294 = w292 + w293
-    w295 = w291 * w294
-    w296 = w6 * w191
-    w297 = -w296
-    w298 = w30 * w283
-    w299 = w37 + w298
-    w300 = w14 * w299
-    w301 = w35 + w300
-    w302 = w283 * w36
-    w303 = w15 * w302
-    w304 = w48 - w303
-    w305 = w11 * w304
-    w306 = w301 + w305
-    w307 = w306 * w191
-    w308 = w301 * w194
-    w309 = w307 + w308
+    w290 = -w289
+    w291 = w74 * w191
+    w292 = w69 * w194
+    w293 = w291 + w292
+    w294 = -w293
+    w295 = w47 * w191
+    w296 = w47 * w194
+    w297 = w295 + w296
+    w298 = -w297
+    w299 = w117 * w198
+    w300 = w136 * w191
+    w301 = w128 * w194
+    w302 = w300 + w301
+    w303 = w299 - w302
+    w304 = -w303
+    w305 = w167 * w191
+    w306 = w161 * w194
+    w307 = w305 + w306
+    w308 = w158 * w198
+    w309 = w307 - w308
     w310 = -w309
-    w311 = w59 * w283
-    w312 = w58 + w311
-    w313 = w14 * w312
-    w314 = w313 - w68
-    w315 = w10 * w302
-    w316 = w70 + w315
-    w317 = w11 * w316
-    w318 = w314 - w317
-    w319 = w318 * w191
-    w320 = w314 * w194
-    w321 = w319 + w320
-    w322 = -w321
-    w323 = w47 * w191
-    w324 = w47 * w194
-    w325 = w323 + w324
-    w326 = -w325
-    w327 = w85 * w283
-    w328 = w57 + w327
-    w329 = w84 * w328
-    w330 = w83 - w329
-    w331 = w330 * w95
-    w332 = w102 - w283
-    w333 = w101 * w332
-    w334 = w331 + w333
-    w335 = w14 * w334
-    w336 = w330 * w94
-    w337 = w336 + w113
-    w338 = w14 * w337
-    w339 = w111 + w338
-    w340 = w335 - w339
-    w341 = w340 * w198
-    w342 = w332 * w95
-    w343 = w84 * w342
-    w344 = w123 - w343
-    w345 = w85 * w344
-    w346 = w340 + w345
-    w347 = w82 * w342
-    w348 = w347 + w130
-    w349 = w15 * w348
-    w350 = w10 * w344
-    w351 = w349 + w350
-    w352 = w11 * w351
-    w353 = w346 + w352
-    w354 = w353 * w191
-    w355 = w346 * w194
-    w356 = w354 + w355
-    w357 = w341 - w356
-    w358 = -w357
-    w359 = w82 * w328
-    w360 = w143 + w359
-    w361 = w360 * w94
-    w362 = w361 + w150
-    w363 = w14 * w362
-    w364 = w142 - w363
-    w365 = w360 * w95
-    w366 = w149 * w332
-    w367 = w365 + w366
-    w368 = w14 * w367
-    w369 = w364 + w368
-    w370 = w130 + w347
-    w371 = w85 * w370
-    w372 = w369 + w371
-    w373 = w343 - w123
-    w374 = w15 * w373
-    w375 = w10 * w370
-    w376 = w374 + w375
-    w377 = w11 * w376
-    w378 = w372 + w377
-    w379 = w378 * w191
-    w380 = w372 * w194
-    w381 = w379 + w380
-    w382 = w369 * w198
-    w383 = w381 - w382
-    w384 = -w383
-    w385 = w122 * w198
-    w386 = w122 * w191
-    w387 = w122 * w194
-    w388 = w386 + w387
-    w389 = w385 - w388
-    w390 = -w389
-    return _np.array([w210, w239, w258, w280]), _np.array([w295, w297, w310, w322, w326, w358, w384, w390])
+    w311 = w122 * w198
+    w312 = w122 * w191
+    w313 = w122 * w194
+    w314 = w312 + w313
+    w315 = w311 - w314
+    w316 = -w315
+    return _np.array([w210, w239, w258, w280]), _np.array([w284, w286, w290, w294, w298, w304, w310, w316])
 
 
 class _Gains(_ct.Structure):
@@ -498,26 +424,28 @@ class LagrangeController:
         g.Kf[:] = self.Kf.reshape(-1).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        arr = _np.ctypeslib.ndpointer(dtype=_np.float64, flags="C_CONTIGUOUS")
         fn = lib.scara4_lagrange_step
-        fn.argtypes = [_ct.POINTER(_Gains)] + [arr] * 10
+        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
+        # C tick itself, so inputs and outputs live in buffers allocated once, here
+        fn.argtypes = [_ct.c_void_p] * 11
         fn.restype = _ct.c_int
         self._cgains = g
+        self._cin = [_np.empty(size) for size in (4, 4, 1, 3, 3, 3, 1, 8, )]
+        self._ctau, self._cd = _np.empty(4), _np.empty(8)
+        self._caddr = [_ct.addressof(g)]
+        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
         return fn
 
+    def _c_inputs(self, values):
+        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "theta", )):
+            a = _np.asarray(x, dtype=float)
+            if a.size != buf.size:
+                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
+            buf[:] = a.reshape(-1)
+
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
-        args = [_np.ascontiguousarray(_flat(x, n, nm)) for x, n, nm in (
-            (q, 4, "q"),
-            (dq, 4, "dq"),
-            (lam, 1, "lam"),
-            (q2d, 3, "q2d"),
-            (dq2d, 3, "dq2d"),
-            (ddq2d, 3, "ddq2d"),
-            (lam_d, 1, "lam_d"),
-            (theta, 8, "theta"),
-        )]
-        tau, d = _np.empty(4), _np.empty(8)
-        status = self._c(_ct.byref(self._cgains), *args, tau, d)
+        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
+        status = self._c(self._caddr[0], *self._cargs)
         if status != 0:
             raise ArithmeticError("scara4_lagrange_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return tau, d
+        return self._ctau.copy(), self._cd.copy()

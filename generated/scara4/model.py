@@ -1242,7 +1242,7 @@ def G(q):
 def desired(t):
     """Desired q2d, dq2d, ddq2d and lambda_d at time t.
 
-    operations per call: 6 add, 16 mul, 0 div, 10 fun (32 total)
+    operations per call: 4 add, 12 mul, 0 div, 6 fun (22 total)
     """
     t = _flat(t, 1, "t")
     w0 = 0.3
@@ -1263,30 +1263,20 @@ def desired(t):
     w15 = sin(w2)
     w16 = w1 * w15
     w17 = 0.25
-    w18 = w1 * w2
-    w19 = cos(w18)
-    w20 = w17 * w19
-    w21 = 0.27999999999999997
-    w22 = w9 * w2
-    w23 = w0 + w22
-    w24 = cos(w23)
-    w25 = w21 * w24
-    w26 = cos(w2)
-    w27 = w1 * w26
-    w28 = -0.125
-    w29 = w1 * w2
-    w30 = sin(w29)
-    w31 = w28 * w30
-    w32 = -0.19599999999999998
-    w33 = w9 * w2
-    w34 = w0 + w33
-    w35 = sin(w34)
-    w36 = w32 * w35
-    w37 = -0.5
-    w38 = sin(w2)
-    w39 = w37 * w38
-    w40 = 10.0
-    w41 = sin(w2)
-    w42 = 2.0*w41
-    w43 = w40 + w42
-    return _np.array([w6, w14, w16]), _np.array([w20, w25, w27]), _np.array([w31, w36, w39]), _np.array([w43])
+    w18 = cos(w3)
+    w19 = w17 * w18
+    w20 = 0.27999999999999997
+    w21 = cos(w11)
+    w22 = w20 * w21
+    w23 = cos(w2)
+    w24 = w1 * w23
+    w25 = -0.125
+    w26 = w25 * w4
+    w27 = -0.19599999999999998
+    w28 = w27 * w12
+    w29 = -0.5
+    w30 = w29 * w15
+    w31 = 10.0
+    w32 = 2.0*w15
+    w33 = w31 + w32
+    return _np.array([w6, w14, w16]), _np.array([w19, w22, w24]), _np.array([w26, w28, w30]), _np.array([w33])

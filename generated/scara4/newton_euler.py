@@ -21,7 +21,7 @@ _STATUS = {1: "a NULL pointer", 2: "a non-finite input or output", 3: "a tick ou
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 156 add, 170 mul, 0 div, 8 fun (334 total)
+    operations per call: 147 add, 162 mul, 0 div, 8 fun (317 total)
     """
     q = _flat(q, 4, "q")
     dq = _flat(dq, 4, "dq")
@@ -338,76 +338,59 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w301 = -w300
     w302 = w100 * w102
     w303 = w274 - w302
-    w304 = w230 * w31
-    w305 = w258 + w304
-    w306 = w230 * w20
-    w307 = w261 + w306
-    w308 = w305 - w307
-    w309 = w230 * w24
-    w310 = w243 + w309
-    w311 = w249 * w26
-    w312 = w227 * w311
-    w313 = w248 + w312
-    w314 = w313 * w12
-    w315 = w312 * w31
-    w316 = w314 + w315
-    w317 = w310 + w316
-    w318 = w242 - w317
-    w319 = w308 * w14
-    w320 = w318 - w319
-    w321 = w308 * w320
-    w322 = w303 + w321
-    w323 = w26 * w100
-    w324 = w78 * w94
+    w304 = w264 * w266
+    w305 = w303 + w304
+    w306 = w26 * w100
+    w307 = w78 * w94
+    w308 = w306 - w307
+    w309 = w308 * w58
+    w310 = w44 * w94
+    w311 = w281 + w310
+    w312 = w311 * w86
+    w313 = w309 + w312
+    w314 = w305 - w313
+    w315 = -w314
+    w316 = w102 * w94
+    w317 = w96 * w100
+    w318 = w316 + w317
+    w319 = w32 * w311
+    w320 = w318 + w319
+    w321 = w96 * w59
+    w322 = w61 * w94
+    w323 = w321 - w322
+    w324 = w32 * w308
     w325 = w323 - w324
-    w326 = w325 * w58
-    w327 = w44 * w94
-    w328 = w281 + w327
-    w329 = w328 * w86
-    w330 = w326 + w329
-    w331 = w322 - w330
-    w332 = -w331
-    w333 = w102 * w94
-    w334 = w96 * w100
-    w335 = w333 + w334
-    w336 = w32 * w328
-    w337 = w335 + w336
-    w338 = w96 * w59
-    w339 = w61 * w94
-    w340 = w338 - w339
-    w341 = w32 * w325
-    w342 = w340 - w341
-    w343 = -w342
-    w344 = w94 * w96
-    w345 = w157 * w159
-    w346 = w144 * w146
+    w326 = -w325
+    w327 = w94 * w96
+    w328 = w157 * w159
+    w329 = w144 * w146
+    w330 = w328 - w329
+    w331 = w330 + w304
+    w332 = w116 * w144
+    w333 = w143 * w123
+    w334 = w332 + w333
+    w335 = w334 * w156
+    w336 = w116 * w157
+    w337 = w135 * w123
+    w338 = w336 - w337
+    w339 = w338 * w140
+    w340 = w335 + w339
+    w341 = w331 + w340
+    w342 = -w341
+    w343 = w125 * w144
+    w344 = w146 * w123
+    w345 = w343 - w344
+    w346 = w122 * w338
     w347 = w345 - w346
-    w348 = w347 + w321
-    w349 = w116 * w144
-    w350 = w143 * w123
+    w348 = -w347
+    w349 = w159 * w123
+    w350 = w125 * w157
     w351 = w349 + w350
-    w352 = w351 * w156
-    w353 = w116 * w157
-    w354 = w135 * w123
-    w355 = w353 - w354
-    w356 = w355 * w140
-    w357 = w352 + w356
-    w358 = w348 + w357
-    w359 = -w358
-    w360 = w125 * w144
-    w361 = w146 * w123
-    w362 = w360 - w361
-    w363 = w122 * w355
-    w364 = w362 - w363
-    w365 = -w364
-    w366 = w159 * w123
-    w367 = w125 * w157
-    w368 = w366 + w367
-    w369 = w122 * w351
-    w370 = w368 + w369
-    w371 = w123 * w125
-    w372 = -w371
-    return _np.array([w239, w241, w270, w173]), _np.array([[w271, w271, w271, w271, w271, w271, w271, w271, w271, w273], [w287, w293, w299, w271, w271, w271, w271, w271, w271, w301], [w332, w337, w343, w271, w271, w271, w271, w271, w271, w344], [w359, w365, w370, w271, w271, w271, w271, w271, w271, w372]])
+    w352 = w122 * w334
+    w353 = w351 + w352
+    w354 = w123 * w125
+    w355 = -w354
+    return _np.array([w239, w241, w270, w173]), _np.array([[w271, w271, w271, w271, w271, w271, w271, w271, w271, w273], [w287, w293, w299, w271, w271, w271, w271, w271, w271, w301], [w315, w320, w326, w271, w271, w271, w271, w271, w271, w327], [w342, w348, w353, w271, w271, w271, w271, w271, w271, w355]])
 
 
 class _Gains(_ct.Structure):
@@ -475,26 +458,28 @@ class NewtonEulerController:
         g.Kf[:] = self.Kf.reshape(-1).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        arr = _np.ctypeslib.ndpointer(dtype=_np.float64, flags="C_CONTIGUOUS")
         fn = lib.scara4_newton_euler_step
-        fn.argtypes = [_ct.POINTER(_Gains)] + [arr] * 10
+        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
+        # C tick itself, so inputs and outputs live in buffers allocated once, here
+        fn.argtypes = [_ct.c_void_p] * 11
         fn.restype = _ct.c_int
         self._cgains = g
+        self._cin = [_np.empty(size) for size in (4, 4, 1, 3, 3, 3, 1, 40, )]
+        self._ctau, self._cd = _np.empty(4), _np.empty(40)
+        self._caddr = [_ct.addressof(g)]
+        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
         return fn
 
+    def _c_inputs(self, values):
+        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "m_hat", )):
+            a = _np.asarray(x, dtype=float)
+            if a.size != buf.size:
+                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
+            buf[:] = a.reshape(-1)
+
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
-        args = [_np.ascontiguousarray(_flat(x, n, nm)) for x, n, nm in (
-            (q, 4, "q"),
-            (dq, 4, "dq"),
-            (lam, 1, "lam"),
-            (q2d, 3, "q2d"),
-            (dq2d, 3, "dq2d"),
-            (ddq2d, 3, "ddq2d"),
-            (lam_d, 1, "lam_d"),
-            (m_hat, 40, "m_hat"),
-        )]
-        tau, d = _np.empty(4), _np.empty(40)
-        status = self._c(_ct.byref(self._cgains), *args, tau, d)
+        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
+        status = self._c(self._caddr[0], *self._cargs)
         if status != 0:
             raise ArithmeticError("scara4_newton_euler_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return tau, d.reshape(4, 10)
+        return self._ctau.copy(), self._cd.copy().reshape(4, 10)

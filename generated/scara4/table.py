@@ -350,13 +350,25 @@ class TableController:
         g.sigma = self.sigma
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        arr = _np.ctypeslib.ndpointer(dtype=_np.float64, flags="C_CONTIGUOUS")
         fn = lib.scara4_table_controller_step
-        fn.argtypes = [_ct.POINTER(_Gains), _ct.POINTER(_CTable), _ct.c_long] + [arr] * 6
+        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
+        # C tick itself, so inputs and outputs live in buffers allocated once, here
+        fn.argtypes = [_ct.c_void_p, _ct.c_void_p, _ct.c_long] + [_ct.c_void_p] * 6
         self._ctable, self._cbuffer = self._load_c_table(lib)
         fn.restype = _ct.c_int
         self._cgains = g
+        self._cin = [_np.empty(size) for size in (4, 4, 1, 8, )]
+        self._ctau, self._cd = _np.empty(4), _np.empty(8)
+        self._caddr = [_ct.addressof(g)] + [_ct.addressof(self._ctable)]
+        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
         return fn
+
+    def _c_inputs(self, values):
+        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "theta", )):
+            a = _np.asarray(x, dtype=float)
+            if a.size != buf.size:
+                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
+            buf[:] = a.reshape(-1)
 
     def _load_c_table(self, lib):
         """Load the same table file through the generated C loader into numpy-owned memory."""
@@ -377,11 +389,10 @@ class TableController:
         return table, buffer
 
     def _step_c(self, k, q, dq, lam, theta):
-        args = [_np.ascontiguousarray(_flat(x, n, nm)) for x, n, nm in ((q, 4, "q"), (dq, 4, "dq"), (lam, 1, "lam"), (theta, 8, "theta"))]
-        tau, d = _np.empty(4), _np.empty(8)
-        status = self._c(_ct.byref(self._cgains), _ct.byref(self._ctable), int(k), *args, tau, d)
+        self._c_inputs((q, dq, lam, theta))
+        status = self._c(self._caddr[0], self._caddr[1], int(k), *self._cargs)
         if status == 3:
             raise _TickRangeError("%s: tick %d outside the table [0, %d)" % (self.table.path, k, self._ctable.n_ticks))
         if status != 0:
             raise ArithmeticError("scara4_table_controller_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return tau, d
+        return self._ctau.copy(), self._cd.copy()

@@ -12131,7 +12131,7 @@ def G(q):
 def desired(t):
     """Desired q2d, dq2d, ddq2d and lambda_d at time t.
 
-    operations per call: 7 add, 31 mul, 0 div, 16 fun (54 total)
+    operations per call: 5 add, 21 mul, 0 div, 11 fun (37 total)
     """
     t = _flat(t, 1, "t")
     w0 = 0.4
@@ -12165,49 +12165,32 @@ def desired(t):
     w28 = sin(w27)
     w29 = w1 * w28
     w30 = 0.2
-    w31 = w1 * w2
-    w32 = cos(w31)
-    w33 = w30 * w32
-    w34 = 0.21
-    w35 = w8 * w2
-    w36 = cos(w35)
-    w37 = w34 * w36
-    w38 = 0.18
-    w39 = w14 * w2
-    w40 = w0 + w39
-    w41 = cos(w40)
-    w42 = w38 * w41
-    w43 = 0.32000000000000006
-    w44 = w21 * w2
-    w45 = cos(w44)
-    w46 = w43 * w45
-    w47 = 0.45
-    w48 = w26 * w2
-    w49 = cos(w48)
-    w50 = w47 * w49
-    w51 = -0.1
-    w52 = w1 * w2
-    w53 = sin(w52)
-    w54 = w51 * w53
-    w55 = -0.147
-    w56 = w8 * w2
-    w57 = sin(w56)
-    w58 = w55 * w57
-    w59 = -0.108
-    w60 = w14 * w2
-    w61 = w0 + w60
-    w62 = sin(w61)
-    w63 = w59 * w62
-    w64 = -0.25600000000000006
-    w65 = w21 * w2
-    w66 = sin(w65)
-    w67 = w64 * w66
-    w68 = -0.405
-    w69 = w26 * w2
-    w70 = sin(w69)
-    w71 = w68 * w70
-    w72 = 2.0
-    w73 = sin(w2)
-    w74 = w1 * w73
-    w75 = w72 + w74
-    return _np.array([w5, w12, w19, w25, w29]), _np.array([w33, w37, w42, w46, w50]), _np.array([w54, w58, w63, w67, w71]), _np.array([w75])
+    w31 = cos(w3)
+    w32 = w30 * w31
+    w33 = 0.21
+    w34 = cos(w9)
+    w35 = w33 * w34
+    w36 = 0.18
+    w37 = cos(w16)
+    w38 = w36 * w37
+    w39 = 0.32000000000000006
+    w40 = cos(w22)
+    w41 = w39 * w40
+    w42 = 0.45
+    w43 = cos(w27)
+    w44 = w42 * w43
+    w45 = -0.1
+    w46 = w45 * w4
+    w47 = -0.147
+    w48 = w47 * w10
+    w49 = -0.108
+    w50 = w49 * w17
+    w51 = -0.25600000000000006
+    w52 = w51 * w23
+    w53 = -0.405
+    w54 = w53 * w28
+    w55 = 2.0
+    w56 = sin(w2)
+    w57 = w1 * w56
+    w58 = w55 + w57
+    return _np.array([w5, w12, w19, w25, w29]), _np.array([w32, w35, w38, w41, w44]), _np.array([w46, w48, w50, w52, w54]), _np.array([w58])

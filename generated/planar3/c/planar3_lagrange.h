@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 174 add, 225 mul, 6 div, 15 fun (420 total)
+ * operations per call: 121 add, 154 mul, 3 div, 10 fun (288 total)
  */
 #ifndef PLANAR3_LAGRANGE_H
 #define PLANAR3_LAGRANGE_H

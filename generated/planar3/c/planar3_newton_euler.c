@@ -4,7 +4,7 @@
 
 #include "planar3_newton_euler.h"
 
-/* operations per call: 157 add, 197 mul, 6 div, 14 fun (374 total) */
+/* operations per call: 125 add, 151 mul, 3 div, 10 fun (289 total) */
 static void planar3_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -45,14 +45,6 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     double w288, w289, w290, w291, w292, w293, w294, w295, w296, w297, w298, w299;
     double w300, w301, w302, w303, w304, w305, w306, w307, w308, w309, w310, w311;
     double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
-    double w324, w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335;
-    double w336, w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347;
-    double w348, w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359;
-    double w360, w361, w362, w363, w364, w365, w366, w367, w368, w369, w370, w371;
-    double w372, w373, w374, w375, w376, w377, w378, w379, w380, w381, w382, w383;
-    double w384, w385, w386, w387, w388, w389, w390, w391, w392, w393, w394, w395;
-    double w396, w397, w398, w399, w400, w401, w402, w403, w404, w405, w406, w407;
-    double w408;
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -349,119 +341,34 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     w293 = -w292;
     w294 = w44 * w46;
     w295 = -w294;
-    w296 = w101 * w20;
-    w297 = w100 + w296;
-    w298 = acos(w297);
-    w299 = w298 - w97;
-    w300 = cos(w299);
-    w301 = w300 * w58;
-    w302 = sin(w299);
-    w303 = w302 * w171;
-    w304 = w301 + w303;
-    w305 = w300 * w74;
-    w306 = w302 * w180;
-    w307 = w305 + w306;
-    w308 = w304 - w307;
-    w309 = w300 * w73;
-    w310 = w302 * w164;
-    w311 = w309 + w310;
-    w312 = w300 * w171;
-    w313 = w302 * w58;
+    w296 = w197 * w199;
+    w297 = w184 * w186;
+    w298 = w296 + w297;
+    w299 = w178 * w154;
+    w300 = w149 * w184;
+    w301 = w299 - w300;
+    w302 = w301 * w196;
+    w303 = w149 * w197;
+    w304 = w173 * w154;
+    w305 = w303 - w304;
+    w306 = w305 * w183;
+    w307 = w302 + w306;
+    w308 = w298 - w307;
+    w309 = -w308;
+    w310 = w186 * w154;
+    w311 = w156 * w184;
+    w312 = w310 + w311;
+    w313 = w153 * w305;
     w314 = w312 - w313;
-    w315 = w297*w297;
-    w316 = w94 - w315;
-    w317 = sqrt(w316);
-    w318 = w93 / w317;
-    w319 = w101 * w24;
-    w320 = w109 + w319;
-    w321 = w318 * w320;
-    w322 = w93 - w321;
-    w323 = w322 * w12;
-    w324 = w318 * w109;
-    w325 = w93 - w324;
-    w326 = w325 * w42;
-    w327 = w323 + w326;
-    w328 = w314 * w327;
-    w329 = w311 + w328;
-    w330 = w308 * w14;
-    w331 = w329 - w330;
-    w332 = w308 * w331;
-    w333 = w300 * w180;
-    w334 = w302 * w74;
-    w335 = w333 - w334;
-    w336 = w314 - w335;
-    w337 = w300 * w164;
-    w338 = w302 * w73;
-    w339 = w337 - w338;
-    w340 = w304 * w327;
-    w341 = w339 - w340;
-    w342 = w336 * w14;
-    w343 = w341 - w342;
-    w344 = w336 * w343;
-    w345 = w332 + w344;
-    w346 = w322 * w3;
-    w347 = w325 * w31;
-    w348 = w346 + w347;
-    w349 = w37 + w348;
-    w350 = w43 + w327;
-    w351 = w349 - w350;
-    w352 = w314 * w351;
-    w353 = w349 * w336;
-    w354 = w352 - w353;
-    w355 = w354 * w307;
-    w356 = w349 * w308;
-    w357 = w304 * w351;
-    w358 = w356 - w357;
-    w359 = w358 * w335;
-    w360 = w355 + w359;
-    w361 = w345 - w360;
-    w362 = -w361;
-    w363 = w343 * w351;
-    w364 = w322 * w7;
-    w365 = w325 * w35;
-    w366 = w364 + w365;
-    w367 = w98 * w37;
-    w368 = w96 * w367;
-    w369 = w20 * w3;
-    w370 = w101 * w369;
-    w371 = w368 + w370;
-    w372 = w318 * w371;
-    w373 = w318 / w317;
-    w374 = 2.0*w297;
-    w375 = w108 * w37;
-    w376 = w96 * w375;
-    w377 = w24 * w3;
-    w378 = w101 * w377;
-    w379 = w376 + w378;
-    w380 = w374 * w379;
-    w381 = 2.0*w317;
-    w382 = w380 / w381;
-    w383 = w373 * w382;
-    w384 = w320 * w383;
-    w385 = w372 - w384;
-    w386 = w385 * w12;
-    w387 = w318 * w368;
-    w388 = w109 * w383;
-    w389 = w387 - w388;
-    w390 = w389 * w42;
-    w391 = w386 + w390;
-    w392 = w366 - w391;
-    w393 = w36 + w392;
-    w394 = w351 * w14;
-    w395 = w393 - w394;
-    w396 = w395 * w336;
-    w397 = w363 + w396;
-    w398 = w350 * w358;
-    w399 = w397 - w398;
-    w400 = -w399;
-    w401 = w350 * w354;
-    w402 = w331 * w351;
-    w403 = w395 * w308;
-    w404 = w402 + w403;
-    w405 = w401 - w404;
-    w406 = -w405;
-    w407 = w351 * w395;
-    w408 = -w407;
+    w315 = -w314;
+    w316 = w153 * w301;
+    w317 = w199 * w154;
+    w318 = w156 * w197;
+    w319 = w317 + w318;
+    w320 = w316 - w319;
+    w321 = -w320;
+    w322 = w154 * w156;
+    w323 = -w322;
     tau[0] = w258;
     tau[1] = w260;
     tau[2] = w261;
@@ -485,16 +392,16 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     y[17] = w262;
     y[18] = w262;
     y[19] = w295;
-    y[20] = w362;
-    y[21] = w400;
-    y[22] = w406;
+    y[20] = w309;
+    y[21] = w315;
+    y[22] = w321;
     y[23] = w262;
     y[24] = w262;
     y[25] = w262;
     y[26] = w262;
     y[27] = w262;
     y[28] = w262;
-    y[29] = w408;
+    y[29] = w323;
 }
 
 void planar3_newton_euler_gains_default(planar3_newton_euler_gains *gains)
@@ -841,14 +748,14 @@ int planar3_newton_euler_step(const planar3_newton_euler_gains *gains,
         const double *g = gains->Gamma_inv + b * 100;
         const double *yb = y + b * 10;
         double *d = dm_hat + b * 10;
+        if (gains->Gamma_diagonal) {
+            for (i = 0; i < 10; ++i) d[i] = g[i * 10 + i] * yb[i];
+            continue;
+        }
         for (i = 0; i < 10; ++i) {
-            if (gains->Gamma_diagonal) {
-                d[i] = g[i * 10 + i] * yb[i];
-            } else {
-                double acc = 0.0;
-                for (j = 0; j < 10; ++j) acc += g[i * 10 + j] * yb[j];
-                d[i] = acc;
-            }
+            double acc = 0.0;
+            for (j = 0; j < 10; ++j) acc += g[i * 10 + j] * yb[j];
+            d[i] = acc;
         }
     }
     for (i = 0; i < PLANAR3_N_JOINTS; ++i)

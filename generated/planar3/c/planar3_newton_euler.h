@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 157 add, 197 mul, 6 div, 14 fun (374 total)
+ * operations per call: 125 add, 151 mul, 3 div, 10 fun (289 total)
  */
 #ifndef PLANAR3_NEWTON_EULER_H
 #define PLANAR3_NEWTON_EULER_H

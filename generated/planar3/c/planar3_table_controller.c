@@ -4,7 +4,7 @@
 
 #include "planar3_table_controller.h"
 
-/* operations per call: 70 add, 70 mul, 1 div, 5 fun (146 total) */
+/* operations per call: 69 add, 69 mul, 1 div, 5 fun (144 total) */
 static void planar3_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau, double *y)
 {
     (void)q;
@@ -38,8 +38,7 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     double w156, w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167;
     double w168, w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179;
     double w180, w181, w182, w183, w184, w185, w186, w187, w188, w189, w190, w191;
-    double w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202, w203;
-    double w204;
+    double w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202;
     w0 = W2[0];
     w1 = theta[3];
     w2 = w0 * w1;
@@ -199,67 +198,65 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     w156 = w152 + w155;
     w157 = w156 + w65;
     w158 = w59 * w76;
-    w159 = w52 * w54;
-    w160 = w35 - w159;
-    w161 = w160 * w85;
-    w162 = w158 + w161;
-    w163 = w146 * w162;
+    w159 = w129 * w85;
+    w160 = w158 + w159;
+    w161 = w146 * w160;
+    w162 = -w161;
+    w163 = w149 * w160;
     w164 = -w163;
-    w165 = w149 * w162;
+    w165 = w153 * w160;
     w166 = -w165;
-    w167 = w153 * w162;
-    w168 = -w167;
-    w169 = w0 * w76;
-    w170 = w102 * w85;
-    w171 = w169 + w170;
-    w172 = -w171;
-    w173 = w3 * w76;
-    w174 = w104 * w85;
-    w175 = w173 + w174;
-    w176 = -w175;
-    w177 = w7 * w76;
-    w178 = w107 * w85;
-    w179 = w177 + w178;
-    w180 = -w179;
-    w181 = w11 * w76;
-    w182 = w110 * w85;
-    w183 = w181 + w182;
-    w184 = -w183;
-    w185 = w15 * w76;
-    w186 = w113 * w85;
-    w187 = w185 + w186;
-    w188 = -w187;
-    w189 = w19 * w76;
-    w190 = w116 * w85;
-    w191 = w189 + w190;
-    w192 = -w191;
-    w193 = w23 * w76;
-    w194 = w119 * w85;
-    w195 = w193 + w194;
-    w196 = -w195;
-    w197 = w27 * w76;
-    w198 = w122 * w85;
-    w199 = w197 + w198;
-    w200 = -w199;
-    w201 = w31 * w76;
-    w202 = w125 * w85;
-    w203 = w201 + w202;
-    w204 = -w203;
+    w167 = w0 * w76;
+    w168 = w102 * w85;
+    w169 = w167 + w168;
+    w170 = -w169;
+    w171 = w3 * w76;
+    w172 = w104 * w85;
+    w173 = w171 + w172;
+    w174 = -w173;
+    w175 = w7 * w76;
+    w176 = w107 * w85;
+    w177 = w175 + w176;
+    w178 = -w177;
+    w179 = w11 * w76;
+    w180 = w110 * w85;
+    w181 = w179 + w180;
+    w182 = -w181;
+    w183 = w15 * w76;
+    w184 = w113 * w85;
+    w185 = w183 + w184;
+    w186 = -w185;
+    w187 = w19 * w76;
+    w188 = w116 * w85;
+    w189 = w187 + w188;
+    w190 = -w189;
+    w191 = w23 * w76;
+    w192 = w119 * w85;
+    w193 = w191 + w192;
+    w194 = -w193;
+    w195 = w27 * w76;
+    w196 = w122 * w85;
+    w197 = w195 + w196;
+    w198 = -w197;
+    w199 = w31 * w76;
+    w200 = w125 * w85;
+    w201 = w199 + w200;
+    w202 = -w201;
     tau[0] = w101;
     tau[1] = w145;
     tau[2] = w157;
-    y[0] = w164;
-    y[1] = w166;
-    y[2] = w168;
-    y[3] = w172;
-    y[4] = w176;
-    y[5] = w180;
-    y[6] = w184;
-    y[7] = w188;
-    y[8] = w192;
-    y[9] = w196;
-    y[10] = w200;
-    y[11] = w204;
+    y[0] = w162;
+    y[1] = w164;
+    y[2] = w166;
+    y[3] = w170;
+    y[4] = w174;
+    y[5] = w178;
+    y[6] = w182;
+    y[7] = w186;
+    y[8] = w190;
+    y[9] = w194;
+    y[10] = w198;
+    y[11] = w202;
 }
 
 void planar3_table_controller_gains_default(planar3_table_controller_gains *gains)
@@ -464,14 +461,14 @@ int planar3_table_controller_step(const planar3_table_controller_gains *gains,
         const double *g = gains->Gamma_inv + b * 144;
         const double *yb = y + b * 12;
         double *d = dtheta + b * 12;
+        if (gains->Gamma_diagonal) {
+            for (i = 0; i < 12; ++i) d[i] = g[i * 12 + i] * yb[i];
+            continue;
+        }
         for (i = 0; i < 12; ++i) {
-            if (gains->Gamma_diagonal) {
-                d[i] = g[i * 12 + i] * yb[i];
-            } else {
-                double acc = 0.0;
-                for (j = 0; j < 12; ++j) acc += g[i * 12 + j] * yb[j];
-                d[i] = acc;
-            }
+            double acc = 0.0;
+            for (j = 0; j < 12; ++j) acc += g[i * 12 + j] * yb[j];
+            d[i] = acc;
         }
     }
     for (i = 0; i < PLANAR3_N_JOINTS; ++i)

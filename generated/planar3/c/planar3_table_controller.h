@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 70 add, 70 mul, 1 div, 5 fun (146 total)
+ * operations per call: 69 add, 69 mul, 1 div, 5 fun (144 total)
  */
 #ifndef PLANAR3_TABLE_CONTROLLER_H
 #define PLANAR3_TABLE_CONTROLLER_H

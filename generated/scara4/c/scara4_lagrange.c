@@ -4,7 +4,7 @@
 
 #include "scara4_lagrange.h"
 
-/* operations per call: 156 add, 176 mul, 0 div, 8 fun (340 total) */
+/* operations per call: 120 add, 138 mul, 0 div, 8 fun (266 total) */
 static void scara4_lagrange_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -45,13 +45,7 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     double w276, w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w287;
     double w288, w289, w290, w291, w292, w293, w294, w295, w296, w297, w298, w299;
     double w300, w301, w302, w303, w304, w305, w306, w307, w308, w309, w310, w311;
-    double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
-    double w324, w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335;
-    double w336, w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347;
-    double w348, w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359;
-    double w360, w361, w362, w363, w364, w365, w366, w367, w368, w369, w370, w371;
-    double w372, w373, w374, w375, w376, w377, w378, w379, w380, w381, w382, w383;
-    double w384, w385, w386, w387, w388, w389, w390;
+    double w312, w313, w314, w315, w316;
     w0 = ddq2d[0];
     w1 = kr[0];
     w2 = dq[0];
@@ -333,128 +327,54 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     w278 = w277 * w92;
     w279 = w276 + w278;
     w280 = w271 - w279;
-    w281 = w180 * w46;
-    w282 = w241 + w281;
-    w283 = w2 + w31;
-    w284 = w247 * w283;
-    w285 = w177 * w284;
-    w286 = w246 + w285;
-    w287 = w286 * w28;
-    w288 = w285 * w22;
+    w281 = w181 * w191;
+    w282 = w180 * w194;
+    w283 = w281 + w282;
+    w284 = w255 * w283;
+    w285 = w6 * w191;
+    w286 = -w285;
+    w287 = w53 * w191;
+    w288 = w42 * w194;
     w289 = w287 + w288;
-    w290 = w282 + w289;
-    w291 = w240 - w290;
-    w292 = w181 * w191;
-    w293 = w180 * w194;
-    w294 = w292 + w293;
-    w295 = w291 * w294;
-    w296 = w6 * w191;
-    w297 = -w296;
-    w298 = w30 * w283;
-    w299 = w37 + w298;
-    w300 = w14 * w299;
-    w301 = w35 + w300;
-    w302 = w283 * w36;
-    w303 = w15 * w302;
-    w304 = w48 - w303;
-    w305 = w11 * w304;
-    w306 = w301 + w305;
-    w307 = w306 * w191;
-    w308 = w301 * w194;
-    w309 = w307 + w308;
+    w290 = -w289;
+    w291 = w74 * w191;
+    w292 = w69 * w194;
+    w293 = w291 + w292;
+    w294 = -w293;
+    w295 = w47 * w191;
+    w296 = w47 * w194;
+    w297 = w295 + w296;
+    w298 = -w297;
+    w299 = w117 * w198;
+    w300 = w136 * w191;
+    w301 = w128 * w194;
+    w302 = w300 + w301;
+    w303 = w299 - w302;
+    w304 = -w303;
+    w305 = w167 * w191;
+    w306 = w161 * w194;
+    w307 = w305 + w306;
+    w308 = w158 * w198;
+    w309 = w307 - w308;
     w310 = -w309;
-    w311 = w59 * w283;
-    w312 = w58 + w311;
-    w313 = w14 * w312;
-    w314 = w313 - w68;
-    w315 = w10 * w302;
-    w316 = w70 + w315;
-    w317 = w11 * w316;
-    w318 = w314 - w317;
-    w319 = w318 * w191;
-    w320 = w314 * w194;
-    w321 = w319 + w320;
-    w322 = -w321;
-    w323 = w47 * w191;
-    w324 = w47 * w194;
-    w325 = w323 + w324;
-    w326 = -w325;
-    w327 = w85 * w283;
-    w328 = w57 + w327;
-    w329 = w84 * w328;
-    w330 = w83 - w329;
-    w331 = w330 * w95;
-    w332 = w102 - w283;
-    w333 = w101 * w332;
-    w334 = w331 + w333;
-    w335 = w14 * w334;
-    w336 = w330 * w94;
-    w337 = w336 + w113;
-    w338 = w14 * w337;
-    w339 = w111 + w338;
-    w340 = w335 - w339;
-    w341 = w340 * w198;
-    w342 = w332 * w95;
-    w343 = w84 * w342;
-    w344 = w123 - w343;
-    w345 = w85 * w344;
-    w346 = w340 + w345;
-    w347 = w82 * w342;
-    w348 = w347 + w130;
-    w349 = w15 * w348;
-    w350 = w10 * w344;
-    w351 = w349 + w350;
-    w352 = w11 * w351;
-    w353 = w346 + w352;
-    w354 = w353 * w191;
-    w355 = w346 * w194;
-    w356 = w354 + w355;
-    w357 = w341 - w356;
-    w358 = -w357;
-    w359 = w82 * w328;
-    w360 = w143 + w359;
-    w361 = w360 * w94;
-    w362 = w361 + w150;
-    w363 = w14 * w362;
-    w364 = w142 - w363;
-    w365 = w360 * w95;
-    w366 = w149 * w332;
-    w367 = w365 + w366;
-    w368 = w14 * w367;
-    w369 = w364 + w368;
-    w370 = w130 + w347;
-    w371 = w85 * w370;
-    w372 = w369 + w371;
-    w373 = w343 - w123;
-    w374 = w15 * w373;
-    w375 = w10 * w370;
-    w376 = w374 + w375;
-    w377 = w11 * w376;
-    w378 = w372 + w377;
-    w379 = w378 * w191;
-    w380 = w372 * w194;
-    w381 = w379 + w380;
-    w382 = w369 * w198;
-    w383 = w381 - w382;
-    w384 = -w383;
-    w385 = w122 * w198;
-    w386 = w122 * w191;
-    w387 = w122 * w194;
-    w388 = w386 + w387;
-    w389 = w385 - w388;
-    w390 = -w389;
+    w311 = w122 * w198;
+    w312 = w122 * w191;
+    w313 = w122 * w194;
+    w314 = w312 + w313;
+    w315 = w311 - w314;
+    w316 = -w315;
     tau[0] = w210;
     tau[1] = w239;
     tau[2] = w258;
     tau[3] = w280;
-    y[0] = w295;
-    y[1] = w297;
-    y[2] = w310;
-    y[3] = w322;
-    y[4] = w326;
-    y[5] = w358;
-    y[6] = w384;
-    y[7] = w390;
+    y[0] = w284;
+    y[1] = w286;
+    y[2] = w290;
+    y[3] = w294;
+    y[4] = w298;
+    y[5] = w304;
+    y[6] = w310;
+    y[7] = w316;
 }
 
 void scara4_lagrange_gains_default(scara4_lagrange_gains *gains)
@@ -585,14 +505,14 @@ int scara4_lagrange_step(const scara4_lagrange_gains *gains,
         const double *g = gains->Gamma_inv + b * 64;
         const double *yb = y + b * 8;
         double *d = dtheta + b * 8;
+        if (gains->Gamma_diagonal) {
+            for (i = 0; i < 8; ++i) d[i] = g[i * 8 + i] * yb[i];
+            continue;
+        }
         for (i = 0; i < 8; ++i) {
-            if (gains->Gamma_diagonal) {
-                d[i] = g[i * 8 + i] * yb[i];
-            } else {
-                double acc = 0.0;
-                for (j = 0; j < 8; ++j) acc += g[i * 8 + j] * yb[j];
-                d[i] = acc;
-            }
+            double acc = 0.0;
+            for (j = 0; j < 8; ++j) acc += g[i * 8 + j] * yb[j];
+            d[i] = acc;
         }
     }
     for (i = 0; i < SCARA4_N_JOINTS; ++i)

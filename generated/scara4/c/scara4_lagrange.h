@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 156 add, 176 mul, 0 div, 8 fun (340 total)
+ * operations per call: 120 add, 138 mul, 0 div, 8 fun (266 total)
  */
 #ifndef SCARA4_LAGRANGE_H
 #define SCARA4_LAGRANGE_H

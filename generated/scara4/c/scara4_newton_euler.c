@@ -4,7 +4,7 @@
 
 #include "scara4_newton_euler.h"
 
-/* operations per call: 156 add, 170 mul, 0 div, 8 fun (334 total) */
+/* operations per call: 147 add, 162 mul, 0 div, 8 fun (317 total) */
 static void scara4_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -47,9 +47,7 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
     double w324, w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335;
     double w336, w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347;
-    double w348, w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359;
-    double w360, w361, w362, w363, w364, w365, w366, w367, w368, w369, w370, w371;
-    double w372;
+    double w348, w349, w350, w351, w352, w353, w354, w355;
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -354,75 +352,58 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w301 = -w300;
     w302 = w100 * w102;
     w303 = w274 - w302;
-    w304 = w230 * w31;
-    w305 = w258 + w304;
-    w306 = w230 * w20;
-    w307 = w261 + w306;
-    w308 = w305 - w307;
-    w309 = w230 * w24;
-    w310 = w243 + w309;
-    w311 = w249 * w26;
-    w312 = w227 * w311;
-    w313 = w248 + w312;
-    w314 = w313 * w12;
-    w315 = w312 * w31;
-    w316 = w314 + w315;
-    w317 = w310 + w316;
-    w318 = w242 - w317;
-    w319 = w308 * w14;
-    w320 = w318 - w319;
-    w321 = w308 * w320;
-    w322 = w303 + w321;
-    w323 = w26 * w100;
-    w324 = w78 * w94;
+    w304 = w264 * w266;
+    w305 = w303 + w304;
+    w306 = w26 * w100;
+    w307 = w78 * w94;
+    w308 = w306 - w307;
+    w309 = w308 * w58;
+    w310 = w44 * w94;
+    w311 = w281 + w310;
+    w312 = w311 * w86;
+    w313 = w309 + w312;
+    w314 = w305 - w313;
+    w315 = -w314;
+    w316 = w102 * w94;
+    w317 = w96 * w100;
+    w318 = w316 + w317;
+    w319 = w32 * w311;
+    w320 = w318 + w319;
+    w321 = w96 * w59;
+    w322 = w61 * w94;
+    w323 = w321 - w322;
+    w324 = w32 * w308;
     w325 = w323 - w324;
-    w326 = w325 * w58;
-    w327 = w44 * w94;
-    w328 = w281 + w327;
-    w329 = w328 * w86;
-    w330 = w326 + w329;
-    w331 = w322 - w330;
-    w332 = -w331;
-    w333 = w102 * w94;
-    w334 = w96 * w100;
-    w335 = w333 + w334;
-    w336 = w32 * w328;
-    w337 = w335 + w336;
-    w338 = w96 * w59;
-    w339 = w61 * w94;
-    w340 = w338 - w339;
-    w341 = w32 * w325;
-    w342 = w340 - w341;
-    w343 = -w342;
-    w344 = w94 * w96;
-    w345 = w157 * w159;
-    w346 = w144 * w146;
+    w326 = -w325;
+    w327 = w94 * w96;
+    w328 = w157 * w159;
+    w329 = w144 * w146;
+    w330 = w328 - w329;
+    w331 = w330 + w304;
+    w332 = w116 * w144;
+    w333 = w143 * w123;
+    w334 = w332 + w333;
+    w335 = w334 * w156;
+    w336 = w116 * w157;
+    w337 = w135 * w123;
+    w338 = w336 - w337;
+    w339 = w338 * w140;
+    w340 = w335 + w339;
+    w341 = w331 + w340;
+    w342 = -w341;
+    w343 = w125 * w144;
+    w344 = w146 * w123;
+    w345 = w343 - w344;
+    w346 = w122 * w338;
     w347 = w345 - w346;
-    w348 = w347 + w321;
-    w349 = w116 * w144;
-    w350 = w143 * w123;
+    w348 = -w347;
+    w349 = w159 * w123;
+    w350 = w125 * w157;
     w351 = w349 + w350;
-    w352 = w351 * w156;
-    w353 = w116 * w157;
-    w354 = w135 * w123;
-    w355 = w353 - w354;
-    w356 = w355 * w140;
-    w357 = w352 + w356;
-    w358 = w348 + w357;
-    w359 = -w358;
-    w360 = w125 * w144;
-    w361 = w146 * w123;
-    w362 = w360 - w361;
-    w363 = w122 * w355;
-    w364 = w362 - w363;
-    w365 = -w364;
-    w366 = w159 * w123;
-    w367 = w125 * w157;
-    w368 = w366 + w367;
-    w369 = w122 * w351;
-    w370 = w368 + w369;
-    w371 = w123 * w125;
-    w372 = -w371;
+    w352 = w122 * w334;
+    w353 = w351 + w352;
+    w354 = w123 * w125;
+    w355 = -w354;
     tau[0] = w239;
     tau[1] = w241;
     tau[2] = w270;
@@ -447,26 +428,26 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     y[17] = w271;
     y[18] = w271;
     y[19] = w301;
-    y[20] = w332;
-    y[21] = w337;
-    y[22] = w343;
+    y[20] = w315;
+    y[21] = w320;
+    y[22] = w326;
     y[23] = w271;
     y[24] = w271;
     y[25] = w271;
     y[26] = w271;
     y[27] = w271;
     y[28] = w271;
-    y[29] = w344;
-    y[30] = w359;
-    y[31] = w365;
-    y[32] = w370;
+    y[29] = w327;
+    y[30] = w342;
+    y[31] = w348;
+    y[32] = w353;
     y[33] = w271;
     y[34] = w271;
     y[35] = w271;
     y[36] = w271;
     y[37] = w271;
     y[38] = w271;
-    y[39] = w372;
+    y[39] = w355;
 }
 
 void scara4_newton_euler_gains_default(scara4_newton_euler_gains *gains)
@@ -913,14 +894,14 @@ int scara4_newton_euler_step(const scara4_newton_euler_gains *gains,
         const double *g = gains->Gamma_inv + b * 100;
         const double *yb = y + b * 10;
         double *d = dm_hat + b * 10;
+        if (gains->Gamma_diagonal) {
+            for (i = 0; i < 10; ++i) d[i] = g[i * 10 + i] * yb[i];
+            continue;
+        }
         for (i = 0; i < 10; ++i) {
-            if (gains->Gamma_diagonal) {
-                d[i] = g[i * 10 + i] * yb[i];
-            } else {
-                double acc = 0.0;
-                for (j = 0; j < 10; ++j) acc += g[i * 10 + j] * yb[j];
-                d[i] = acc;
-            }
+            double acc = 0.0;
+            for (j = 0; j < 10; ++j) acc += g[i * 10 + j] * yb[j];
+            d[i] = acc;
         }
     }
     for (i = 0; i < SCARA4_N_JOINTS; ++i)

@@ -414,14 +414,14 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
         const double *g = gains->Gamma_inv + b * 64;
         const double *yb = y + b * 8;
         double *d = dtheta + b * 8;
+        if (gains->Gamma_diagonal) {
+            for (i = 0; i < 8; ++i) d[i] = g[i * 8 + i] * yb[i];
+            continue;
+        }
         for (i = 0; i < 8; ++i) {
-            if (gains->Gamma_diagonal) {
-                d[i] = g[i * 8 + i] * yb[i];
-            } else {
-                double acc = 0.0;
-                for (j = 0; j < 8; ++j) acc += g[i * 8 + j] * yb[j];
-                d[i] = acc;
-            }
+            double acc = 0.0;
+            for (j = 0; j < 8; ++j) acc += g[i * 8 + j] * yb[j];
+            d[i] = acc;
         }
     }
     for (i = 0; i < SCARA4_N_JOINTS; ++i)

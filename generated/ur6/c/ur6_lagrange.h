@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have UR6_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see ur6_common.h). No allocation: the caller owns all memory.
- * operations per call: 1663 add, 2138 mul, 0 div, 13 fun (3814 total)
+ * operations per call: 1059 add, 1333 mul, 0 div, 10 fun (2402 total)
  */
 #ifndef UR6_LAGRANGE_H
 #define UR6_LAGRANGE_H

@@ -4025,14 +4025,14 @@ int ur6_table_controller_step(const ur6_table_controller_gains *gains,
         const double *g = gains->Gamma_inv + b * 2500;
         const double *yb = y + b * 50;
         double *d = dtheta + b * 50;
+        if (gains->Gamma_diagonal) {
+            for (i = 0; i < 50; ++i) d[i] = g[i * 50 + i] * yb[i];
+            continue;
+        }
         for (i = 0; i < 50; ++i) {
-            if (gains->Gamma_diagonal) {
-                d[i] = g[i * 50 + i] * yb[i];
-            } else {
-                double acc = 0.0;
-                for (j = 0; j < 50; ++j) acc += g[i * 50 + j] * yb[j];
-                d[i] = acc;
-            }
+            double acc = 0.0;
+            for (j = 0; j < 50; ++j) acc += g[i * 50 + j] * yb[j];
+            d[i] = acc;
         }
     }
     for (i = 0; i < UR6_N_JOINTS; ++i)
