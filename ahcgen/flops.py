@@ -61,90 +61,6 @@ def table_loads(kernel) -> int:
 # ---------------------------------------------------------------------------------------
 # stage split by cumulative prefixes (CSE makes costs non-additive otherwise)
 
-def _stage_exprs(cm, reg, name: str):
-    """(inputs, [(stage, [outputs...]), ...]) rebuilding the controller's own intermediate
-    expressions with the functions the controllers use, in the order of the computation.
-    The outputs of the last stage are exactly the controller kernel's (tau, y)."""
-    import casadi as ca
-
-    from .controllers.base import gain_symbols, measured, on_model
-    from .symbolic import newton_euler as ne
-    from .symbolic.chain import chain_links
-    from .symbolic.constraint import assemble, split_rows
-
-    spec = cm.spec
-    n, m, nd = spec.n, spec.m, spec.n - spec.m
-    q2d, dq2d, ddq2d, lam_d = (ca.SX.sym(nm, k) for nm, k in
-                               (("q2d", m), ("dq2d", m), ("ddq2d", m), ("lam_d", nd)))
-    g = gain_symbols(cm)
-    x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
-    stages = []
-    if name in ("lagrange", "table"):
-        p1, p2 = reg.w1.shape[1], reg.w2.shape[1]
-        theta = ca.SX.sym("theta", p1 + p2)
-        if name == "lagrange":
-            W1, W2, E = on_model(cm, [reg.w1, reg.w2, cm.E], x, x.dq2r, x.ddq2r)
-        else:
-            W1, W2 = ca.SX.sym("W1", nd, p1), ca.SX.sym("W2", m, p2)
-            (E,) = on_model(cm, [cm.E], x, x.dq2r, x.ddq2r)
-        W1t, W2t = ca.mtimes(W1, theta[:p1]), ca.mtimes(W2, theta[p1:])
-        Es = ca.mtimes(E, x.s)
-        y = -ca.vertcat(ca.mtimes(W1.T, Es), ca.mtimes(W2.T, x.s))
-        fb = [ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err)]
-        tau1 = W1t + x.K
-        tau2 = W2t - ca.mtimes(E.T, x.K) - fb[0] - fb[1]
-        if name == "table":
-            sig = g["sigma"] * ca.sumsqr(x.q2_err) * x.s
-            fb.append(sig)
-            tau2 = tau2 - sig
-        tau = assemble(spec, tau1, tau2)
-        errors = [x.q2_err, x.dq2r, x.s] + ([x.ddq2r] if name == "lagrange" else [])
-        stages.append(("kinematics", errors + [E]))
-        if name == "lagrange":
-            stages.append(("regressor", [W1, W1t, W2t]))
-        else:
-            stages.append(("regressor", [W1t, W2t]))  # products with the loaded rows only
-        stages.append(("adaptation", [y]))
-        stages.append(("feedback", fb))
-        stages.append(("force", [tau, y]))
-        if name == "lagrange":
-            signals = [("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
-                       ("ddq2d", ddq2d), ("lam_d", lam_d), ("theta", theta)]
-            gains = ("kr", "Kv", "Kp", "Kf")
-        else:
-            signals = [("q", x.q), ("dq", x.dq), ("lam", x.lam), ("theta", theta), ("q2d", q2d),
-                       ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1), ("W2", W2)]
-            gains = ("kr", "Kv", "Kp", "Kf", "sigma")
-        return signals + [(k, g[k]) for k in gains], stages
-    # Newton-Euler, as ahcgen.controllers.newton_euler
-    m_hat = ca.SX.sym("m_hat", n, 10)
-    zero = ca.SX.zeros(m)
-    omega, E, F = on_model(cm, [cm.ck.omega, cm.E, cm.F], x, zero, zero)
-    qdr = assemble(spec, ca.mtimes(E, x.dq2r), x.dq2r)
-    qddr = assemble(spec, ca.mtimes(E, x.ddq2r) + ca.mtimes(F, x.dq2r), x.ddq2r)
-    links = chain_links(spec.joints, assemble(spec, omega, x.q2))
-    dq_full = assemble(spec, ca.mtimes(E, x.dq2), x.dq2)
-    out = ne.outward(links, dq_full, qdr, qddr, spec.gravity, ne.NEWTON_EULER)
-    wrenches, w = [], []
-    for i in range(n):
-        vt = ne.sp.sub(out.v[i], out.vr[i])
-        acc = ne.sp.sub(out.a[i], ne.sp.scale(vt, g["rho"]))
-        params = [m_hat[i, k] for k in range(10)]
-        wrenches.append(ne.body_wrench(params, acc, out.v[i], out.vr[i], ne.NEWTON_EULER))
-        w.append(ne.adaptation_regressor(acc, out.v[i], out.vr[i], vt).T)
-    taur = ne.inward_torques(links, wrenches)
-    tau1r, tau2r = split_rows(spec, taur)
-    tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
-    y = -ca.vertcat(*w)
-    stages = [("kinematics", [x.q2_err, x.dq2r, x.ddq2r, omega, E, qdr, qddr, dq_full]),
-              ("recursion", [taur]),
-              ("adaptation", [y]),
-              ("force", [tau, y])]
-    signals = [("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
-               ("ddq2d", ddq2d), ("lam_d", lam_d), ("m_hat", m_hat)]
-    return signals + [(k, g[k]) for k in ("kr", "rho", "Kf")], stages
-
-
 def _packed_counts(inputs, exprs) -> dict[str, int]:
     """Cost of computing all of ``exprs`` together: one output, so one CSE over all."""
     import casadi as ca
@@ -155,15 +71,15 @@ def _packed_counts(inputs, exprs) -> dict[str, int]:
     return _total(make_kernel("prefix", "", inputs, [("o", packed)]).op_counts())
 
 
-def stage_split(cm, reg, name: str, kernel: dict[str, int]) -> tuple[dict[str, dict[str, int]], bool]:
+def stage_split(controller, kernel: dict[str, int]) -> tuple[dict[str, dict[str, int]], bool]:
     """Cost of each stage as the difference of cumulative prefixes: the work of computing
     the outputs of stages 1..k together minus that of stages 1..k-1.  The last stage ends
-    with the controller's (tau, y); an extra stage "duplicated" is what the controller
-    kernel ``kernel`` costs beyond computing (tau, y) under one CSE (make_kernel CSEs each
-    output separately, so work shared by tau and y is done twice), so the stages always
-    sum to ``kernel``.  Also returns whether every intermediate is a node of (tau, y) (the
-    last prefix costs exactly what (tau, y) alone cost): then the split is exact."""
-    inputs, stages = _stage_exprs(cm, reg, name)
+    with the controller's (tau, y), whose joint cost is the kernel's (one CSE over all
+    outputs), so the stages always sum to ``kernel``.  The stages come from the controller
+    itself (Controller.stages), never rebuilt here.  Also returns whether every
+    intermediate is a node of (tau, y) (the last prefix costs exactly what (tau, y) alone
+    cost): then the split is exact."""
+    inputs, stages = list(controller.inputs), [(name, list(exprs)) for name, exprs in controller.stages]
     outs, prev, split = [], _total(_zero()), {}
     for stage, exprs in stages[:-1]:
         outs += exprs
@@ -174,7 +90,8 @@ def stage_split(cm, reg, name: str, kernel: dict[str, int]) -> tuple[dict[str, d
     last = _packed_counts(inputs, outs + final)
     joint = _packed_counts(inputs, final)
     split[stage] = _minus(joint, prev)
-    split["duplicated"] = _minus(kernel, joint)
+    if joint != kernel:
+        raise AssertionError(f"{controller.name}: (tau, y) under one CSE cost {joint}, the kernel {kernel}")
     return split, last == joint
 
 
@@ -222,7 +139,7 @@ def count_model(cm, reg, controllers: dict, stages: bool = True) -> Counts:
         if name == "table":
             entry["loads"] = table_loads(c.kernel)
         if stages:
-            split, exact = stage_split(cm, reg, name, kern)
+            split, exact = stage_split(c, kern)
             entry["stages_exact"] = exact
             total = _total(_zero())
             for v in split.values():

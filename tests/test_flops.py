@@ -169,7 +169,6 @@ def test_stages_sum_to_total(example_counts, name):
     for f, e in example_counts[name].formulations.items():
         assert sum(st["total"] for st in e["stages"].values()) == e["total"], f
         assert all(st["total"] >= -5 for st in e["stages"].values()), (f, e["stages"])
-        assert e["stages"]["duplicated"]["total"] >= 0
 
 
 @pytest.mark.parametrize("name", sorted(EXAMPLES))

@@ -20,6 +20,11 @@ class Controller:
     #: d/dt estimate = Gamma^{-1} y with Gamma block-diagonal with these block sizes:
     #: (p,) for the Lagrange forms, (10,) * n for Newton-Euler (one Gamma_i per link)
     gamma_blocks: tuple[int, ...]
+    #: the kernel's inputs as SX symbols, and its intermediate results in the order of the
+    #: computation, grouped by stage (the last stage ends with (tau, y)): what the
+    #: operation counter splits the tick by
+    inputs: tuple[tuple[str, ca.SX], ...] = ()
+    stages: tuple[tuple[str, tuple[ca.SX, ...]], ...] = ()
 
 
 @dataclass(frozen=True)

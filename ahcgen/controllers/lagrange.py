@@ -19,15 +19,19 @@ def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     g = gain_symbols(cm)
     x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
     W1, W2, E = on_model(cm, [reg.w1, reg.w2, cm.E], x, x.dq2r, x.ddq2r)
-    tau1 = ca.mtimes(W1, theta[:p1]) + x.K  # (3.5)
-    tau2 = (ca.mtimes(W2, theta[p1:]) - ca.mtimes(E.T, x.K)  # (3.6)
-            - ca.mtimes(g["Kv"], x.s) - ca.mtimes(g["Kp"], x.q2_err))
+    W1t, W2t = ca.mtimes(W1, theta[:p1]), ca.mtimes(W2, theta[p1:])
     y = -ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, x.s)), ca.mtimes(W2.T, x.s))  # (3.7): -w s
+    feedback = (ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err))
+    tau1 = W1t + x.K  # (3.5)
+    tau2 = W2t - ca.mtimes(E.T, x.K) - feedback[0] - feedback[1]  # (3.6)
+    tau = assemble(cm.spec, tau1, tau2)
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
                ("ddq2d", ddq2d), ("lam_d", lam_d), ("theta", theta))
     gains = tuple((k, g[k]) for k in ("kr", "Kv", "Kp", "Kf"))
     kernel = make_kernel("lagrange", "Lagrange adaptive hybrid controller (3.4)-(3.7): tau and "
                          "y = -w(q2, dq2, dq2r, ddq2r) s, so that d/dt theta_hat = Gamma^-1 y.",
-                         list(signals + gains), [("tau", assemble(cm.spec, tau1, tau2)), ("y", y)])
+                         list(signals + gains), [("tau", tau), ("y", y)])
+    stages = (("kinematics", (x.q2_err, x.dq2r, x.s, x.ddq2r, E)), ("regressor", (W1, W1t, W2t)),
+              ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y)))
     return Controller("lagrange", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
-                      (p1 + p2,))
+                      (p1 + p2,), signals + gains, stages)

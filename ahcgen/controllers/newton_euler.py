@@ -38,7 +38,8 @@ def newton_euler_controller(cm: ConstrainedModel) -> Controller:
         params = [m_hat[i, k] for k in range(10)]
         wrenches.append(ne.body_wrench(params, acc, out.v[i], out.vr[i], ne.NEWTON_EULER))
         w.append(ne.adaptation_regressor(acc, out.v[i], out.vr[i], vt).T)
-    tau1r, tau2r = split_rows(spec, ne.inward_torques(links, wrenches))
+    tau_r = ne.inward_torques(links, wrenches)
+    tau1r, tau2r = split_rows(spec, tau_r)
     # C3) (3.17)-(3.18)
     tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
     y = -ca.vertcat(*w)  # d/dt m_hat_i = -Gamma_i^-1 w_i
@@ -48,5 +49,7 @@ def newton_euler_controller(cm: ConstrainedModel) -> Controller:
     kernel = make_kernel("newton_euler", "Newton-Euler adaptive hybrid controller C1)-C3) "
                          "(3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.",
                          list(signals + gains), [("tau", tau), ("y", y)], matrices=("y",))
+    stages = (("kinematics", (x.q2_err, x.dq2r, x.ddq2r, omega, E, qdr, qddr, dq_full)),
+              ("recursion", (tau_r,)), ("adaptation", (y,)), ("force", (tau, y)))
     return Controller("newton_euler", kernel, tuple(nm for nm, _ in signals), tuple(nm for nm, _ in gains),
-                      (10,) * n)
+                      (10,) * n, signals + gains, stages)

@@ -21,16 +21,22 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     g = gain_symbols(cm)
     x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
     (E,) = on_model(cm, [cm.E], x, x.dq2r, x.ddq2r)
-    tau1 = ca.mtimes(W1, theta[:p1]) + x.K  # (3.11)
-    tau2 = (ca.mtimes(W2, theta[p1:]) - ca.mtimes(E.T, x.K) - ca.mtimes(g["Kv"], x.s)  # (3.12)
-            - ca.mtimes(g["Kp"], x.q2_err) - g["sigma"] * ca.sumsqr(x.q2_err) * x.s)
+    W1t, W2t = ca.mtimes(W1, theta[:p1]), ca.mtimes(W2, theta[p1:])
     # (3.13) with the measured E(q2) in the first block (spec section 4: exact cancellation)
     y = -ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, x.s)), ca.mtimes(W2.T, x.s))
+    feedback = (ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err),
+                g["sigma"] * ca.sumsqr(x.q2_err) * x.s)
+    tau1 = W1t + x.K  # (3.11)
+    tau2 = W2t - ca.mtimes(E.T, x.K) - feedback[0] - feedback[1] - feedback[2]  # (3.12)
+    tau = assemble(cm.spec, tau1, tau2)
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("theta", theta), ("q2d", q2d),
                ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1), ("W2", W2))
     gains = tuple((k, g[k]) for k in ("kr", "Kv", "Kp", "Kf", "sigma"))
     kernel = make_kernel("table", "Desired-compensation controller (3.11)-(3.13) on one table row: "
                          "tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.",
-                         list(signals + gains), [("tau", assemble(cm.spec, tau1, tau2)), ("y", y)])
+                         list(signals + gains), [("tau", tau), ("y", y)])
+    # the regressor stage is only the products with the loaded rows: W1, W2 are loads
+    stages = (("kinematics", (x.q2_err, x.dq2r, x.s, E)), ("regressor", (W1t, W2t)),
+              ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y)))
     return Controller("table", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
-                      (p1 + p2,))
+                      (p1 + p2,), signals + gains, stages)
