@@ -1,10 +1,74 @@
-"""`ahcgen simulate`: closed loop on the true constrained plant (placeholder, being written)."""
+"""`ahcgen simulate`: a generated controller in closed loop with the true constrained plant.
+
+Exit codes: 0 the run completed; 1 the run stopped (left the constraint's region, singular
+Mbar, NaN, divergence; the partial CSV is kept); 2 bad input (robot.yaml or options)."""
 import click
+
+
+def _parse_gain(text: str):
+    """NAME=VALUE with VALUE a number or a comma-separated diagonal."""
+    from ahcgen.errors import InputError
+
+    name, sep, value = text.partition("=")
+    if not sep or name.strip() not in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho"):
+        raise InputError("simulate", "--gain", f"expected NAME=VALUE with NAME one of kr Kv Kp Kf Gamma sigma rho, got {text!r}")
+    try:
+        items = [float(x) for x in value.split(",")]
+    except ValueError:
+        raise InputError("simulate", "--gain", f"{name}: not a number or a comma-separated list: {value!r}") from None
+    return name.strip(), items[0] if len(items) == 1 else items
 
 
 @click.command("simulate")
 @click.argument("robot", type=click.Path(dir_okay=False))
 @click.option("--controller", type=click.Choice(["lagrange", "table", "newton-euler"]), required=True)
-def simulate_cmd(robot, controller):
-    """Closed loop on the true constrained plant."""
-    raise click.ClickException("not implemented yet")
+@click.option("--backend", type=click.Choice(["python", "c"]), default="python", show_default=True)
+@click.option("--duration", type=float, default=None, help="Seconds to simulate [default: the trajectory's].")
+@click.option("--initial-error", type=float, default=0.05, show_default=True,
+              help="Initial position error added to every independent joint (rad or m).")
+@click.option("--param-scale", type=float, default=0.8, show_default=True,
+              help="Initial estimate: the parameters of F times the nominal inertias.")
+@click.option("--kf", type=float, default=None, help="Force gain Kf (scalar) instead of robot.yaml's.")
+@click.option("--gain", "gains", multiple=True, metavar="NAME=VALUE",
+              help="Override a gain of robot.yaml (repeatable), e.g. --gain Kv=20,20,1 --gain Gamma=1.")
+@click.option("--force-feedback", type=click.Choice(["algebraic", "delayed"]), default="algebraic", show_default=True,
+              help="algebraic: the paper's continuous force loop; delayed: the force sampled one tick earlier.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Write a figure (PNG).")
+@click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None, help="Write the time series.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def simulate_cmd(robot, controller, backend, duration, initial_error, param_scale, kf, gains, force_feedback,
+                 plot, csv_path, as_json):
+    """Closed loop on the true constrained plant; prints tracking and force errors."""
+    import json
+    import sys
+
+    from ahcgen.simulate.run import Options, SimulationFailure, format_summary, prepare, simulate
+
+    opts = Options(controller=controller, backend=backend, duration=duration, initial_error=initial_error,
+                   param_scale=param_scale, kf=kf, force_feedback=force_feedback,
+                   gains=dict(_parse_gain(g) for g in gains))
+    opts.validate(robot)
+    spec, pkg, _ = prepare(robot, backend=backend, progress=lambda m: click.echo(f"ahcgen: {m}", err=True))
+    try:
+        result = simulate(spec, pkg, opts, csv_path=csv_path)
+    except SimulationFailure as exc:
+        click.echo(f"ahcgen: {robot}: {exc}", err=True)
+        if csv_path:
+            click.echo(f"ahcgen: the time series up to the failure is in {csv_path} "
+                       f"({exc.result.summary.get('ticks', 0)} rows)", err=True)
+        if plot and exc.result.summary.get("ticks", 0) > 1:
+            from ahcgen.simulate.plots import plot_result
+
+            plot_result(exc.result, plot)
+        if as_json:
+            click.echo(json.dumps(exc.result.summary | {"failure": {"t": exc.t, "tick": exc.tick, "where": exc.where,
+                                                                     "why": exc.why}}, indent=2))
+        sys.exit(1)
+    if plot:
+        from ahcgen.simulate.plots import plot_result
+
+        plot_result(result, plot)
+    if as_json:
+        click.echo(json.dumps(result.summary, indent=2))
+    else:
+        click.echo(format_summary(result.summary))

@@ -1,0 +1,171 @@
+"""The true constrained plant (2.3), (2.5)-(2.6), independent of the controllers' estimates.
+
+The inertial quantities come from Pinocchio on the robot's own chain with the nominal
+parameters of robot.yaml: M(q) from ``crba``, C(q, dq) dq + G(q) from
+``nonLinearEffects``, and the residual check from ``rnea``.  Only the constraint
+q1 = Omega(q2) and its Jacobians E, F come from the generated model (they are the
+constraint's definition, checked against finite differences in the model tests).
+
+With ddq = X ddq2 + a_b, a_b = P [F dq2; 0] (2.2), premultiplying (2.3) by X' removes
+the force (X' A' = 0):
+
+    Mbar ddq2 = X' (tau - C dq - G - M a_b),   Mbar = X' M X            (2.6)
+
+and the q1 rows of (2.3) give the multiplier (A' = P [I; -E'], so its q1 rows are I):
+
+    lambda = [M ddq + C dq + G - tau]_q1                                (2.5)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ahcgen.description.pinocchio_model import to_pinocchio
+from ahcgen.description.schema import RobotSpec
+
+#: condition number of Mbar beyond which the plant refuses to integrate
+MBAR_CONDITION_LIMIT = 1e12
+
+try:  # numpy's linalg gufuncs without the per-call wrapper overhead (~20 us -> ~2 us)
+    from numpy.linalg import _umath_linalg as _ul
+
+    def _solve(a, b):
+        return _ul.solve1(a, b)
+
+    def _eigvalsh(a):
+        return _ul.eigvalsh_lo(a)
+except (ImportError, AttributeError):  # pragma: no cover
+    def _solve(a, b):
+        try:
+            return np.linalg.solve(a, b)
+        except np.linalg.LinAlgError:
+            return np.full(b.shape, np.nan)
+
+    _eigvalsh = np.linalg.eigvalsh
+
+
+class PlantError(ArithmeticError):
+    """The plant cannot be evaluated at a state; ``quantity`` names what failed."""
+
+    def __init__(self, quantity: str, why: str):
+        self.quantity, self.why = quantity, why
+        super().__init__(f"{quantity}: {why}")
+
+
+@dataclass
+class PlantState:
+    """Everything the plant computes at one state (q2, dq2) under one torque."""
+
+    q: np.ndarray  # full, robot order
+    dq: np.ndarray
+    ddq: np.ndarray
+    ddq2: np.ndarray
+    lam: np.ndarray  # (n-m,) the contact force the plant exerts under ``tau``
+    E: np.ndarray
+    X: np.ndarray  # (n, m), robot order
+    M: np.ndarray
+    nle: np.ndarray  # C(q, dq) dq + G(q)
+    Mbar: np.ndarray
+
+
+class Plant:
+    """The constrained robot: ``evaluate(q2, dq2, tau)`` gives ddq2 and lambda."""
+
+    def __init__(self, spec: RobotSpec, model):
+        self.spec = spec
+        self.model = model  # the generated model module (for Omega, E, F only)
+        self.pin = to_pinocchio(spec)
+        self.data = self.pin.createData()
+        self.n, self.m = spec.n, spec.m
+        self.dep = list(spec.constraint.dependent)
+        self.ind = list(spec.constraint.independent)
+        if tuple(self.dep) != tuple(model.DEPENDENT) or tuple(self.ind) != tuple(model.INDEPENDENT):
+            raise ValueError("the generated model's joint partition differs from the robot description")
+        self._X = np.zeros((self.n, self.m))
+        self._X[self.ind] = np.eye(self.m)
+        self._q = np.zeros(self.n)
+        self._lower = np.tril_indices(self.n, -1)
+
+    # ---- the constraint (2.1)-(2.2) ----------------------------------------------------
+    def full(self, x1, x2) -> np.ndarray:
+        x = np.empty(self.n)
+        x[self.dep], x[self.ind] = x1, x2
+        return x
+
+    def constraint(self, q2, dq2):
+        """q, dq, E, F, X at the constrained state; PlantError when Omega, E or F fail."""
+        md = self.model
+        try:
+            q1 = md.omega(q2)
+        except (ValueError, ArithmeticError) as exc:
+            raise PlantError("Omega(q2)", _why(exc)) from exc
+        try:
+            E = md.E(q2)
+            F = md.F(q2, dq2)
+        except (ValueError, ArithmeticError) as exc:
+            raise PlantError("E(q2), F(q2, dq2)", _why(exc)) from exc
+        X = self._X.copy()
+        X[self.dep] = E
+        q = self._q.copy()
+        q[self.dep] = q1
+        q[self.ind] = q2
+        if not math.isfinite(q.sum() + E.sum() + F.sum()):
+            raise PlantError("Omega(q2), E(q2), F(q2, dq2)", "not finite")
+        return q, X @ dq2, E, F, X
+
+    # ---- the dynamics ------------------------------------------------------------------
+    def mass_matrix(self, q) -> np.ndarray:
+        M = pin.crba(self.pin, self.data, q).copy()
+        M[self._lower] = M.T[self._lower]  # crba fills the upper triangle
+        return M
+
+    def evaluate(self, q2, dq2, tau, check_condition: bool = False, con=None) -> PlantState:
+        """(2.6) for ddq2, then (2.5) for lambda, under the joint torque ``tau``.
+        ``con``: the result of ``constraint(q2, dq2)`` when already computed."""
+        q, dq, E, F, X = self.constraint(q2, dq2) if con is None else con
+        M = self.mass_matrix(q)
+        nle = pin.nonLinearEffects(self.pin, self.data, q, dq).copy()
+        ab = self._q.copy()
+        ab[self.dep] = F @ dq2
+        Mbar = X.T @ M @ X
+        if not math.isfinite(Mbar.sum()):
+            raise PlantError("Mbar(q2)", "not finite")
+        if check_condition:
+            ev = _eigvalsh(Mbar)
+            if ev[0] <= 0 or ev[-1] > MBAR_CONDITION_LIMIT * ev[0]:
+                cond = np.inf if ev[0] <= 0 else ev[-1] / ev[0]
+                raise PlantError("Mbar(q2)", f"singular: eigenvalues in [{ev[0]:.3g}, {ev[-1]:.3g}], "
+                                             f"condition number {cond:.3g} > {MBAR_CONDITION_LIMIT:.0e}")
+        rhs = X.T @ (tau - nle - M @ ab)
+        ddq2 = _solve(Mbar, rhs)
+        if not math.isfinite(ddq2.sum()):
+            if not math.isfinite(rhs.sum()):
+                raise PlantError("X' (tau - C dq - G)", "not finite")
+            raise PlantError("Mbar(q2)", "singular (the solve of (2.6) failed)")
+        ddq = X @ ddq2 + ab
+        lam = (M @ ddq + nle - tau)[self.dep]
+        return PlantState(q, dq, ddq, ddq2, lam, E, X, M, nle, Mbar)
+
+    def Mbar(self, q2) -> np.ndarray:
+        q, _, _, _, X = self.constraint(q2, np.zeros(self.m))
+        return X.T @ self.mass_matrix(q) @ X
+
+    def residual(self, st: PlantState, tau, lam) -> np.ndarray:
+        """M ddq + C dq + G - tau - A' lambda of (2.3), with Pinocchio's rnea (an algorithm
+        independent of crba/nonLinearEffects used to integrate)."""
+        lhs = np.array(pin.rnea(self.pin, self.data, st.q, st.dq, st.ddq))
+        At_lam = np.zeros(self.n)
+        At_lam[self.dep] = lam
+        At_lam[self.ind] = -st.E.T @ lam
+        return lhs - tau - At_lam
+
+
+def _why(exc: BaseException) -> str:
+    text = str(exc) or type(exc).__name__
+    return f"{type(exc).__name__}: {text}"
+
+
+__all__ = ["Plant", "PlantState", "PlantError", "MBAR_CONDITION_LIMIT"]

@@ -1,0 +1,95 @@
+"""The figure of a run (matplotlib, Agg): position errors, contact force against the desired
+one, parameter estimates, joint torques, and the Lyapunov function V."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def plot_result(result, path, title: str | None = None) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a, names, s = result.series, result.names, result.summary
+    t = a["t"]
+    fig, axes = plt.subplots(3, 2, figsize=(11, 9.5), constrained_layout=True)
+    (ax_q, ax_f), (ax_p, ax_tau), (ax_v, ax_txt) = axes
+
+    for j, name in enumerate(names["independent"]):
+        ax_q.plot(t, a["q2t"][:, j], lw=1.2, label=name)
+    ax_q.axhline(0, color="k", lw=0.5)
+    ax_q.set_title("position errors q2 - q2d")
+    ax_q.set_ylabel("rad or m")
+    ax_q.legend(fontsize=8, ncol=2)
+
+    for j, name in enumerate(names["dependent"]):
+        line, = ax_f.plot(t, a["lam"][:, j], lw=1.2, label=f"lambda ({name})")
+        ax_f.plot(t, a["lam_d"][:, j], "--", color=line.get_color(), lw=1.2, label=f"lambda_d ({name})")
+    ax_f.set_title("contact force (constraint coordinates)")
+    ax_f.set_ylabel("N or N m")
+    ax_f.legend(fontsize=8)
+
+    est = a["est"]
+    true = _true(result)
+    scale = np.where(np.abs(true) > 1e-12, np.abs(true), 1.0)
+    rel = (est - true) / scale
+    for i in range(est.shape[1]):
+        ax_p.plot(t, rel[:, i], lw=0.8)
+    ax_p.axhline(0, color="k", lw=0.5)
+    ax_p.set_title("parameter estimates: (hat - true) / |true|, one line each")
+    ax_p.set_xlabel("t [s]")
+
+    for j, name in enumerate(names["joints"]):
+        ax_tau.plot(t, a["tau"][:, j], lw=1.0, label=name)
+    ax_tau.set_title("joint torques / forces")
+    ax_tau.set_ylabel("N m or N")
+    ax_tau.legend(fontsize=8, ncol=2)
+
+    V = a["V"]
+    ax_v.semilogy(t, np.maximum(V, 1e-300), lw=1.2, color="C3", label="V")
+    ax_v.semilogy(t, np.maximum(a["perr"], 1e-300), lw=1.0, color="C0", label="|theta~|")
+    if np.isfinite(a["perr_id"]).all():
+        ax_v.semilogy(t, np.maximum(a["perr_id"], 1e-300), "--", lw=1.0, color="C0", label="|theta~| identifiable")
+    ax_v.set_title("Lyapunov function V and parameter error")
+    ax_v.set_xlabel("t [s]")
+    ax_v.legend(fontsize=8)
+
+    ax_txt.axis("off")
+    ax_txt.text(0.0, 1.0, _text(s), va="top", ha="left", family="monospace", fontsize=8.5, transform=ax_txt.transAxes)
+    fig.suptitle(title or f"{s['robot']}: {s['controller']} controller, {s['force_feedback']} force feedback")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _true(result):
+    return np.asarray(result.names["true_parameters"], dtype=float)
+
+
+def _text(s) -> str:
+    if "q2_err" not in s:
+        return "no data"
+    q, lm, p, V, r = s["q2_err"], s["lambda_err"], s["param_err"], s["V"], s["residual_2_3"]
+    lines = [
+        f"{s['ticks'] - 1} ticks of {s['dt']:g} s, Kf = {s['Kf']}",
+        f"initial error {s['initial_error']:g}, estimate x{s['param_scale']:g}",
+        "",
+        f"|q2~|      {q['initial']:.3g} -> {q['final']:.3g}"
+        + (f"  ({100 * q['final_over_initial']:.3g}%)" if q["final_over_initial"] is not None else ""),
+        f"|lambda~|  max {lm['max']:.3g}, steady {lm['steady_max']:.3g}",
+        f"|theta~|   {p['initial']:.3g} -> {p['final']:.3g}",
+    ]
+    if "identifiable_initial" in p:
+        lines.append(f"  identifiable ({p['identifiable_dimension']}/{p['dimension']}): "
+                     f"{p['identifiable_initial']:.3g} -> {p['identifiable_final']:.3g}")
+    lines += [
+        f"V          {V['initial']:.4g} -> {V['final']:.4g}",
+        f"  rose beyond tolerance: {'YES' if V['rose'] else 'no'} ({V['ticks_rising_beyond_tolerance']} ticks)",
+        f"residual of (2.3): {r['max']:.2g}",
+    ]
+    if not s.get("complete", True):
+        lines += ["", "RUN STOPPED EARLY"]
+    return "\n".join(lines)
+
+
+__all__ = ["plot_result"]
