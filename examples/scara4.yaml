@@ -29,4 +29,7 @@ trajectory:
   lambda_d: {q3: "10 + 2*sin(t)"}
   duration: 10.0
   dt: 0.001
-gains: {kr: 5, Kv: 20, Kp: 100, Kf: 2, Gamma: 10, sigma: 1, rho: 5}
+# Per-joint Kv, Kp: the velocity loop of a zero-order-held controller at period h is stable
+# only while Kv h / Mbar_jj < 2; the tool roll q4 has Mbar_44 = 1.3e-3 kg m^2, so its gains
+# are scaled to its inertia (see docs/simulate.md).
+gains: {kr: 5, Kv: [20, 20, 1], Kp: [100, 100, 5], Kf: 2, Gamma: 10, sigma: 1, rho: 5}

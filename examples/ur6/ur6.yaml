@@ -18,4 +18,7 @@ trajectory:
   lambda_d: {wrist_2: "2 + 0.5*sin(t)"}
   duration: 10.0
   dt: 0.001
-gains: {kr: 5, Kv: 20, Kp: 100, Kf: 2, Gamma: 10, sigma: 1, rho: 5}
+# Per-joint Kv, Kp: the velocity loop of a zero-order-held controller at period h is stable
+# only while Kv h / Mbar_jj < 2; the wrist joints have Mbar_jj down to 1.3e-4 kg m^2, so
+# their gains are scaled to their inertia (see docs/simulate.md).
+gains: {kr: 5, Kv: [20, 20, 20, 2, 0.1], Kp: [100, 100, 100, 10, 0.5], Kf: 2, Gamma: 10, sigma: 1, rho: 5}

@@ -19,7 +19,7 @@ import zlib
 import numpy as _np
 
 ROBOT = "scara4"
-INPUT_SHA256 = "ce1eb3332fc7542c88246cf42e6dfe811f45906824b46864d27e19fbaaeec24b"
+INPUT_SHA256 = "42c21eefcc26cee64084abff30c515d952c9a19d7009a48afc490ddc4c131ebb"
 N_JOINTS = 4
 N_INDEPENDENT = 3
 N_THETA1 = 1

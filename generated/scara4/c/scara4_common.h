@@ -12,7 +12,7 @@
 #define SCARA4_N_LINK_PARAMS 10
 #define SCARA4_N_PARAMS 40
 /* sha256 of robot.yaml and the files it references: tables must carry the same */
-#define SCARA4_INPUT_HASH "ce1eb3332fc7542c88246cf42e6dfe811f45906824b46864d27e19fbaaeec24b"
+#define SCARA4_INPUT_HASH "42c21eefcc26cee64084abff30c515d952c9a19d7009a48afc490ddc4c131ebb"
 
 /* Status codes returned by every function (0 = success). */
 enum {

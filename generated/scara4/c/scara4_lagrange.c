@@ -388,7 +388,7 @@ void scara4_lagrange_gains_default(scara4_lagrange_gains *gains)
     gains->Kv[5] = 0.0;
     gains->Kv[6] = 0.0;
     gains->Kv[7] = 0.0;
-    gains->Kv[8] = 20.0;
+    gains->Kv[8] = 1.0;
     gains->Kp[0] = 100.0;
     gains->Kp[1] = 0.0;
     gains->Kp[2] = 0.0;
@@ -397,7 +397,7 @@ void scara4_lagrange_gains_default(scara4_lagrange_gains *gains)
     gains->Kp[5] = 0.0;
     gains->Kp[6] = 0.0;
     gains->Kp[7] = 0.0;
-    gains->Kp[8] = 100.0;
+    gains->Kp[8] = 5.0;
     gains->Kf[0] = 2.0;
     gains->Gamma_inv[0] = 0.1;
     gains->Gamma_inv[1] = 0.0;

@@ -12,7 +12,7 @@
 #define UR6_N_LINK_PARAMS 10
 #define UR6_N_PARAMS 60
 /* sha256 of robot.yaml and the files it references: tables must carry the same */
-#define UR6_INPUT_HASH "e35cc44b40514dc973d5b604fe36142492b1d37b5ab6650d33141c1ee42236b5"
+#define UR6_INPUT_HASH "a791a9e65e7b6623e55d5dac5f8797b08cfa9c867377e44a573511ce84574d90"
 
 /* Status codes returned by every function (0 = success). */
 enum {
