@@ -37,19 +37,26 @@ def _expr(ins: Instr, lang: str) -> str:
     raise ValueError(ins.op)
 
 
-def python_statements(kernel: Kernel, input_names: list[str]) -> list[str]:
-    """Assignments of the kernel body; input element e of input i is read as
-    ``input_names[i][e]`` (the caller binds those names to flat sequences of floats)."""
+def _assignments(kernel: Kernel, input_names: list[str], lang: str) -> list[str]:
+    """One line per instruction; input element e of input i is read as ``input_names[i][e]``."""
+    end = ";" if lang == "c" else ""
     lines = []
     for ins in kernel.body:
         if ins.op == "input":
             i, e = ins.input
-            lines.append(f"w{ins.out} = {input_names[i]}[{e}]")
+            rhs = f"{input_names[i]}[{e}]"
         elif ins.op == "const":
-            lines.append(f"w{ins.out} = {literal(ins.value)}")
+            rhs = literal(ins.value)
         else:
-            lines.append(f"w{ins.out} = {_expr(ins, 'py')}")
+            rhs = _expr(ins, lang)
+        lines.append(f"w{ins.out} = {rhs}{end}")
     return lines
+
+
+def python_statements(kernel: Kernel, input_names: list[str]) -> list[str]:
+    """Assignments of the kernel body (the caller binds the input names to flat sequences
+    of floats)."""
+    return _assignments(kernel, input_names, "py")
 
 
 def result_ref(kernel: Kernel, o: int, e: int) -> str:
@@ -75,14 +82,7 @@ def c_statements(kernel: Kernel, input_names: list[str], output_names: list[str]
     lines = []
     for k in range(0, len(slots), 12):
         lines.append("double " + ", ".join(f"w{s}" for s in slots[k:k + 12]) + ";")
-    for ins in kernel.body:
-        if ins.op == "input":
-            i, e = ins.input
-            lines.append(f"w{ins.out} = {input_names[i]}[{e}];")
-        elif ins.op == "const":
-            lines.append(f"w{ins.out} = {literal(ins.value)};")
-        else:
-            lines.append(f"w{ins.out} = {_expr(ins, 'c')};")
+    lines += _assignments(kernel, input_names, "c")
     for o, port in enumerate(kernel.outputs):
         for e in range(port.size):
             lines.append(f"{output_names[o]}[{e}] = {result_ref(kernel, o, e)};")
