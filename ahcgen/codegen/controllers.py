@@ -104,6 +104,15 @@ def c_context(spec: RobotSpec, c: Controller) -> dict:
     }
 
 
+def constructor_arguments(c: Controller) -> list[str]:
+    """The constructor's parameters in interface.md's order: the gains with Gamma after the
+    matrix gains, then sigma (table), then the table."""
+    args = [g for g in c.gains if g != "sigma"] + ["Gamma"]
+    if c.name == "table":
+        args += ["sigma", "table"]
+    return args
+
+
 def python_context(spec: RobotSpec, c: Controller) -> dict:
     class_name, title = TITLES[c.name]
     ports = {p.name: p for p in c.kernel.inputs}
@@ -114,6 +123,7 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS, "doc": GAIN_DOCS[g]}
                   for g in c.gains],
         "gamma_blocks": list(c.gamma_blocks),
+        "ctor_args": constructor_arguments(c),
         "estimate_name": ESTIMATE[c.name][0],
         "c_signals": [{"name": s, "size": ports[s].size} for s in c.signals
                       if not (c.name == "table" and s in TABLE_ROW)],

@@ -1313,7 +1313,7 @@ class TableController:
     table: a Table from load_table(), a path to a table file, or None for the build's table.bin.
     """
 
-    def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, sigma=None, Gamma=None, table=None, backend="python"):
+    def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, Gamma=None, sigma=None, table=None, backend="python"):
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 5, symmetric=True)
