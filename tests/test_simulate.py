@@ -32,10 +32,24 @@ SETUPS = {
     ("scara4", "newton-euler"): (6.0, dict(initial_error=0.1, param_scale=0.8, gains={"Gamma": 1, "rho": 20})),
     ("ur6", "lagrange"): (6.0, dict(initial_error=0.1, param_scale=0.9, gains=UR6 | {"Gamma": 1})),
     ("ur6", "table"): (6.0, dict(initial_error=0.1, param_scale=0.9, gains=UR6 | {"Gamma": 1})),
-    # ur6 Newton-Euler from a wrong estimate: the wrist links' estimates drift until the
-    # sampled loop goes unstable (docs/simulate.md); from the nominal estimate it converges
-    ("ur6", "newton-euler"): (5.0, dict(initial_error=0.1, param_scale=1.0)),
+    # ur6 Newton-Euler from a wrong estimate: with a scalar Gamma the light wrist links'
+    # estimates move too fast for the 1 ms hold (docs/simulate.md); a per-parameter Gamma
+    # scaled to the nominal magnitudes, Gamma_ik = 1 / max(|pi_ik|, 1e-3)^2, converges
+    ("ur6", "newton-euler"): (8.0, dict(initial_error=0.1, param_scale=0.9, gains={"Gamma": "scaled"})),
 }
+
+
+def scaled_gamma(pkg, gamma=1.0, floor=1e-3):
+    """One diagonal Gamma_i per link: each parameter adapts on the scale of its nominal value."""
+    pi = np.asarray(pkg.model.PI_NOMINAL).reshape(-1, 10)
+    return [np.diag(gamma / np.maximum(np.abs(row), floor) ** 2) for row in pi]
+
+
+def _options(pkg, controller, duration, kw):
+    kw = dict(kw)
+    if kw.get("gains", {}).get("Gamma") == "scaled":
+        kw["gains"] = kw["gains"] | {"Gamma": scaled_gamma(pkg)}
+    return Options(controller=controller, duration=duration, **kw)
 FAST = {("planar3", "lagrange"), ("planar3", "newton-euler")}
 
 
@@ -48,7 +62,7 @@ def runs(built):
         if (name, controller) not in cache:
             b, pkg = built(name)
             duration, kw = SETUPS[(name, controller)]
-            cache[(name, controller)] = simulate(b.spec, pkg, Options(controller=controller, duration=duration, **kw),
+            cache[(name, controller)] = simulate(b.spec, pkg, _options(pkg, controller, duration, kw),
                                                  progress=False)
         return cache[(name, controller)]
 
@@ -186,7 +200,7 @@ def test_c_and_python_backends_agree(built, name, controller):
     duration, kw = SETUPS[(name, controller)]
     out = {}
     for backend in ("python", "c"):
-        out[backend] = simulate(b.spec, pkg, Options(controller=controller, backend=backend, duration=0.3, **kw),
+        out[backend] = simulate(b.spec, pkg, _options(pkg, controller, 0.3, kw | {"backend": backend}),
                                 progress=False, identifiable=False).series
     for key in ("q2t", "dq2t", "lam", "tau", "est"):
         a, c = out["python"][key], out["c"][key]
