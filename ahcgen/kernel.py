@@ -81,8 +81,6 @@ class Kernel:
         out["total"] = sum(out.values())
         return out
 
-    def used_inputs(self) -> set[int]:
-        return {ins.input[0] for ins in self.body if ins.op == "input"}
 
 
 def _shape(x) -> tuple[int, int]:

@@ -10,7 +10,7 @@ from ..controllers.base import Controller
 from ..description.schema import RobotSpec, gain_matrix
 from ..errors import InputError
 from .printers import c_statements, literal, ops_comment
-from .python import function_context
+from .python import function_context, math_imports
 
 TITLES = {
     "lagrange": ("LagrangeController", "Lagrange adaptive hybrid controller (3.4)-(3.7)"),
@@ -117,7 +117,7 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
     class_name, title = TITLES[c.name]
     ports = {p.name: p for p in c.kernel.inputs}
     return {
-        "name": spec.name, "ctrl": c.name, "cprefix": c_prefix(spec, c), "class_name": class_name, "title": title,
+        "name": spec.name, "math_names": math_imports(), "ctrl": c.name, "cprefix": c_prefix(spec, c), "class_name": class_name, "title": title,
         "kernel": function_context(c.kernel, name="_kernel"),
         "signals": [{"name": s, "size": ports[s].size, "doc": SIGNAL_DOCS.get(s, "")} for s in c.signals],
         "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS, "doc": GAIN_DOCS[g]}
