@@ -31,7 +31,8 @@ from .controllers.base import Controller
 from .controllers.model import Regressors
 from .derivation import Derivation, derive, quiet
 from .description.load import load_robot
-from .description.schema import RobotSpec
+from .controllers.force_law import ForceGains
+from .description.schema import INTEGRAL, RobotSpec
 from .symbolic.constraint import NEWTON_MAX_ITER, NEWTON_TOL
 from .tables import TableFile, reader_files, stream_table
 
@@ -90,7 +91,7 @@ def _pylist(a) -> str:
     return repr([float(x) for x in np.asarray(a, dtype=float).ravel()])
 
 
-def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> dict:
+def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force: ForceGains) -> dict:
     c = spec.constraint
     g = spec.gains
     return {
@@ -109,13 +110,27 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> di
         "base_columns2": repr(reg.base2.columns),
         "T1": _pylist(reg.base1.T),
         "T2": _pylist(reg.base2.T),
-        "gains": repr({k: getattr(g, k) for k in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")}),
+        "gains": repr(default_gains(spec, force)),
+        "force_law": repr(spec.force_law.law),
         "dt": repr(float(spec.trajectory.dt)),
         "duration": repr(float(spec.trajectory.duration)),
         "functions": [function_context(k) for k in kernels],
         "constraint": c.kind,
         **constraint_context(spec),
     }
+
+
+def default_gains(spec: RobotSpec, force: ForceGains) -> dict:
+    """model.DEFAULT_GAINS: robot.yaml's gains, and the force law's (whose Kf replaces
+    gains.Kf under the integral law, docs/theory.md section 9.4)."""
+    g = spec.gains
+    out = {k: getattr(g, k) for k in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")}
+    if force.law == INTEGRAL:
+        out["Kf"] = force.Kf
+        out |= {"Ki": force.Ki, "f_max": force.f_max}
+        if force.lift_off is not None:
+            out["lift_off"] = force.lift_off
+    return out
 
 
 def constraint_context(spec: RobotSpec) -> dict:
@@ -160,10 +175,11 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     files = {
         "__init__.py": render("__init__.py.jinja", name=spec.name,
                               classes=[{"module": c.name, "class_name": c.class_name} for c in CONTROLLERS]).encode(),
-        "model.py": render("model.py.jinja", **model_context(spec, d.regressors, list(d.model_kernels))).encode(),
+        "model.py": render("model.py.jinja", **model_context(spec, d.regressors, list(d.model_kernels),
+                                                                d.force)).encode(),
         "_runtime.py": render("_runtime.py.jinja", name=spec.name).encode(),
     }
-    files |= controller_files(spec, d.regressors, d.controllers)
+    files |= controller_files(spec, d.regressors, d.controllers, d.force)
     files |= constraint_files(spec, d.model.ck, d.kernels)
     progress(f"{spec.name}: evaluating the desired-trajectory regressor tables "
              f"({spec.trajectory.n_ticks} ticks)")
@@ -176,7 +192,7 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     files |= c_support_files(d)
     out = BuildFiles(files, table)
     files["manifest.json"] = manifest(spec, d.regressors, d.kernels, out)
-    return Build(d.spec, d.model, d.regressors, d.model_kernels, d.controllers, BuildFiles(files, table))
+    return Build(d.spec, d.model, d.regressors, d.model_kernels, d.controllers, d.force, BuildFiles(files, table))
 
 
 class _TableOnDisk:

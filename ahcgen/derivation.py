@@ -12,9 +12,11 @@ from typing import Callable
 import numpy as np
 
 from .controllers import CONTROLLERS
+from .controllers import force_law
 from .controllers.base import Controller
+from .controllers.force_law import ForceGains
 from .controllers.model import Regressors, base_regressors, model_kernels
-from .description.schema import RobotSpec
+from .description.schema import PAPER, RobotSpec
 from .errors import InputError
 from .kernel import Kernel
 from .symbolic.reduced import ConstrainedModel, derive as derive_model
@@ -35,6 +37,8 @@ class Derivation:
     model_kernels: tuple[Kernel, ...]
     #: every controller of the registry, by name
     controllers: dict[str, Controller]
+    #: the force law's default gains (docs/theory.md section 9.4; empty for the paper law)
+    force: ForceGains = ForceGains(PAPER)
 
     @property
     def kernels(self) -> dict[str, Kernel]:
@@ -53,7 +57,10 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     kernels = tuple(model_kernels(model, reg))
     progress(f"{spec.name}: generating the controllers ({', '.join(c.cli_name for c in CONTROLLERS)})")
     controllers = {c.name: c.make(model, reg) for c in CONTROLLERS}
-    d = Derivation(spec, model, reg, kernels, controllers)
+    force = force_law.design(spec, model.ck, model.M, model.q)
+    if force.design:
+        progress(f"{spec.name}: {force.design}")
+    d = Derivation(spec, model, reg, kernels, controllers, force)
     validate(d)
     return d
 

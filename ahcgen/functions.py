@@ -108,6 +108,9 @@ CALLS: dict[int, tuple[str, str, int]] = {
     ca.OP_FABS: ("fabs", "abs", 1),
     ca.OP_POW: ("pow", "pow", 2),
     ca.OP_CONSTPOW: ("pow", "pow", 2),
+    # the integral force law's clamp (ahcgen/controllers/force_law.py)
+    ca.OP_FMIN: ("fmin", "min", 2),
+    ca.OP_FMAX: ("fmax", "max", 2),
 }
 
 #: casadi comparison opcodes (abs and sign use them), printed infix in both languages
@@ -115,7 +118,7 @@ COMPARISONS: dict[int, str] = {ca.OP_LT: "<", ca.OP_LE: "<="}
 
 #: names the generated Python imports from ``math``
 MATH_NAMES: tuple[str, ...] = tuple(dict.fromkeys(
-    py for c, py, _ in CALLS.values() if py not in ("abs", "pow")))
+    py for c, py, _ in CALLS.values() if py not in ("abs", "pow", "min", "max")))
 
 
 class TranslationError(TypeError):

@@ -44,7 +44,7 @@ def harness_source(b) -> str:
               for k, v in st.items()]
     controllers = []
     for c in b.controllers.values():
-        ctx = c_context(b.spec, c)
+        ctx = c_context(b.spec, c, b.force)
         est = "m_hat" if c.name == "newton_euler" else "theta"
         call = []
         for s in ctx["step_args"]:

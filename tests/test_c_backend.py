@@ -289,7 +289,7 @@ def _driver(b, ticks: int) -> str:
             f"    EXPECT({name}_table_load(argv[1], buffer, bytes, &table) == {NAME}_OK, \"table_load\");",
             "    if (failures) return 1;"]
     for c in b.controllers.values():
-        ctx = c_context(b.spec, c)
+        ctx = c_context(b.spec, c, b.force)
         prefix, est = ctx["prefix"], ctx["estimate_name"]
         sizes = {p.name: p.size for p in c.kernel.inputs}
         ptrs = [s["name"] for s in ctx["step_args"] if s["pointer"] and s["name"] != "table"]

@@ -71,10 +71,11 @@ def main_context(build) -> dict:
         for s in ([*c.signals] if not d.uses_table else ["table", "k", *c.signals]):
             if s in d.table_inputs:
                 continue  # from the table row
-            call.append({"table": "table", "k": "k"}.get(s, "estimate" if s == d.estimate else f"{s}0"))
+            call.append({"table": "table", "k": "k", "z": "z"}.get(s, "estimate" if s == d.estimate else f"{s}0"))
         controllers.append({"ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
                             "title": d.title, "call": call, "uses_table": d.uses_table,
-                            "estimate_name": d.estimate_out, "estimate_init": f"{d.estimate}0"})
+                            "estimate_name": d.estimate_out, "estimate_init": f"{d.estimate}0",
+                            "integral": "z" in c.signals})
     n, m = spec.n, spec.m
     p1, p2 = len(build.regressors.base1.columns), len(build.regressors.base2.columns)
     row = row_doubles(n, m, p1, p2)

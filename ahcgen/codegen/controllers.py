@@ -8,7 +8,8 @@ import numpy as np
 
 from ..controllers import BY_NAME
 from ..controllers.base import Controller, ControllerDef
-from ..description.schema import RobotSpec, gain_matrix
+from ..controllers.force_law import ForceGains
+from ..description.schema import INTEGRAL, RobotSpec, gain_matrix
 from ..errors import InputError
 from .printers import c_statements, literal, ops_comment
 from .render import render
@@ -17,12 +18,16 @@ from .python import function_context, math_imports
 
 GAIN_DOCS = {"kr": "k_r > 0 of (3.4)", "Kv": "Kv (m x m, SPD)", "Kp": "Kp (m x m, SPD)",
              "Kf": "Kf ((n-m) x (n-m), positive definite)", "sigma": "sigma > 0 of (3.12)",
-             "rho": "rho > 0 of C2)"}
+             "rho": "rho > 0 of C2)",
+             "Ki": "integral force gain Ki (n-m, diagonal, 1/s; docs/theory.md 9.4)",
+             "f_max": "bound of |Ki z| per force (n-m; anti-windup, docs/theory.md 9.5)",
+             "lift_off": "the integrator is frozen while the measured force is <= this (docs/theory.md 9.5)"}
 SIGNAL_DOCS = {"q": "measured joint positions (n)", "dq": "measured joint rates (n)",
                "lam": "measured contact force lambda (n-m)", "q2d": "desired q2 (m)",
                "dq2d": "desired dq2 (m)", "ddq2d": "desired ddq2 (m)", "lam_d": "desired lambda (n-m)",
                "theta": "estimate theta_hat = [theta1; theta2] (p1+p2)",
-               "m_hat": "estimate m_hat, n x 10 row-major (Pinocchio order per link)"}
+               "m_hat": "estimate m_hat, n x 10 row-major (Pinocchio order per link)",
+               "z": "integral force state z (n-m), integrated by the caller from dz"}
 #: the Python step's docstring: shape, meaning and unit of every argument
 PY_SIGNAL_DOCS = {
     "q": ("(n,)", "measured joint positions, JOINT_NAMES order (rad, or m for prismatic joints)"),
@@ -34,12 +39,17 @@ PY_SIGNAL_DOCS = {
     "lam_d": ("(n-m,)", "desired lambda_d(t), DEPENDENT order"),
     "theta": ("(p1+p2,)", "parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi)"),
     "m_hat": ("(n, 10)", "per-link parameter estimate, Pinocchio order [m, mc, I] per row"),
+    "z": ("(n-m,)", "integral force state z, DEPENDENT order (lambda's unit times s; start at 0, "
+                    "z <- z + h dz each tick: docs/theory.md section 9.3)"),
 }
 SURFACE_SIGNAL_DOCS = {
     "lam": ("(n-m,)", "measured contact force f in newtons (one per surface equation; > 0 pushing)"),
     "lam_d": ("(n-m,)", "desired contact force f_d in newtons"),
 }
-SCALAR_GAINS = ("kr", "sigma", "rho")  # everything else is a matrix, even when 1 x 1
+SCALAR_GAINS = ("kr", "sigma", "rho", "lift_off")
+VECTOR_GAINS = ("Ki", "f_max")  # one entry per dependent joint (diagonal)
+UNCHECKED_GAINS = ("lift_off",)  # any sign (a force threshold); the others must be > 0
+# everything else is a matrix, even when 1 x 1
 
 
 def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], int]:
@@ -62,15 +72,27 @@ def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], 
     return [literal(x) for x in np.concatenate(blocks)], 1
 
 
-def _gain_entries(spec: RobotSpec, c: Controller) -> list[dict]:
+def gain_default(spec: RobotSpec, force: ForceGains, g: str):
+    """robot.yaml's value of gain g, or the force law's (which owns Kf under the integral
+    law, and Ki, f_max, lift_off)."""
+    if force.law == INTEGRAL and g in ("Kf", "Ki", "f_max", "lift_off"):
+        return getattr(force, g)
+    return getattr(spec.gains, g)
+
+
+def _gain_entries(spec: RobotSpec, c: Controller, force: ForceGains) -> list[dict]:
     ports = {p.name: p for p in c.kernel.inputs}
     out = []
     for g in c.gains:
         rows = ports[g].shape[0]
-        value = getattr(spec.gains, g)
-        default = [value] if g in SCALAR_GAINS else gain_matrix(value, rows).ravel()
+        value = gain_default(spec, force, g)
+        if g in SCALAR_GAINS or g in VECTOR_GAINS:
+            default = np.asarray(value, dtype=float).ravel()
+        else:
+            default = gain_matrix(value, rows).ravel()
         out.append({"name": g, "size": ports[g].size, "dim": rows, "doc": GAIN_DOCS[g],
-                    "array": g not in SCALAR_GAINS,
+                    "array": g not in SCALAR_GAINS, "vector": g in VECTOR_GAINS,
+                    "checked": g not in UNCHECKED_GAINS,
                     "default": [literal(x) for x in np.asarray(default, dtype=float).ravel()]})
     return out
 
@@ -85,7 +107,7 @@ def c_prefix(spec: RobotSpec, c: Controller) -> str:
     return f"{spec.name}_{definition(c).c_suffix}"
 
 
-def c_context(spec: RobotSpec, c: Controller) -> dict:
+def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
     name = spec.name
     prefix = c_prefix(spec, c)
     d = definition(c)
@@ -111,12 +133,13 @@ def c_context(spec: RobotSpec, c: Controller) -> dict:
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
         "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops_comment(c.kernel),
-        "gains": _gain_entries(spec, c), "gamma_blocks": list(c.gamma_blocks),
+        "gains": _gain_entries(spec, c, force), "gamma_blocks": list(c.gamma_blocks),
         "gamma_storage": sum(b * b for b in c.gamma_blocks), "n_estimate": sum(c.gamma_blocks),
         "gamma_inv_default": gamma_inv, "gamma_diagonal_default": diag,
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
-        "kernel_lines": c_statements(c.kernel, kernel_args, ["tau", "y"]),
+        "kernel_lines": c_statements(c.kernel, kernel_args, [p.name for p in c.kernel.outputs]),
+        "force_outputs": [{"name": p.name, "size": p.size} for p in c.kernel.outputs[2:]],
     }
 
 
@@ -140,8 +163,13 @@ def _python_arg_docs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[s
         shape, doc = ("int", "control tick, t = k DT (0 <= k < the table's n_ticks)") if a == "k" else docs[a]
         lines.append(f"{a} {shape}: {doc}")
     est = docs[d.estimate][0]
-    lines.append(f"returns (tau (n,) joint torques/forces, d{d.estimate} {est} its time derivative "
-                 f"Gamma^-1 y, for the caller to integrate)")
+    if "z" in c.signals:
+        lines.append(f"returns (tau (n,) joint torques/forces, d{d.estimate} {est} its time derivative "
+                     f"Gamma^-1 y, dz (n-m,) the integral force state's rate; both for the caller "
+                     f"to integrate)")
+    else:
+        lines.append(f"returns (tau (n,) joint torques/forces, d{d.estimate} {est} its time derivative "
+                     f"Gamma^-1 y, for the caller to integrate)")
     return lines
 
 
@@ -154,8 +182,9 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "kernel": function_context(c.kernel, name="_kernel"),
         "signals": [{"name": s, "size": ports[s].size, "doc": SIGNAL_DOCS.get(s, "")} for s in c.signals],
         "arg_docs": _python_arg_docs(spec, c, d),
-        "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS, "doc": GAIN_DOCS[g]}
-                  for g in c.gains],
+        "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS,
+                   "vector": g in VECTOR_GAINS, "doc": GAIN_DOCS[g]} for g in c.gains],
+        "force_outputs": [{"name": p.name, "size": p.size} for p in c.kernel.outputs[2:]],
         "gamma_blocks": list(c.gamma_blocks),
         "ctor_args": constructor_arguments(c),
         "estimate_name": d.estimate_out, "uses_table": d.uses_table,
@@ -166,7 +195,8 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
     }
 
 
-def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller]) -> dict[str, bytes]:
+def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller],
+                     force: ForceGains) -> dict[str, bytes]:
     """Python module and C header/source of every controller, and the shared C header."""
     name = spec.name
     common = {"name": name, "NAME": name.upper(), "n": spec.n, "m": spec.m,
@@ -175,7 +205,7 @@ def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Co
     files = {f"c/{name}_common.h": render("c/common.h.jinja", **common).encode()}
     for c in controllers.values():
         files[f"{c.name}.py"] = render("controller.py.jinja", **python_context(spec, c)).encode()
-        ctx = c_context(spec, c)
+        ctx = c_context(spec, c, force)
         prefix = c_prefix(spec, c)
         files[f"c/{prefix}.h"] = render("c/controller.h.jinja", **ctx).encode()
         files[f"c/{prefix}.c"] = render("c/controller.c.jinja", **ctx).encode()

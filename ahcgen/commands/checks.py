@@ -98,13 +98,16 @@ def check_c_compiler(source: str) -> None:
                                       f"{first.strip()}")
 
 
-def check_gain(source: str, controller: str, name: str, value) -> None:
-    """A --gain override: a gain of this controller, finite, > 0 and bounded."""
-    allowed = CONTROLLER_GAINS[controller]
+def check_gain(source: str, controller: str, name: str, value, force_law: str = "paper") -> None:
+    """A --gain override: a gain of this controller (and of the integral force law: Ki,
+    f_max, lift_off), finite, > 0 (lift_off: any sign) and bounded."""
+    allowed = CONTROLLER_GAINS[controller] + (("Ki", "f_max", "lift_off") if force_law == "integral" else ())
     if name not in allowed:
         raise InputError(source, "--gain", f"{name} is not a gain of the {controller} controller "
                                            f"(its gains: {' '.join(allowed)})")
     for x in value if isinstance(value, list) else [value]:
+        if name == "lift_off" and math.isfinite(x) and abs(x) <= MAX_GAIN:
+            continue
         if not math.isfinite(x) or not x > 0:
             raise InputError(source, "--gain", f"{name}: must be finite and > 0, got {x!r}")
         if x > MAX_GAIN:

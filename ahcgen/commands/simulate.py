@@ -12,8 +12,9 @@ def _parse_gain(text: str):
     from ahcgen.errors import InputError
 
     name, sep, value = text.partition("=")
-    if not sep or name.strip() not in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho"):
-        raise InputError("simulate", "--gain", f"expected NAME=VALUE with NAME one of kr Kv Kp Kf Gamma sigma rho, got {text!r}")
+    names = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho", "Ki", "f_max", "lift_off")  # checks.check_gain: whose
+    if not sep or name.strip() not in names:
+        raise InputError("simulate", "--gain", f"expected NAME=VALUE with NAME one of {' '.join(names)}, got {text!r}")
     try:
         items = [float(x) for x in value.split(",")]
     except ValueError:
@@ -35,6 +36,9 @@ def _parse_gain(text: str):
               help="Override a gain of robot.yaml (repeatable), e.g. --gain Kv=20,20,1 --gain Gamma=1.")
 @click.option("--force-feedback", type=click.Choice(["algebraic", "delayed"]), default="algebraic", show_default=True,
               help="algebraic: the paper's continuous force loop; delayed: the force sampled one tick earlier.")
+@click.option("--force-law", type=click.Choice(["paper", "integral"]), default=None,
+              help="paper: the paper's K of (3.5); integral: with integral action on the force error "
+                   "(docs/theory.md section 9). Default: robot.yaml's force_law (paper).")
 @click.option("--plant", type=click.Choice(["rigid", "mujoco"]), default="rigid", show_default=True,
               help="rigid: the paper's constrained plant; mujoco: MuJoCo with a soft contact (robot.yaml contact:).")
 @click.option("--force-noise", type=float, default=0.0, show_default=True, metavar="SIGMA",
@@ -46,7 +50,7 @@ def _parse_gain(text: str):
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None, help="Write the time series.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def simulate_cmd(robot, controller, backend, duration, initial_error, param_scale, kf, gains, force_feedback,
-                 plant, force_noise, seed, substeps, plot, csv_path, as_json):
+                 force_law, plant, force_noise, seed, substeps, plot, csv_path, as_json):
     """Closed loop on the true constrained plant; prints tracking and force errors."""
     import json
     import sys
@@ -58,12 +62,16 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
     opts = Options(controller=controller, backend=backend, duration=duration, initial_error=initial_error,
                    param_scale=param_scale, kf=kf, force_feedback=force_feedback,
                    gains=dict(_parse_gain(g) for g in gains), plant=plant, force_noise=force_noise, seed=seed,
-                   substeps=substeps)
+                   substeps=substeps, force_law=force_law)
     opts.validate(robot)
     # everything that can be checked before the run starts (nothing is written yet)
     check_simulation_bounds(robot, initial_error, param_scale, kf)
-    for name, value in opts.gains.items():
-        check_gain(robot, controller, name, value)
+    if opts.gains:
+        from ahcgen.description.load import load_robot
+
+        law = force_law or load_robot(robot).force_law.law
+        for name, value in opts.gains.items():
+            check_gain(robot, controller, name, value, law)
     if csv_path:
         check_output_file(robot, "--csv", csv_path)
     if plot:
@@ -76,7 +84,8 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         from ahcgen.simulate.mujoco_plant import check_supported
 
         check_supported(load_robot(robot))
-    spec, pkg, _ = prepare(robot, backend=backend, progress=lambda m: click.echo(f"ahcgen: {m}", err=True))
+    spec, pkg, _ = prepare(robot, backend=backend, progress=lambda m: click.echo(f"ahcgen: {m}", err=True),
+                           force_law=force_law)
     try:
         result = simulate(spec, pkg, opts, csv_path=csv_path)
     except SimulationFailure as exc:

@@ -10,6 +10,7 @@ import casadi as ca
 from ..kernel import Kernel
 from ..symbolic.constraint import split_rows
 from ..symbolic.reduced import ConstrainedModel
+from . import force_law
 
 
 @dataclass(frozen=True)
@@ -79,13 +80,28 @@ class Measured:
     dq2r: ca.SX  # (3.4)
     ddq2r: ca.SX
     s: ca.SX  # dq2 - dq2r = dq2~ + kr q2~
-    K: ca.SX  # Kf (lambda - lambda_d) - lambda                 (3.5)
+    K: ca.SX  # J1' [Kf (lambda - lambda_d) - lambda (+ sat(Ki z))]   (3.5), docs/theory.md 9.3
+    z: ca.SX | None = None  # the integral force law's state (None: the paper's law)
+    dz: ca.SX | None = None  # its rate
+    force_gains: tuple[tuple[str, ca.SX], ...] = ()  # the force law's gains besides Kf
+
+    def force_signals(self) -> tuple[tuple[str, ca.SX], ...]:
+        """The force law's per-tick input (after the estimate in step()), if any."""
+        return () if self.z is None else (("z", self.z),)
+
+    def force_results(self) -> tuple[ca.SX, ...]:
+        return () if self.dz is None else (self.dz,)
+
+    def force_outputs(self) -> tuple[tuple[str, ca.SX], ...]:
+        """The force law's output (after y), if any."""
+        return () if self.dz is None else (("dz", self.dz),)
 
 
 def gain_symbols(cm: ConstrainedModel) -> dict[str, ca.SX]:
     m, nd = cm.spec.m, cm.spec.n - cm.spec.m
     return {"kr": ca.SX.sym("kr"), "Kv": ca.SX.sym("Kv", m, m), "Kp": ca.SX.sym("Kp", m, m),
-            "Kf": ca.SX.sym("Kf", nd, nd), "sigma": ca.SX.sym("sigma"), "rho": ca.SX.sym("rho")}
+            "Kf": ca.SX.sym("Kf", nd, nd), "sigma": ca.SX.sym("sigma"), "rho": ca.SX.sym("rho"),
+            **force_law.gain_symbols(cm.spec)}
 
 
 def measured(cm: ConstrainedModel, q2d: ca.SX, dq2d: ca.SX, ddq2d: ca.SX, lam_d: ca.SX,
@@ -100,10 +116,13 @@ def measured(cm: ConstrainedModel, q2d: ca.SX, dq2d: ca.SX, ddq2d: ca.SX, lam_d:
     ddq2r = ddq2d - kr * (dq2 - dq2d)
     s = dq2 - dq2r
     # (3.5), (3.17); on a surface lam is the force f in newtons and K = J1' [Kf (f - f_d) - f]
-    # (docs/theory.md): force_map is the identity for an explicit Omega
+    # (docs/theory.md): force_map is the identity for an explicit Omega; the integral law adds
+    # sat(Ki z) inside the bracket (docs/theory.md section 9.3)
     (force_map,) = ca.substitute([cm.ck.force_map], [cm.config], [cm.ck.config_of(q)])
-    K = ca.mtimes(force_map, ca.mtimes(g["Kf"], lam - lam_d) - lam)
-    return Measured(q, dq, lam, q2, dq2, q2_err, dq2r, ddq2r, s, K)
+    b = force_law.bracket(cm.spec, g["Kf"], lam, lam_d, g)
+    K = ca.mtimes(force_map, b.u)
+    fg = tuple((k, g[k]) for k in force_law.gain_names(cm.spec))
+    return Measured(q, dq, lam, q2, dq2, q2_err, dq2r, ddq2r, s, K, b.z, b.dz, fg)
 
 
 def on_model(cm: ConstrainedModel, exprs: list[ca.SX], x: Measured, v: ca.SX, u: ca.SX) -> list[ca.SX]:

@@ -50,8 +50,8 @@ def certainty_equivalence(cm: ConstrainedModel, reg: Regressors, gain_names: tup
     tau2 = W2t - ca.mtimes(E.T, x.K) - feedback[0] - feedback[1]  # (3.6)
     tau = assemble(cm.spec, tau1, tau2)
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
-               ("ddq2d", ddq2d), ("lam_d", lam_d), ("theta", theta))
-    gains = tuple((k, g[k]) for k in gain_names)
+               ("ddq2d", ddq2d), ("lam_d", lam_d), ("theta", theta)) + x.force_signals()
+    gains = tuple((k, g[k]) for k in gain_names) + x.force_gains
     ce = CertaintyEquivalence(x, theta, W1, W2, E, W1t, W2t, feedback, tau, signals, gains)
     return ce, y
 
@@ -67,9 +67,9 @@ def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     signals, gains = ce.signals, ce.gains
     kernel = make_kernel("lagrange", "Lagrange adaptive hybrid controller (3.4)-(3.7): tau and "
                          "y = -w(q2, dq2, dq2r, ddq2r) s, so that d/dt theta_hat = Gamma^-1 y.",
-                         list(signals + gains), [("tau", tau), ("y", y)])
+                         list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, x.ddq2r, E)), ("regressor", (W1, W1t, W2t)),
-              ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y)))
+              ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y, *x.force_results())))
     return Controller("lagrange", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
                       (p1 + p2,), signals + gains, stages)
 

@@ -44,13 +44,14 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
     tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
     y = -ca.vertcat(*w)  # d/dt m_hat_i = -Gamma_i^-1 w_i
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
-               ("ddq2d", ddq2d), ("lam_d", lam_d), ("m_hat", m_hat))
-    gains = tuple((k, g[k]) for k in NEWTON_EULER.gains)
+               ("ddq2d", ddq2d), ("lam_d", lam_d), ("m_hat", m_hat)) + x.force_signals()
+    gains = tuple((k, g[k]) for k in NEWTON_EULER.gains) + x.force_gains
     kernel = make_kernel("newton_euler", "Newton-Euler adaptive hybrid controller C1)-C3) "
                          "(3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.",
-                         list(signals + gains), [("tau", tau), ("y", y)], matrices=("y",))
+                         list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()],
+                         matrices=("y",))
     stages = (("kinematics", (x.q2_err, x.dq2r, x.ddq2r, q_c, E, qdr, qddr, dq_full)),
-              ("recursion", (tau_r,)), ("adaptation", (y,)), ("force", (tau, y)))
+              ("recursion", (tau_r,)), ("adaptation", (y,)), ("force", (tau, y, *x.force_results())))
     return Controller("newton_euler", kernel, tuple(nm for nm, _ in signals), tuple(nm for nm, _ in gains),
                       (10,) * n, signals + gains, stages)
 

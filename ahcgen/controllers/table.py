@@ -29,15 +29,15 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     tau1 = W1t + x.K  # (3.11)
     tau2 = W2t - ca.mtimes(E.T, x.K) - feedback[0] - feedback[1] - feedback[2]  # (3.12)
     tau = assemble(cm.spec, tau1, tau2)
-    signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("theta", theta), ("q2d", q2d),
-               ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1), ("W2", W2))
-    gains = tuple((k, g[k]) for k in TABLE.gains)
+    signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("theta", theta), *x.force_signals(),
+               ("q2d", q2d), ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1), ("W2", W2))
+    gains = tuple((k, g[k]) for k in TABLE.gains) + x.force_gains
     kernel = make_kernel("table", "Desired-compensation controller (3.11)-(3.13) on one table row: "
                          "tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.",
-                         list(signals + gains), [("tau", tau), ("y", y)])
+                         list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
     # the regressor stage is only the products with the loaded rows: W1, W2 are loads
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, E)), ("regressor", (W1t, W2t)),
-              ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y)))
+              ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y, *x.force_results())))
     return Controller("table", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
                       (p1 + p2,), signals + gains, stages)
 

@@ -11,6 +11,7 @@ parser as Omega and the trajectories, never through eval.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import keyword
 import math
@@ -25,7 +26,7 @@ import yaml
 from ahcgen.description import dh as dh_module
 from ahcgen.description.expressions import (MAX_MAGNITUDE, RESERVED_NAMES, evaluate_constant,
                                             parse_expression)
-from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, Constraint, Contact, Gains,
+from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, Constraint, Contact, FORCE_LAWS, PAPER, SURFACE, ForceLaw, Gains,
                                        Inertia, Joint, RobotSpec, Surface, Trajectory, freeze_mat)
 from ahcgen.errors import ExpressionError, InputError
 
@@ -55,8 +56,9 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: relative tolerance of the symmetry and triangle-inequality checks
 TOLERANCE = 1e-9
 
-TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains", "contact")
+TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains", "contact", "force_law")
 #: contact.<key>: (smallest, largest) accepted value; friction 0 = frictionless
+FORCE_LAW_KEYS = ("law", "Kf", "Ki", "f_max", "lift_off")
 CONTACT_BOUNDS = {"stiffness": (1.0, 1e9), "damping_ratio": (1e-3, 100.0), "friction": (0.0, 10.0)}
 
 
@@ -99,6 +101,19 @@ def _compose_bounded(self, parent, index):
 
 
 _UniqueKeyLoader.compose_node = _compose_bounded
+
+
+def with_force_law(spec: RobotSpec, law: str) -> RobotSpec:
+    """``spec`` with the force law ``law`` (``ahcgen simulate --force-law``): robot.yaml's own
+    force_law when it is that law, else that law with its defaults (docs/theory.md 9.4).  The
+    input hash changes with the law, so a generated package is never reused for the other."""
+    if law not in FORCE_LAWS:
+        raise InputError(spec.source, "--force-law", f"must be one of {', '.join(FORCE_LAWS)}, got {law!r}")
+    if spec.force_law.law == law:
+        return spec
+    lift_off = 0.0 if spec.constraint.kind == SURFACE else None
+    digest = hashlib.sha256(f"{spec.input_hash}\0force_law={law}".encode()).hexdigest()
+    return dataclasses.replace(spec, force_law=ForceLaw(law=law, lift_off=lift_off), input_hash=digest)
 
 
 def load_robot(path) -> RobotSpec:
@@ -202,11 +217,13 @@ class _Loader:
         n_dep = len(constraint.dependent)
         gains = self.gains(doc.get("gains", {}), len(names) - n_dep, n_dep)
         contact = self.contact(doc["contact"]) if "contact" in doc else Contact()
+        force_law = self.force_law(doc.get("force_law", PAPER), n_dep, constraint)
         digest = hashlib.sha256(raw)
         digest.update(extra_bytes)
         return RobotSpec(name=name, source=self.file, input_hash=digest.hexdigest(),
                          gravity=gravity, joints=joints, constraint=constraint,
-                         trajectory=trajectory, gains=gains, contact=contact)
+                         trajectory=trajectory, gains=gains, contact=contact,
+                         force_law=force_law)
 
     def _read_bytes(self) -> bytes:
         if not self.path.is_file():
@@ -583,6 +600,41 @@ class _Loader:
                     self.fail(_join("contact", k), f"must be in [{low:g}, {high:g}], got {x:g}")
                 out[k] = x
         return Contact(**out)
+
+    def force_law(self, value, n_dep: int, constraint: Constraint) -> ForceLaw:
+        """force_law: paper | integral | {law, Kf, Ki, f_max, lift_off} (docs/theory.md
+        section 9).  Ki and f_max: a positive scalar or one per dependent joint; lift_off: a
+        force (null: a bilateral constraint, never frozen; default 0 on a surface)."""
+        if isinstance(value, str):
+            value = {"law": value}
+        f = self.mapping(value, "force_law", required=("law",), optional=FORCE_LAW_KEYS)
+        law = self.string(f["law"], "force_law.law")
+        if law not in FORCE_LAWS:
+            self.fail("force_law.law", f"must be one of {', '.join(FORCE_LAWS)}, got {law!r}")
+        if law == PAPER and set(f) - {"law"}:
+            extra = sorted(set(f) - {"law"})[0]
+            self.fail(_join("force_law", extra), "only the integral law has gains (the paper law's Kf is gains.Kf)")
+        out = {"law": law}
+        if "Kf" in f:
+            out["Kf"] = self.gain_matrix(f["Kf"], "force_law.Kf", n_dep)
+        for k in ("Ki", "f_max"):
+            if k in f and f[k] != "auto":
+                out[k] = self.positive_diagonal(f[k], _join("force_law", k), n_dep)
+        if "lift_off" in f:
+            out["lift_off"] = (None if f["lift_off"] is None else
+                               self.number(f["lift_off"], "force_law.lift_off", limit=MAX_GAIN))
+        else:
+            out["lift_off"] = 0.0 if constraint.kind == SURFACE else None
+        return ForceLaw(**out)
+
+    def positive_diagonal(self, value, key: str, size: int) -> tuple[float, ...]:
+        """A positive scalar (that for every entry) or a list of ``size`` positive numbers."""
+        if not isinstance(value, list):
+            return (self.number(value, key, positive=True, limit=MAX_GAIN),) * size
+        items = self.sequence(value, key)
+        if len(items) != size:
+            self.fail(key, f"expected {size} entries (one per dependent joint), got {len(items)}")
+        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN) for i, x in enumerate(items))
 
     def gain_matrix(self, value, key: str, size: int):
         """Scalar > 0, a positive diagonal of length ``size``, or a symmetric positive

@@ -169,6 +169,33 @@ class Contact:
     friction: float = 0.0  # Coulomb coefficient mu; 0 = frictionless
 
 
+PAPER, INTEGRAL = "paper", "integral"
+FORCE_LAWS = (PAPER, INTEGRAL)
+
+
+@dataclass(frozen=True)
+class ForceLaw:
+    """robot.yaml ``force_law``: the bracket of K = J1'[...] (docs/theory.md section 9).
+
+    ``paper``: Kf (f - f_d) - f, the law of (3.5).  ``integral``: Kf (f - f_d) - f +
+    sat(Ki z) with the integral state z' = f - f_d carried by the caller (section 9.3),
+    frozen while saturated outward or at lift-off (f <= lift_off) (section 9.5).  None
+    means "designed at build" (section 9.4): Kf = 1, Ki from the contact and the period,
+    f_max from the desired force."""
+
+    law: str = PAPER
+    Kf: GainValue | None = None  # integral: replaces gains.Kf (default 1, section 9.4)
+    Ki: tuple[float, ...] | None = None  # 1/s, one per dependent joint (diagonal)
+    f_max: tuple[float, ...] | None = None  # bound of |Ki z| (units of lambda)
+    #: freeze the integrator while f <= lift_off (a unilateral contact; the loader's
+    #: default is 0 N on a surface); None: a bilateral constraint, never frozen
+    lift_off: float | None = None
+
+    @property
+    def integral(self) -> bool:
+        return self.law == INTEGRAL
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     name: str  # [a-z][a-z0-9_]*
@@ -180,6 +207,7 @@ class RobotSpec:
     trajectory: Trajectory
     gains: Gains = field(default_factory=Gains)
     contact: Contact = field(default_factory=Contact)
+    force_law: ForceLaw = field(default_factory=ForceLaw)
 
     @property
     def n(self) -> int:
@@ -206,5 +234,5 @@ def freeze_mat(a) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(x) for x in row) for row in np.asarray(a, dtype=float))
 
 
-__all__ = ["Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "Contact", "RobotSpec", "GainValue",
+__all__ = ["Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "Contact", "ForceLaw", "FORCE_LAWS", "PAPER", "INTEGRAL", "RobotSpec", "GainValue",
            "gain_matrix", "freeze_vec", "freeze_mat", "REVOLUTE", "PRISMATIC", "JOINT_KINDS", "T"]

@@ -121,7 +121,7 @@ def count_spec(spec, stages: bool = True, c_check: bool = False, formulations=FO
     d = derive(spec)
     out = count_model(d.model, d.regressors, d.controllers, stages=stages, formulations=formulations)
     if c_check:
-        check = c_cross_check(controller_files(spec, d.regressors, d.controllers), spec, d.controllers)
+        check = c_cross_check(controller_files(spec, d.regressors, d.controllers, d.force), spec, d.controllers)
         for name, v in check.items():
             out.formulations[name]["c"] = v["c_total"]
     out.seconds = time.perf_counter() - t0

@@ -32,20 +32,31 @@ class ControllerAdapter:
         self.Kf = np.atleast_2d(np.asarray(self.ctrl.Kf, dtype=float))
         self.kr = float(self.ctrl.kr)
         self.Kp = np.asarray(self.ctrl.Kp, dtype=float) if hasattr(self.ctrl, "Kp") else None
+        # the integral force law (docs/theory.md section 9.3): step takes z and returns dz
+        self.force_law = getattr(md, "FORCE_LAW", "paper")
+        self.integral = self.force_law == "integral"
+        self.nz = md.N_JOINTS - md.N_INDEPENDENT if self.integral else 0
+
+    def initial_force_state(self) -> np.ndarray:
+        """z at t = 0: no accumulated force error."""
+        return np.zeros(self.nz)
 
     def desired(self, k: int):
         if self.table is not None:
             return tuple(np.array(x) for x in self.table.row(k)[:4])
         return self.md.desired(k * self.dt)
 
-    def step(self, k, q, dq, lam, des, est):
+    def step(self, k, q, dq, lam, des, est, z):
+        """(tau, the estimate's rate, z's rate); z and its rate are empty for the paper law."""
         if self.defn.estimate_is_matrix:
             est = est.reshape(self.n, 10)
+        extra = (z,) if self.integral else ()
         if self.defn.uses_table:
-            tau, d = self.ctrl.step(k, q, dq, lam, est)
+            out = self.ctrl.step(k, q, dq, lam, est, *extra)
         else:
-            tau, d = self.ctrl.step(q, dq, lam, *des[:3], des[3], est)
-        return np.asarray(tau, dtype=float), np.asarray(d, dtype=float).reshape(-1)
+            out = self.ctrl.step(q, dq, lam, *des[:3], des[3], est, *extra)
+        dz = np.asarray(out[2], dtype=float) if self.integral else np.zeros(0)
+        return np.asarray(out[0], dtype=float), np.asarray(out[1], dtype=float).reshape(-1), dz
 
     def V(self, Mbar, q2t, dq2t, est):
         s = dq2t + self.kr * q2t

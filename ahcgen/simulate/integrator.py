@@ -21,8 +21,10 @@ def rk4(accel, q2, dq2, a1, h):
             dq2 + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
 
 
-def hold_step(k, plant, tick, q2, dq2, est, h, diag):
-    """(q2, dq2, estimate) at tick k+1, with tick k's torque and estimate rate held."""
+def hold_step(k, plant, tick, q2, dq2, est, z, h, diag):
+    """(q2, dq2, estimate, z) at tick k+1, with tick k's torque and the rates of the
+    estimate and of the integral force state held (z_{k+1} = z_k + h dz_k, docs/theory.md
+    section 9.3)."""
     def accel(q2s, dq2s):
         try:
             return plant.evaluate(q2s, dq2s, tick.tau).ddq2
@@ -31,6 +33,7 @@ def hold_step(k, plant, tick, q2, dq2, est, h, diag):
 
     q2, dq2 = rk4(accel, q2, dq2, tick.plant.ddq2, h)
     est = est + h * tick.dest
+    z = z + h * tick.dz
     if not (np.isfinite(q2).all() and np.isfinite(dq2).all()):
         raise diag.failure(k + 1, first_bad(q2, dq2, diag.independent), "not a number after the RK4 step")
-    return q2, dq2, est
+    return q2, dq2, est, z

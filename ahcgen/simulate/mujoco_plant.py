@@ -249,6 +249,7 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
     lam_scale = 1.0 + float(np.abs(des[3]).max(initial=0.0))
     true_scale = 1.0 + float(np.abs(ctrl.true).max(initial=0.0))
     est = ctrl.initial.copy()
+    z = ctrl.initial_force_state()
     tau = np.zeros(md.N_JOINTS)  # nothing applied before t = 0
     prev_meas = None
     bar = _progress_bar(K, f"{spec.name} {opts.controller} mujoco", progress)
@@ -263,7 +264,7 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
             lam = prev_meas if (delayed and prev_meas is not None) else meas
             prev_meas = meas
             try:
-                tau, dest = ctrl.step(k, q, dq, lam, des, est)
+                tau, dest, dz = ctrl.step(k, q, dq, lam, des, est, z)
                 X = np.asarray(md.X(q), dtype=float)
                 phi = float(np.abs(md.phi(q)).max())
             except (ValueError, ArithmeticError) as exc:
@@ -287,6 +288,7 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
             if why is not None:
                 raise diag.failure(k + 1, "MuJoCo", why)
             est = est + dt * dest
+            z = z + dt * dz  # docs/theory.md section 9.3
             if bar is not None:
                 bar.update(1)
     except SimulationFailure as exc:

@@ -23,11 +23,14 @@ def plot_result(result, path, title: str | None = None) -> None:
     ax_q.set_ylabel("rad or m")
     ax_q.legend(fontsize=8, ncol=2)
 
+    surface = "surface" in s
+    sym = ("f", "f_d") if surface else ("lambda", "lambda_d")
     for j, name in enumerate(names["dependent"]):
-        line, = ax_f.plot(t, a["lam"][:, j], lw=1.2, label=f"lambda ({name})")
-        ax_f.plot(t, a["lam_d"][:, j], "--", color=line.get_color(), lw=1.2, label=f"lambda_d ({name})")
-    ax_f.set_title("contact force (constraint coordinates)")
-    ax_f.set_ylabel("N or N m")
+        line, = ax_f.plot(t, a["lam"][:, j], lw=1.2, label=f"{sym[0]} measured ({name})")
+        ax_f.plot(t, a["lam_d"][:, j], "--", color=line.get_color(), lw=1.2, label=f"{sym[1]} desired ({name})")
+    ax_f.set_title(f"contact force, {s.get('force_law', 'paper')} force law"
+                   + (" (newtons, along the surface normal)" if surface else " (constraint coordinates)"))
+    ax_f.set_ylabel("N" if surface else "N or N m")
     ax_f.legend(fontsize=8)
 
     est = a["est"]
@@ -57,7 +60,8 @@ def plot_result(result, path, title: str | None = None) -> None:
 
     ax_txt.axis("off")
     ax_txt.text(0.0, 1.0, _text(s), va="top", ha="left", family="monospace", fontsize=8.5, transform=ax_txt.transAxes)
-    fig.suptitle(title or f"{s['robot']}: {s['controller']} controller, {s['force_feedback']} force feedback")
+    fig.suptitle(title or f"{s['robot']}: {s['controller']} controller, {s.get('plant', 'rigid')} plant, "
+                          f"{s.get('force_law', 'paper')} force law, {s['force_feedback']} force feedback")
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

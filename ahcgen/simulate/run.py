@@ -81,10 +81,11 @@ def _closed_loop(K, ctrl, plant, opts, rec, diag, basis, names, bar) -> None:
     q2 = np.array(des[0], dtype=float) + opts.initial_error
     dq2 = np.array(des[1], dtype=float)
     est = ctrl.initial.copy()
+    z = ctrl.initial_force_state()
     lam_prev = np.array(des[3], dtype=float)
     for k in range(K + 1):
         des = ctrl.desired(k)
-        tick = control_tick(k, q2, dq2, des, est, lam_prev, ctrl, plant, algebraic, Kf_inv, diag)
+        tick = control_tick(k, q2, dq2, des, est, z, lam_prev, ctrl, plant, algebraic, Kf_inv, diag)
         row = measure(k, dt, q2, dq2, des, est, tick, ctrl, plant, basis)
         rec.record(row)
         check_limits(k, diag, q2, row.q2t, dq2, row.lam - row.lam_d, row.tau, row.perr_vec, row.V, names,
@@ -92,7 +93,7 @@ def _closed_loop(K, ctrl, plant, opts, rec, diag, basis, names, bar) -> None:
         lam_prev = tick.lam
         if k == K:
             break
-        q2, dq2, est = hold_step(k, plant, tick, q2, dq2, est, dt, diag)
+        q2, dq2, est, z = hold_step(k, plant, tick, q2, dq2, est, z, dt, diag)
         if bar is not None:
             bar.update(1)
 

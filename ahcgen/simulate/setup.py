@@ -11,6 +11,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ahcgen.description.schema import FORCE_LAWS
 from ahcgen.errors import InputError
 
 CONTROLLERS = tuple(c.cli_name for c in REGISTRY)
@@ -32,6 +33,9 @@ class Options:
     force_noise: float = 0.0  # mujoco: std of Gaussian noise on the measured force [N]
     seed: int = 0  # of that noise
     substeps: int = 10  # mujoco: physics steps per control tick
+    #: the force law (docs/theory.md section 9): None = robot.yaml's (default paper), else
+    #: "paper" or "integral" (the package is then built for that law)
+    force_law: str | None = None
 
     def validate(self, source: str = "simulate") -> None:
         if self.controller not in CONTROLLERS:
@@ -48,6 +52,8 @@ class Options:
             raise InputError(source, "--param-scale", f"must be a positive number, got {self.param_scale!r}")
         if self.kf is not None and not (math.isfinite(self.kf) and self.kf > 0):
             raise InputError(source, "--kf", f"must be a positive number, got {self.kf!r}")
+        if self.force_law is not None and self.force_law not in FORCE_LAWS:
+            raise InputError(source, "--force-law", f"must be one of {', '.join(FORCE_LAWS)}, got {self.force_law!r}")
         if self.plant not in PLANTS:
             raise InputError(source, "--plant", f"must be rigid or mujoco, got {self.plant!r}")
         if not (math.isfinite(self.force_noise) and 0 <= self.force_noise <= 1e6):
@@ -116,14 +122,17 @@ def _usable(directory: Path, spec, backend: str) -> bool:
     return backend != "c" or (directory / "_cbackend.py").is_file()
 
 
-def prepare(robot_yaml, backend: str = "python", progress=None):
+def prepare(robot_yaml, backend: str = "python", progress=None, force_law: str | None = None):
     """(spec, generated package, its directory) for ROBOT.yaml: ``generated/<name>`` (in the
     working directory or next to the yaml's project) when its manifest's input hash matches,
-    else a build cached under $AHCGEN_CACHE (default ~/.cache/ahcgen/sim)/<key>/<name>."""
+    else a build cached under $AHCGEN_CACHE (default ~/.cache/ahcgen/sim)/<key>/<name>.
+    ``force_law``: build for that force law instead of robot.yaml's (--force-law)."""
     from ahcgen import load
-    from ahcgen.description.load import load_robot
+    from ahcgen.description.load import load_robot, with_force_law
 
     spec = load_robot(robot_yaml)
+    if force_law is not None:
+        spec = with_force_law(spec, force_law)
     yaml_dir = Path(robot_yaml).resolve().parent
     candidates = [Path.cwd() / "generated" / spec.name]
     candidates += [d / "generated" / spec.name for d in list(yaml_dir.parents)[:3] + [yaml_dir]]

@@ -17,7 +17,7 @@ def summarize(a, opts, spec, Kf, dt, basis, wall, complete):
     out = {
         "robot": spec.name, "plant": getattr(opts, "plant", "rigid"), "controller": opts.controller,
         "backend": opts.backend,
-        "force_feedback": opts.force_feedback, "complete": complete,
+        "force_feedback": opts.force_feedback, "force_law": spec.force_law.law, "complete": complete,
         "dt": dt, "duration": float(t[-1]) if N else 0.0, "ticks": N,
         "initial_error": opts.initial_error, "param_scale": opts.param_scale,
         "Kf": Kf.tolist() if Kf.size > 1 else float(Kf[0, 0]),
@@ -33,6 +33,10 @@ def summarize(a, opts, spec, Kf, dt, basis, wall, complete):
         out["force_loop_mismatch"] = float(a["loop"].max())
     if spec.constraint.kind == "surface":
         out["surface"] = _surface(a)
+        # the rigid plant never lifts off; where it pulls (f < 0) a real contact would have
+        out["contact_lost_s"] = out["surface"]["pulling_ticks"] * dt
+    else:
+        out["contact_lost_s"] = 0.0  # a joint-space constraint is bilateral
     return out
 
 
@@ -96,7 +100,7 @@ def _lyapunov(V, hold, controller: str) -> dict:
 def format_summary(s: dict) -> str:
     """The human-readable summary printed by ``ahcgen simulate``."""
     lines = [f"{s['robot']}: {s['controller']} controller ({s['backend']} backend), "
-             f"{s['force_feedback']} force feedback, Kf = {s['Kf']}"
+             f"{s['force_feedback']} force feedback, {s.get('force_law', 'paper')} force law, Kf = {s['Kf']}"
              + (f", {s['plant']} plant" if s.get("plant", "rigid") != "rigid" else ""),
              f"  {s['ticks'] - 1} ticks of {s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_seconds']:.2f} s;"
              f" initial error {s['initial_error']:g} per joint, estimate = parameters of {s['param_scale']:g} x nominal"]

@@ -30,11 +30,12 @@ class Tick:
     plant: PlantState  # its ddq2 is the RK4 step's first stage
     tau: np.ndarray
     dest: np.ndarray  # d theta_hat / dt
+    dz: np.ndarray  # d z / dt of the integral force law (empty for the paper law)
     lam: np.ndarray  # the force the controller was given
     lam_plant: np.ndarray  # the plant's force under tau
 
 
-def control_tick(k, q2, dq2, des, est, lam_prev, ctrl, plant, algebraic: bool, Kf_inv, diag) -> Tick:
+def control_tick(k, q2, dq2, des, est, z, lam_prev, ctrl, plant, algebraic: bool, Kf_inv, diag) -> Tick:
     """Tick k at the sampled state (q2, dq2) with desired ``des`` = (q2d, dq2d, ddq2d,
     lambda_d); ``lam_prev`` is the force of the previous tick (delayed feedback)."""
     try:
@@ -44,28 +45,29 @@ def control_tick(k, q2, dq2, des, est, lam_prev, ctrl, plant, algebraic: bool, K
     q, dq, _, _, X = con
     try:
         if algebraic:
-            st, tau0, tau, dest, lam, lam_plant = _algebraic(k, q, dq, q2, dq2, des, est, ctrl, plant, con, Kf_inv)
+            st, tau0, tau, dest, dz, lam, lam_plant = _algebraic(k, q, dq, q2, dq2, des, est, z, ctrl, plant, con,
+                                                                 Kf_inv)
             if np.abs(X.T @ (tau - tau0)).max() > 1e-9 * (1 + np.abs(tau).max()):
                 raise diag.failure(k, "X' tau", "the controller's torque is not affine in lambda with "
                                                 "X' (d tau / d lambda) = 0 as docs/theory.md section 6 requires")
         else:
-            tau, dest = ctrl.step(k, q, dq, lam_prev, des, est)
+            tau, dest, dz = ctrl.step(k, q, dq, lam_prev, des, est, z)
             st = plant.evaluate(q2, dq2, tau, check_condition=True, con=con)
             lam = lam_plant = st.lam
     except PlantError as exc:
         raise diag.plant(k, exc, q2)
     except (ValueError, ArithmeticError) as exc:
         raise diag.at(k, f"{ctrl.kind} controller", f"{type(exc).__name__}: {exc}", q2)
-    return Tick(X, st, tau, dest, lam, lam_plant)
+    return Tick(X, st, tau, dest, dz, lam, lam_plant)
 
 
-def _algebraic(k, q, dq, q2, dq2, des, est, ctrl, plant, con, Kf_inv):
+def _algebraic(k, q, dq, q2, dq2, des, est, z, ctrl, plant, con, Kf_inv):
     """The controller at lambda_d (tau0), the plant's force under tau0, the loop closed
     algebraically, and the controller at the closed-loop force."""
     lam_d = des[3]
-    tau0, _ = ctrl.step(k, q, dq, lam_d, des, est)
+    tau0, _, _ = ctrl.step(k, q, dq, lam_d, des, est, z)
     st = plant.evaluate(q2, dq2, tau0, check_condition=True, con=con)
     lam = lam_d + Kf_inv @ (st.lam - lam_d)
-    tau, dest = ctrl.step(k, q, dq, lam, des, est)
+    tau, dest, dz = ctrl.step(k, q, dq, lam, des, est, z)
     lam_plant = plant.measured(q, st.lam_joint - (tau - tau0)[plant.dep])  # the plant's force under tau
-    return st, tau0, tau, dest, lam, lam_plant
+    return st, tau0, tau, dest, dz, lam, lam_plant

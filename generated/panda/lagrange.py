@@ -12,7 +12,7 @@ from math import sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, 
 import numpy as _np
 
 from . import model as _model
-from ._runtime import _flat, check_shapes, domain_checked, gamma_inverse, matrix_gain, scalar_gain, tick_index
+from ._runtime import _flat, check_shapes, domain_checked, gamma_inverse, matrix_gain, scalar_gain, threshold, tick_index, vector_gain
 
 #: the C status codes (ahcgen/codegen/status.py, the same table as c/panda_common.h)
 _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (NaN or infinite)', 3: 'control tick outside the table', 4: 'cannot open or read the table file', 5: 'not a table file, or another format version', 6: 'table of another robot, dimensions, dt or trajectory', 7: 'table data corrupted', 8: 'table file shorter than its header says', 9: "caller's buffer too small", 10: 'a gain is not positive (definite)', 11: 'Newton projection onto the surface did not converge'}
@@ -3539,10 +3539,10 @@ class LagrangeController:
         return self._checked(tau, self._adapt(y))
 
     @staticmethod
-    def _checked(tau, d):
-        if not (_np.isfinite(tau).all() and _np.isfinite(d).all()):
+    def _checked(tau, d, *rest):
+        if not (_np.isfinite(tau).all() and _np.isfinite(d).all() and all(_np.isfinite(r).all() for r in rest)):
             raise ArithmeticError("lagrange controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
-        return tau, d
+        return (tau, d) + rest
 
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
@@ -3551,9 +3551,9 @@ class LagrangeController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.asarray(self.Kv).reshape(-1).tolist()
+        g.Kp[:] = _np.asarray(self.Kp).reshape(-1).tolist()
+        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.panda_lagrange_step
@@ -3564,8 +3564,10 @@ class LagrangeController:
         self._cgains = g
         self._cin = [_np.empty(size) for size in (7, 7, 1, 6, 6, 6, 1, 71, )]
         self._ctau, self._cd = _np.empty(7), _np.empty(71)
+        self._cextra = [_np.empty(size) for size in ()]
         self._caddr = [_ct.addressof(g)]
-        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
+        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
+                       + [a.ctypes.data for a in self._cextra])
         return fn
 
     def _c_inputs(self, values):
@@ -3580,4 +3582,4 @@ class LagrangeController:
         status = self._c(self._caddr[0], *self._cargs)
         if status != 0:
             raise ArithmeticError("panda_lagrange_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return self._ctau.copy(), self._cd.copy()
+        return (self._ctau.copy(), self._cd.copy())

@@ -70,6 +70,24 @@ def scalar_gain(name, value):
     return float(v.reshape(-1)[0])
 
 
+def vector_gain(name, value, size):
+    """A diagonal gain as its size positive entries, from a scalar (every entry) or a list."""
+    a = _np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        a = _np.full(size, float(a))
+    if a.shape != (size,) or not _np.isfinite(a).all() or (a <= 0.0).any():
+        raise ValueError("gain %s must be a positive scalar or %d positive entries, got %r" % (name, size, value))
+    return a
+
+
+def threshold(name, value):
+    """A finite scalar of either sign (e.g. the integral force law's lift_off force)."""
+    v = _np.asarray(value, dtype=float)
+    if v.size != 1 or not _np.isfinite(v).all():
+        raise ValueError("%s must be a finite scalar, got %r" % (name, value))
+    return float(v.reshape(-1)[0])
+
+
 def matrix_gain(name, value, size, symmetric=True):
     """size x size matrix from a scalar, a diagonal or a full matrix; SPD (symmetric=True) or
     positive definite in the sense x' K x > 0 (symmetric=False, e.g. Kf)."""

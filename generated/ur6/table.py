@@ -12,7 +12,7 @@ from math import sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, 
 import numpy as _np
 
 from . import model as _model
-from ._runtime import _flat, check_shapes, domain_checked, gamma_inverse, matrix_gain, scalar_gain, tick_index
+from ._runtime import _flat, check_shapes, domain_checked, gamma_inverse, matrix_gain, scalar_gain, threshold, tick_index, vector_gain
 from .tablefile import Table as _Table, TableError as _TableError, TickRangeError as _TickRangeError, load_table as _load_table
 
 #: the C status codes (ahcgen/codegen/status.py, the same table as c/ur6_common.h)
@@ -1360,10 +1360,10 @@ class TableController:
         return self._checked(tau, self._adapt(y))
 
     @staticmethod
-    def _checked(tau, d):
-        if not (_np.isfinite(tau).all() and _np.isfinite(d).all()):
+    def _checked(tau, d, *rest):
+        if not (_np.isfinite(tau).all() and _np.isfinite(d).all() and all(_np.isfinite(r).all() for r in rest)):
             raise ArithmeticError("table controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
-        return tau, d
+        return (tau, d) + rest
 
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
@@ -1372,9 +1372,9 @@ class TableController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.asarray(self.Kv).reshape(-1).tolist()
+        g.Kp[:] = _np.asarray(self.Kp).reshape(-1).tolist()
+        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
         g.sigma = self.sigma
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
@@ -1387,8 +1387,10 @@ class TableController:
         self._cgains = g
         self._cin = [_np.empty(size) for size in (6, 6, 1, 50, )]
         self._ctau, self._cd = _np.empty(6), _np.empty(50)
+        self._cextra = [_np.empty(size) for size in ()]
         self._caddr = [_ct.addressof(g)] + [_ct.addressof(self._ctable)]
-        self._cargs = [a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
+        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
+                       + [a.ctypes.data for a in self._cextra])
         return fn
 
     def _c_inputs(self, values):
@@ -1423,4 +1425,4 @@ class TableController:
             raise _TickRangeError("%s: tick %d outside the table [0, %d)" % (self.table.path, k, self._ctable.n_ticks))
         if status != 0:
             raise ArithmeticError("ur6_table_controller_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return self._ctau.copy(), self._cd.copy()
+        return (self._ctau.copy(), self._cd.copy())
