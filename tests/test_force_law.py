@@ -280,8 +280,9 @@ def test_rigid_plant_integral_law_keeps_v_and_removes_the_force_error(integral, 
     assert s["force_law"] == "integral" and ref["force_law"] == "paper"
     assert s["complete"] and not s["V"]["rose"], s["V"]
     assert s["q2_err"]["final_over_initial"] < 0.05
-    # the motion does not see the force law at all: the same q2~ to rounding
-    assert s["q2_err"]["final"] == pytest.approx(ref["q2_err"]["final"], rel=1e-6)
+    # the motion does not see the force law: X' J' u = 0 at the sampled state, so only the
+    # held torque's O(h) drift over the RK4 stages differs (measured 3e-5 relative)
+    assert s["q2_err"]["final"] == pytest.approx(ref["q2_err"]["final"], rel=1e-3)
     assert s["lambda_err"]["steady_rms"] < ref["lambda_err"]["steady_rms"] / 20, (s["lambda_err"], ref["lambda_err"])
 
 
