@@ -233,10 +233,15 @@ def write_build(result: Build, target: Path) -> None:
 
 
 def build_file(path: str | Path, outdir: str | Path = "generated", check: bool = False,
-               progress: Progress = _quiet) -> tuple[Build, list[str]]:
+               progress: Progress = _quiet,
+               before_build: Callable[[RobotSpec], object] | None = None) -> tuple[Build, list[str]]:
     """Load, build and write (or, with ``check``, diff against disk).  Returns the build
-    and the diff lines (empty when written, or when the check found no difference)."""
+    and the diff lines (empty when written, or when the check found no difference).
+    ``before_build(spec)``: input checks run after loading, before any derivation (the
+    CLI's joint-limit check, docs/limits.md); they raise InputError to stop."""
     spec = load_robot(path)
+    if before_build is not None:
+        before_build(spec)
     target = Path(outdir) / spec.name
     # the table is streamed next to the output, so that writing it is a rename
     parent = target.parent if not check and target.parent.is_dir() else None

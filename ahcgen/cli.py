@@ -48,15 +48,19 @@ def main() -> None:
               help="Write OUTDIR/<name>/.")
 @click.option("--check", is_flag=True, help="Build in memory and diff against OUTDIR/<name>; exit 1 if stale.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress messages.")
-def build_cmd(robot: str, outdir: str, check: bool, quiet: bool) -> None:
+@click.option("--allow-limits", is_flag=True,
+              help="Build even when the desired trajectory crosses a joint limit (a warning instead of exit 2).")
+def build_cmd(robot: str, outdir: str, check: bool, quiet: bool, allow_limits: bool) -> None:
     """Derive and emit everything for ROBOT.yaml into OUTDIR/<name>/."""
     from .build import _quiet, build_file, progress_to_stderr
     from .commands.checks import check_writable_dir
+    from .commands.limits import enforce_trajectory_limits
 
     if not check:
         check_writable_dir(robot, "-o", outdir)
     try:
-        result, diff = build_file(robot, outdir, check=check, progress=_quiet if quiet else progress_to_stderr)
+        result, diff = build_file(robot, outdir, check=check, progress=_quiet if quiet else progress_to_stderr,
+                                  before_build=lambda spec: enforce_trajectory_limits(spec, allow_limits))
     except OSError as exc:  # e.g. the disk filled up while writing: the old output is kept
         raise InputError(robot, "-o", f"cannot write into {outdir!r}: {exc.strerror or exc}") from None
     name = result.spec.name

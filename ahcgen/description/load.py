@@ -23,6 +23,9 @@ import sympy
 import yaml
 
 from ahcgen.description import dh as dh_module
+from ahcgen.description import limits as limits_module
+from ahcgen.description import locking
+from ahcgen.description.limits import LIMIT_KEYS
 from ahcgen.description.expressions import (MAX_MAGNITUDE, RESERVED_NAMES, evaluate_constant,
                                             parse_expression)
 from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, Constraint, Contact, Gains,
@@ -55,7 +58,13 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: relative tolerance of the symmetry and triangle-inequality checks
 TOLERANCE = 1e-9
 
-TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains", "contact")
+TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains", "contact",
+            "joints", "lock")
+#: robot.yaml ``joints.<NAME>`` keys, each optional (docs/limits.md); other per-joint keys
+#: (friction, ...) join this tuple
+JOINT_KEYS = LIMIT_KEYS
+#: |velocity| and |effort| limits accepted from robot.yaml (rad/s or m/s; N m or N)
+MAX_RATE_LIMIT = 1e6
 #: contact.<key>: (smallest, largest) accepted value; friction 0 = frictionless
 CONTACT_BOUNDS = {"stiffness": (1.0, 1e9), "damping_ratio": (1e-3, 100.0), "friction": (0.0, 10.0)}
 
@@ -195,6 +204,8 @@ class _Loader:
                    if "gravity" in doc else DEFAULT_GRAVITY)
         joints, extra_bytes = self.kinematics(doc)
         names = tuple(j.name for j in joints)
+        self.check_locked_not_dependent(doc.get("constraint"))
+        joint_limits = self.joint_limits(doc.get("joints", {}), joints)
         symbols = tuple(sympy.Symbol(n, real=True) for n in names)
         self.joint_names = names
         constraint = self.constraint(doc["constraint"], names, symbols)
@@ -206,7 +217,8 @@ class _Loader:
         digest.update(extra_bytes)
         return RobotSpec(name=name, source=self.file, input_hash=digest.hexdigest(),
                          gravity=gravity, joints=joints, constraint=constraint,
-                         trajectory=trajectory, gains=gains, contact=contact)
+                         trajectory=trajectory, gains=gains, contact=contact, limits=joint_limits,
+                         locked=tuple(self.locked.items()))
 
     def _read_bytes(self) -> bytes:
         if not self.path.is_file():
@@ -251,6 +263,8 @@ class _Loader:
         kin = self.mapping(doc["kinematics"], "kinematics", optional=("dh", "urdf"))
         if len(kin) != 1:
             self.fail("kinematics", "give exactly one of dh / urdf")
+        self.locked = self.lock_values(doc.get("lock", {}))
+        self.urdf_limits: dict[str, dict[str, float]] = {}
         if "dh" in kin:
             joints = self.dh(kin["dh"], doc.get("links"), "links" in doc)
             return joints, b""
@@ -277,7 +291,96 @@ class _Loader:
         # at the far end of the link (standard)
         self.frames = {r.name: (i, link[:3, :3], link[:3, 3]) for i, (r, (_, link)) in
                        enumerate(zip(rows, dh_module.dh_placements(convention, rows)))}
-        return dh_module.dh_joints(convention, rows, inertias)
+        joints = dh_module.dh_joints(convention, rows, inertias)
+        return self.lock_dh(joints) if self.locked else joints
+
+    # ---- locking (docs/limits.md) ---------------------------------------------------------
+    def lock_values(self, value) -> dict[str, float]:
+        """lock: {joint: value}: numbers, checked against the joints once they are known."""
+        if not isinstance(value, dict):
+            self.fail("lock", f"expected a mapping of joint name -> value (rad or m), got {_kind(value)}")
+        out = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                self.fail("lock", f"keys must be joint names, got {k!r}")
+            out[k] = self.number(v, _join("lock", k), limit=MAX_ANGLE, unit=" rad or m")
+        return out
+
+    def lock_dh(self, joints: tuple[Joint, ...]) -> tuple[Joint, ...]:
+        """Fold the locked DH joints into constants (locking.fold_locked); the frames riding
+        on them move to the nearest moving joint before them (or are fixed, then dropped)."""
+        names = [j.name for j in joints]
+        for name, value in self.locked.items():
+            if name not in names:
+                self.fail(_join("lock", name), f"unknown joint {name!r} (joints: {', '.join(names)})")
+            if joints[names.index(name)].kind == PRISMATIC and abs(value) > MAX_LENGTH:
+                self.fail(_join("lock", name), f"{value:g} is out of range (|x| <= {MAX_LENGTH:g} m)")
+        if len(self.locked) == len(joints):
+            self.fail("lock", "every joint is locked; at least one must move")
+        kept, carriers = locking.fold_locked(joints, {names.index(n): v for n, v in self.locked.items()})
+        frames = {}
+        for name, (i, rotation, translation) in self.frames.items():
+            carrier, pose = carriers[i]
+            if carrier < 0:
+                continue  # rides on the base: fixed
+            frame = np.eye(4)
+            frame[:3, :3], frame[:3, 3] = rotation, translation
+            h = pose @ frame
+            frames[name] = (carrier, h[:3, :3], h[:3, 3])
+        self.frames = frames
+        return kept
+
+    def check_locked_not_dependent(self, constraint) -> None:
+        """A locked joint cannot be a dependent joint of the constraint (nor appear anywhere
+        else: it is no longer a joint of the model)."""
+        dependent = constraint.get("dependent") if isinstance(constraint, dict) else None
+        for name in self.locked:
+            if isinstance(dependent, list) and name in dependent:
+                self.fail(_join("lock", name), f"{name} is a dependent joint (constraint.dependent); "
+                                               "a locked joint is fixed and cannot satisfy the constraint")
+
+    # ---- joints: per-joint options (limits here; docs/limits.md) --------------------------
+    def joint_options(self, value, joints) -> dict[str, dict]:
+        """joints: {NAME: {key: ...}}: NAME a joint of the model, keys from JOINT_KEYS, each
+        optional."""
+        names = [j.name for j in joints]
+        if not isinstance(value, dict):
+            self.fail("joints", f"expected a mapping of joint name -> options, got {_kind(value)}")
+        out = {}
+        for name, entry in value.items():
+            key = _join("joints", str(name))
+            if name in self.locked:
+                self.fail(key, f"{name} is locked (lock.{name}); it is no longer a joint of the model")
+            if name not in names:
+                self.fail(key, f"unknown joint {name!r} (joints: {', '.join(names)})")
+            out[name] = self.mapping(entry, key, optional=JOINT_KEYS)
+        return out
+
+    def joint_limits(self, value, joints) -> tuple:
+        """Per joint (robot order): the URDF's limits overridden by robot.yaml's."""
+        options = self.joint_options(value, joints)
+        out = []
+        for joint in joints:
+            given = options.get(joint.name, {})
+            key = _join("joints", joint.name)
+            unit = limits_module.units(joint.kind)
+            bound = MAX_LENGTH if joint.kind == PRISMATIC else MAX_ANGLE
+            yaml_values = {}
+            for k in LIMIT_KEYS:
+                if k not in given:
+                    continue
+                if k in ("lower", "upper"):
+                    yaml_values[k] = self.number(given[k], _join(key, k), limit=bound, unit=" " + unit["position"])
+                else:
+                    yaml_values[k] = self.number(given[k], _join(key, k), positive=True, limit=MAX_RATE_LIMIT,
+                                                 unit=" " + unit[k])
+            lim = limits_module.merge(self.urdf_limits.get(joint.name), yaml_values)
+            if lim.lower is not None and lim.upper is not None and not lim.lower < lim.upper:
+                where = "upper" if "upper" in yaml_values else "lower"
+                self.fail(_join(key, where), f"lower limit {lim.lower:g} ({lim.source('lower')}) is not below "
+                                             f"the upper limit {lim.upper:g} ({lim.source('upper')})")
+            out.append(lim)
+        return tuple(out)
 
     def dh_row(self, value, key: str) -> dh_module.DHRow:
         row = self.mapping(value, key, required=("name", "type"),
@@ -353,16 +456,39 @@ class _Loader:
         tip = self.string(spec["tip"], _join(key, "tip"))
         # imported here: pinocchio is only needed for URDF robots (and a bad DH input
         # should fail fast)
-        from ahcgen.description.urdf import UrdfError, chain_frames, read_urdf_text, urdf_chain_from_text
+        from ahcgen.description.urdf import (UrdfError, chain_frames, check_numbers, read_urdf_text,
+                                             urdf_chain_from_text, urdf_joint_types)
         try:
             text = read_urdf_text(self.path.parent / file)
-            joints = urdf_chain_from_text(text, root, tip)
-            self.frames = chain_frames(text, root, tip)
+            check_numbers(text)
+            self.urdf_limits = limits_module.urdf_limits(text)
+            self.check_urdf_locks(urdf_joint_types(text))
+            joints = urdf_chain_from_text(text, root, tip, self.locked)
+            self.frames = chain_frames(text, root, tip, self.locked)
         except UrdfError as exc:
-            self.fail(_join(key, exc.field), exc.problem)
+            self.fail("lock" if exc.field == "lock" else _join(key, exc.field), exc.problem)
+        except limits_module.LimitSyntaxError as exc:
+            self.fail(_join(key, "file"), str(exc))
         names = [j.name for j in joints]
         self.check_joint_names(names, [_join(key, "file")] * len(names))
         return joints, text.encode("utf-8")
+
+    def check_urdf_locks(self, types: dict[str, str]) -> None:
+        """Each lock names a moving joint of the URDF, at a value inside its URDF limits."""
+        moving = [n for n, t in types.items() if t in ("revolute", "continuous", "prismatic")]
+        for name, value in self.locked.items():
+            key = _join("lock", name)
+            if name not in moving:
+                what = f"a {types[name]} joint" if name in types else "unknown joint"
+                self.fail(key, f"{what} {name!r} (moving joints of the URDF: {', '.join(moving)})")
+            lim = self.urdf_limits.get(name, {})
+            unit = "m" if types[name] == "prismatic" else "rad"
+            if types[name] == "prismatic" and abs(value) > MAX_LENGTH:
+                self.fail(key, f"{value:g} is out of range (|x| <= {MAX_LENGTH:g} m)")
+            if "lower" in lim and value < lim["lower"]:
+                self.fail(key, f"{value:g} {unit} is below the joint's lower limit {lim['lower']:g} {unit} (URDF)")
+            if "upper" in lim and value > lim["upper"]:
+                self.fail(key, f"{value:g} {unit} is above the joint's upper limit {lim['upper']:g} {unit} (URDF)")
 
     # ---- constraint and trajectory ----------------------------------------------------
     def constraint(self, value, names: tuple[str, ...], symbols) -> Constraint:

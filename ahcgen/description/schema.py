@@ -180,6 +180,10 @@ class RobotSpec:
     trajectory: Trajectory
     gains: Gains = field(default_factory=Gains)
     contact: Contact = field(default_factory=Contact)
+    #: per joint (robot order) its description.limits.JointLimits; () = none given
+    limits: tuple = ()
+    #: joints held fixed by robot.yaml ``lock`` (name, value), folded into the model
+    locked: tuple[tuple[str, float], ...] = ()
 
     @property
     def n(self) -> int:

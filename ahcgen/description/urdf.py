@@ -1,8 +1,9 @@
 """URDF -> the serial chain of schema.Joint between a root link and a tip link.
 
 Pinocchio parses the URDF (fixed joints become frames and their bodies are folded into
-the parent joint's inertia).  Joints not on the root->tip path are locked at zero with
-``pin.buildReducedModel`` (their bodies then ride rigidly on the chain), so what remains
+the parent joint's inertia).  Joints not on the root->tip path are locked (at zero, or at
+robot.yaml's ``lock`` value) with ``pin.buildReducedModel`` (their bodies then ride
+rigidly on the chain), so what remains
 is exactly the chain, in Pinocchio's joint-frame convention that schema.py uses.
 """
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -38,25 +39,62 @@ class UrdfError(AhcgenError):
         super().__init__(f"{field}: {problem}")
 
 
-def urdf_chain_from_text(text: str, root: str, tip: str) -> tuple[Joint, ...]:
+def urdf_chain_from_text(text: str, root: str, tip: str,
+                         lock: Mapping[str, float] | None = None) -> tuple[Joint, ...]:
     """The joints between link ``root`` and link ``tip`` of the URDF text (read with
     :func:`read_urdf_text`, so the caller can hash exactly the bytes that were parsed).
-    The base frame of the result is the root link's frame."""
-    model = parse_urdf(text)
-    root_frame = _body_frame(model, root, "root")
-    if model.frames[root_frame].parentJoint != 0:
-        raise UrdfError("root", f"link {root!r} is not the URDF root link nor fixed to it")
-    # root is rigidly attached to the universe, so every link is reachable from it
-    tip_frame = _body_frame(model, tip, "tip")
-    path_ids = [int(j) for j in model.supports[model.frames[tip_frame].parentJoint]][1:]
-    if not path_ids:
-        raise UrdfError("tip", f"no moving joint between {root!r} and {tip!r}")
-    for jid in path_ids:
-        _check_supported(model, jid)
-    chain = _reduce_to_path(model, path_ids)
-    base = model.frames[root_frame].placement.inverse()
+    The base frame of the result is the root link's frame.  ``lock``: joint name -> value
+    (rad or m) of joints held fixed (docs/limits.md); every other joint off the path is
+    held at zero.  ``root`` may be any link above ``tip``: the joints above it are held
+    too, and the root link becomes the base."""
+    chain, base = _select(parse_urdf(text), root, tip, lock or {})
     return tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
                  for i in range(1, chain.njoints))
+
+
+def _select(model: pin.Model, root: str, tip: str, lock: Mapping[str, float]) -> tuple[pin.Model, pin.SE3]:
+    """The reduced model of the moving root->tip joints (every other joint locked at its
+    ``lock`` value or zero) and the pose of the base (the root link) in its universe."""
+    root_frame = _body_frame(model, root, "root")
+    tip_frame = _body_frame(model, tip, "tip")
+    above_root = [int(j) for j in model.supports[model.frames[root_frame].parentJoint]][1:]
+    above_tip = [int(j) for j in model.supports[model.frames[tip_frame].parentJoint]][1:]
+    if above_tip[:len(above_root)] != above_root:
+        raise UrdfError("tip", f"link {tip!r} is not below the root link {root!r} in the URDF tree")
+    path = above_tip[len(above_root):]
+    if not path:
+        raise UrdfError("tip", f"no moving joint between {root!r} and {tip!r}")
+    locked = {int(model.getJointId(name)) for name in lock if model.existJointName(name)}
+    path_ids = [j for j in path if j not in locked]
+    if not path_ids:
+        raise UrdfError("lock", f"every joint between {root!r} and {tip!r} is locked; at least one must move")
+    for jid in path_ids:
+        _check_supported(model, jid)
+    chain = _reduce_to_path(model, path_ids, _reference(model, lock))
+    root_in_chain = chain.getFrameId(root, pin.BODY)
+    return chain, chain.frames[root_in_chain].placement.inverse()
+
+
+def _reference(model: pin.Model, lock: Mapping[str, float]) -> np.ndarray:
+    """The configuration at which locked joints are held: ``lock``'s values, zero elsewhere
+    (a continuous joint's (cos, sin) pair from its angle)."""
+    q = pin.neutral(model)
+    for name, value in lock.items():
+        if not model.existJointName(name):
+            continue
+        jmodel = model.joints[model.getJointId(name)]
+        if jmodel.nq == 1:
+            q[jmodel.idx_q] = value
+        elif jmodel.nq == 2:
+            q[jmodel.idx_q:jmodel.idx_q + 2] = (np.cos(value), np.sin(value))
+    return q
+
+
+def urdf_joint_types(text: str) -> dict[str, str]:
+    """URDF joint name -> its type attribute (revolute, continuous, prismatic, fixed, ...)."""
+    import xml.etree.ElementTree as ET
+
+    return {j.get("name"): j.get("type") for j in ET.fromstring(text).iter("joint") if j.get("name")}
 
 
 #: largest URDF file read (README, "Input limits")
@@ -72,13 +110,12 @@ _NUMERIC = {
 }
 
 
-def chain_frames(text: str, root: str, tip: str) -> dict[str, tuple[int, np.ndarray, np.ndarray]]:
+def chain_frames(text: str, root: str, tip: str, lock: Mapping[str, float] | None = None
+                 ) -> dict[str, tuple[int, np.ndarray, np.ndarray]]:
     """Every link and frame of the URDF that moves with a joint of the root->tip chain:
     name -> (chain joint index, rotation, translation of the frame in that joint's frame).
     Links off the chain ride rigidly on it (their joints are locked), so they are included."""
-    model = parse_urdf(text)
-    path_ids = [int(j) for j in model.supports[model.frames[_body_frame(model, tip, "tip")].parentJoint]][1:]
-    chain = _reduce_to_path(model, path_ids)
+    chain, _ = _select(parse_urdf(text), root, tip, lock or {})
     out = {}
     for frame in chain.frames:
         if frame.name == "universe" or frame.parentJoint == 0:
@@ -210,13 +247,13 @@ def _check_supported(model: pin.Model, jid: int) -> None:
                                 " joint; only revolute, continuous and prismatic are supported")
 
 
-def _reduce_to_path(model: pin.Model, path_ids: list[int]) -> pin.Model:
-    """Lock every joint off the path at its neutral (zero) configuration."""
+def _reduce_to_path(model: pin.Model, path_ids: list[int], reference: np.ndarray | None = None) -> pin.Model:
+    """Lock every joint off the path at the reference configuration (default: zero)."""
     keep = set(path_ids)
     lock = [j for j in range(1, model.njoints) if j not in keep]
     if not lock:
         return model
-    return pin.buildReducedModel(model, lock, pin.neutral(model))
+    return pin.buildReducedModel(model, lock, pin.neutral(model) if reference is None else reference)
 
 
 def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
@@ -249,5 +286,5 @@ def _kind_and_axis(jmodel) -> tuple[str, np.ndarray]:
     return kind, axis / norm
 
 
-__all__ = ["urdf_chain_from_text", "chain_frames", "read_urdf_text", "parse_urdf", "UrdfError",
+__all__ = ["urdf_chain_from_text", "chain_frames", "urdf_joint_types", "read_urdf_text", "parse_urdf", "UrdfError",
            "REVOLUTE_MODELS", "PRISMATIC_MODELS"]
