@@ -115,7 +115,22 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> di
         "functions": [function_context(k) for k in kernels],
         "constraint": c.kind,
         **constraint_context(spec),
+        **limits_context(spec),
     }
+
+
+def limits_context(spec: RobotSpec) -> dict:
+    """The joint limits and the locked joints for the model module (docs/limits.md)."""
+    from .description.limits import JointLimits
+
+    def num(x):
+        return None if x is None else float(x)
+
+    lims = spec.limits or (JointLimits(),) * spec.n
+    return {"position_limits": repr(tuple((num(lim.lower), num(lim.upper)) for lim in lims)),
+            "velocity_limits": repr(tuple(num(lim.velocity) for lim in lims)),
+            "effort_limits": repr(tuple(num(lim.effort) for lim in lims)),
+            "locked": "{" + ", ".join(f"{name!r}: {float(v)!r}" for name, v in spec.locked) + "}"}
 
 
 def constraint_context(spec: RobotSpec) -> dict:

@@ -276,7 +276,7 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
                       perr=float(np.linalg.norm(perr)),
                       perr_id=float(np.linalg.norm(basis.T @ perr)) if basis is not None else np.nan,
                       residual=np.nan, loop=float(np.abs(lam - f).max()), sX=X @ (dq2t + ctrl.kr * q2t),
-                      dest=dest, q=q, phi=phi)
+                      dest=dest, q=q, phi=phi, dq=dq)
             rec.record(row)
             touching.append(touch)
             fed.append(np.array(lam, dtype=float))

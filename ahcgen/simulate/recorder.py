@@ -11,7 +11,7 @@ import numpy as np
 
 #: the series of a Result, one entry per tick ("hold": one per tick after the first)
 SERIES = ("t", "q2t", "dq2t", "lam", "lam_d", "tau", "est", "V", "perr", "perr_id", "residual", "loop", "q",
-          "phi", "hold")
+          "phi", "dq", "hold")
 
 _NE_PARAMETERS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
@@ -61,6 +61,7 @@ class Row:
     dest: np.ndarray
     q: np.ndarray  # the full configuration (on the constraint)
     phi: float  # max |phi(q)| on a surface (0 for an explicit Omega)
+    dq: np.ndarray | None = None  # the full joint rates (for the joint-limit report)
 
 
 def measure(k, dt, q2, dq2, des, est, tick, ctrl, plant, basis) -> Row:
@@ -76,7 +77,8 @@ def measure(k, dt, q2, dq2, des, est, tick, ctrl, plant, basis) -> Row:
                V=V, perr_vec=perr, perr=float(np.linalg.norm(perr)),
                perr_id=float(np.linalg.norm(basis.T @ perr)) if basis is not None else np.nan,
                residual=float(np.abs(residual).max()), loop=float(np.abs(tick.lam_plant - tick.lam).max()),
-               sX=sX, dest=tick.dest, q=tick.plant.q.copy(), phi=plant.phi(tick.plant.q))
+               sX=sX, dest=tick.dest, q=tick.plant.q.copy(), phi=plant.phi(tick.plant.q),
+               dq=tick.plant.dq.copy())
 
 
 def hold_bound(a: Row, b: Row, Gamma, true, h) -> float:

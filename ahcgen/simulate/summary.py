@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .limits import format_limits, limit_report
+
 #: V may rise over tick k by at most its sample-and-hold bound (see ``recorder.hold_bound``)
 #: times V_TOL_FACTOR, plus V_TOL_REL * V(0) for rounding
 V_TOL_FACTOR = 2.0
@@ -33,6 +35,8 @@ def summarize(a, opts, spec, Kf, dt, basis, wall, complete):
         out["force_loop_mismatch"] = float(a["loop"].max())
     if spec.constraint.kind == "surface":
         out["surface"] = _surface(a)
+    out["limits"] = limit_report(a, spec)  # docs/limits.md
+    out["limits_given"] = any(lim.any() for lim in spec.limits or ())
     return out
 
 
@@ -126,6 +130,8 @@ def format_summary(s: dict) -> str:
         r = s["residual_2_3"]
         lines.append(f"  residual of (2.3) M ddq + C dq + G - tau - A' lambda: max {r['max']:.3g} "
                      f"({r['relative']:.3g} relative to max |tau|)")
+    if "limits" in s:
+        lines += format_limits(s["limits"], s.get("limits_given", True))
     if "surface" in s:
         su = s["surface"]
         lines.append(f"  contact force f in [{su['force_min']:.4g}, {su['force_max']:.4g}] N; "
