@@ -158,7 +158,8 @@ CASES = [
      "kinematics.urdf.file", "not found"),
     ("urdf_malformed_xml", edit("kinematics.urdf.file", "broken.urdf", base=URDF_BASE),
      "kinematics.urdf.file", "malformed"),
-    ("urdf_root_not_root", edit("kinematics.urdf.root", "link1", base=URDF_BASE),
+    # a root in the middle of the chain is allowed (docs/limits.md); one off the path to the tip is not
+    ("urdf_root_not_above_tip", edit("kinematics.urdf.root", "branch_link", base=URDF_BASE),
      "kinematics.urdf.root", "root"),
     ("urdf_unknown_tip", edit("kinematics.urdf.tip", "gripper", base=URDF_BASE),
      "kinematics.urdf.tip", "gripper"),

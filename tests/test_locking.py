@@ -322,6 +322,6 @@ def test_locked_joint_left_in_the_trajectory(tmp_path):
     _refused(tmp_path, doc, "trajectory.q2d.q2", "unknown joint")
 
 
-def test_tip_not_below_root(tmp_path):
+def test_root_not_above_tip(tmp_path):
     shutil.copy(DATA / "branch3.urdf", tmp_path)
-    _refused(tmp_path, branch3_doc(root="branch_link", tip="tool0"), "kinematics.urdf.tip", "not below")
+    _refused(tmp_path, branch3_doc(root="branch_link", tip="tool0"), "kinematics.urdf.root", "not above")

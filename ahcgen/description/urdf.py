@@ -60,7 +60,8 @@ def _select(model: pin.Model, root: str, tip: str, lock: Mapping[str, float]) ->
     above_root = [int(j) for j in model.supports[model.frames[root_frame].parentJoint]][1:]
     above_tip = [int(j) for j in model.supports[model.frames[tip_frame].parentJoint]][1:]
     if above_tip[:len(above_root)] != above_root:
-        raise UrdfError("tip", f"link {tip!r} is not below the root link {root!r} in the URDF tree")
+        raise UrdfError("root", f"link {root!r} is not above the tip link {tip!r} in the URDF tree "
+                                "(the root must be on the path from the URDF's root link to the tip)")
     path = above_tip[len(above_root):]
     if not path:
         raise UrdfError("tip", f"no moving joint between {root!r} and {tip!r}")
