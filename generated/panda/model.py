@@ -36,6 +36,14 @@ DEFAULT_GAINS = {'kr': 5.0, 'Kv': (20.0, 20.0, 20.0, 5.0, 5.0, 1.0), 'Kp': (100.
 #: trajectory timing from robot.yaml (tick k is at t = k * DT)
 DT = 0.001
 DURATION = 10.0
+#: joint limits per joint, JOINT_NAMES order (URDF <limit>, overridden by robot.yaml joints:;
+#: docs/limits.md); None = no limit.  (lower, upper) in rad or m; |dq| in rad/s or m/s;
+#: |tau| in N m or N
+POSITION_LIMITS = ((-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698), (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973))
+VELOCITY_LIMITS = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
+EFFORT_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+#: joints of the description held fixed (robot.yaml lock:), name -> value; not in JOINT_NAMES
+LOCKED = {}
 
 
 def theta_from_pi(pi):

@@ -36,6 +36,14 @@ DEFAULT_GAINS = {'kr': 5.0, 'Kv': 20.0, 'Kp': 100.0, 'Kf': 2.0, 'Gamma': 10.0, '
 #: trajectory timing from robot.yaml (tick k is at t = k * DT)
 DT = 0.001
 DURATION = 10.0
+#: joint limits per joint, JOINT_NAMES order (URDF <limit>, overridden by robot.yaml joints:;
+#: docs/limits.md); None = no limit.  (lower, upper) in rad or m; |dq| in rad/s or m/s;
+#: |tau| in N m or N
+POSITION_LIMITS = ((None, None), (None, None), (None, None))
+VELOCITY_LIMITS = (None, None, None)
+EFFORT_LIMITS = (None, None, None)
+#: joints of the description held fixed (robot.yaml lock:), name -> value; not in JOINT_NAMES
+LOCKED = {}
 
 
 def theta_from_pi(pi):

@@ -36,6 +36,14 @@ DEFAULT_GAINS = {'kr': 5.0, 'Kv': (20.0, 20.0, 20.0, 2.0, 0.1), 'Kp': (100.0, 10
 #: trajectory timing from robot.yaml (tick k is at t = k * DT)
 DT = 0.001
 DURATION = 10.0
+#: joint limits per joint, JOINT_NAMES order (URDF <limit>, overridden by robot.yaml joints:;
+#: docs/limits.md); None = no limit.  (lower, upper) in rad or m; |dq| in rad/s or m/s;
+#: |tau| in N m or N
+POSITION_LIMITS = ((-6.283185, 6.283185), (-6.283185, 6.283185), (-3.141593, 3.141593), (-6.283185, 6.283185), (-6.283185, 6.283185), (-6.283185, 6.283185))
+VELOCITY_LIMITS = (3.15, 3.15, 3.15, 3.2, 3.2, 3.2)
+EFFORT_LIMITS = (150.0, 150.0, 150.0, 28.0, 28.0, 28.0)
+#: joints of the description held fixed (robot.yaml lock:), name -> value; not in JOINT_NAMES
+LOCKED = {}
 
 
 def theta_from_pi(pi):
