@@ -166,29 +166,41 @@ def branch3_doc(root="base_link", tip="tool0", lock=None) -> dict:
     return doc
 
 
-def test_urdf_lock_off_the_chain_at_a_value(tmp_path):
-    """The branch joint off the chain held at 0.7 instead of 0: dynamics of the full URDF
-    model with the branch at 0.7 (the continuous j2 as (cos, sin))."""
+@pytest.mark.parametrize("locked", [{"branch_joint": 0.7}, {"j2": 0.5}, {"j2": -2.0, "branch_joint": -0.3}])
+def test_urdf_lock_off_the_chain_and_continuous(tmp_path, locked):
+    """branch3.urdf with the branch joint off the chain held at a value instead of 0, and/or
+    the continuous j2 on the chain locked: dynamics of the full URDF model at those values
+    (a continuous joint as (cos, sin)), restricted to the joints that move."""
     shutil.copy(DATA / "branch3.urdf", tmp_path)
-    spec = load_robot(_write(tmp_path, branch3_doc(lock={"branch_joint": 0.7})))
-    assert spec.joint_names == ("j1", "j2", "j3")
+    doc = branch3_doc(lock=locked)
+    if "j2" in locked:
+        doc["constraint"] = {"dependent": ["j3"], "omega": {"j3": "0.05*sin(j1)"}}
+        doc["trajectory"] = {"q2d": {"j1": "0.5*sin(t)"}, "lambda_d": {"j3": "2"}, "duration": 1.0, "dt": 0.01}
+    spec = load_robot(_write(tmp_path, doc))
+    assert spec.joint_names == tuple(n for n in ("j1", "j2", "j3") if n not in locked)
     full = pin.buildModelFromUrdf(str(DATA / "branch3.urdf"))
     ours = to_pinocchio(spec)
     ours.gravity.linear = full.gravity.linear
     d1, d2 = ours.createData(), full.createData()
-    b = full.joints[full.getJointId("branch_joint")]
     rng = np.random.default_rng(5)
+    n = spec.n
+
+    def put(qf, name, value):
+        jm = full.joints[full.getJointId(name)]
+        if jm.nq == 2:
+            qf[jm.idx_q:jm.idx_q + 2] = np.cos(value), np.sin(value)
+        else:
+            qf[jm.idx_q] = value
+        return jm
+
     for _ in range(5):
-        q, v, a = (rng.uniform(-1, 1, 3) for _ in range(3))
+        q, v, a = (rng.uniform(-1, 1, n) for _ in range(3))
         qf, vf, af = pin.neutral(full), np.zeros(full.nv), np.zeros(full.nv)
-        qf[b.idx_q] = 0.7
+        for name, value in locked.items():
+            put(qf, name, value)
         cols = []
         for k, name in enumerate(spec.joint_names):
-            jm = full.joints[full.getJointId(name)]
-            if jm.nq == 2:
-                qf[jm.idx_q:jm.idx_q + 2] = np.cos(q[k]), np.sin(q[k])
-            else:
-                qf[jm.idx_q] = q[k]
+            jm = put(qf, name, q[k])
             vf[jm.idx_v], af[jm.idx_v] = v[k], a[k]
             cols.append(jm.idx_v)
         np.testing.assert_allclose(_sym(pin.crba(ours, d1, q)), _sym(pin.crba(full, d2, qf))[np.ix_(cols, cols)],
