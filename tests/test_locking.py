@@ -331,7 +331,13 @@ def test_locked_joint_left_in_the_trajectory(tmp_path):
     doc = scara_doc()
     doc["lock"] = {"q2": 0.3}  # q2 still in Omega and trajectory.q2d
     doc["constraint"]["omega"] = {"q3": "0.2 - 0.03*cos(q1)"}
-    _refused(tmp_path, doc, "trajectory.q2d.q2", "unknown joint")
+    _refused(tmp_path, doc, "trajectory.q2d.q2", "is locked (lock.q2)")
+
+
+def test_locked_joint_left_in_omega(tmp_path):
+    doc = scara_doc({"q2": 0.3})
+    doc["constraint"]["omega"] = {"q3": "0.2 - 0.03*cos(q2)"}
+    _refused(tmp_path, doc, "constraint.omega.q3", "is locked (lock.q2)")
 
 
 def test_root_not_above_tip(tmp_path):

@@ -510,6 +510,8 @@ class _Loader:
         forbidden = {n: f"{n} is a dependent joint; omega may use only the independent joints "
                         f"({', '.join(ind_names)})" for n in dep_names}
         forbidden["t"] = "omega cannot depend on time t (the constraint is q1 = Omega(q2))"
+        forbidden |= {n: f"{n} is locked (lock.{n}); it is no longer a joint of the model"
+                      for n in getattr(self, "locked", {})}
         omega = tuple(self.expression(omega_raw[n], _join(_join(key, "omega"), n),
                                       ind_symbols, forbidden) for n in dep_names)
         return Constraint(dependent=dependent, independent=independent, omega=omega,
@@ -578,6 +580,8 @@ class _Loader:
             self.fail(key, f"expected a mapping of joint name -> expression, got {_kind(value)}")
         for k in value:
             sub = _join(key, str(k))
+            if k in getattr(self, "locked", {}):
+                self.fail(sub, f"{k} is locked (lock.{k}); it is no longer a joint of the model")
             if k in others:
                 other_kind = "independent" if wanted_kind == "dependent" else "dependent"
                 self.fail(sub, f"{k} is {other_kind}; {why}")
