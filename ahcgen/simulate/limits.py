@@ -2,7 +2,6 @@
 a run against the robot's position, velocity and effort limits, for the summary."""
 from __future__ import annotations
 
-
 from ahcgen.description.limits import crossings, units
 
 
