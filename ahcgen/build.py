@@ -117,6 +117,7 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force
         "functions": [function_context(k) for k in kernels],
         "constraint": c.kind,
         **constraint_context(spec),
+        **limits_context(spec),
     }
 
 
@@ -131,6 +132,20 @@ def default_gains(spec: RobotSpec, force: ForceGains) -> dict:
         if force.lift_off is not None:
             out["lift_off"] = force.lift_off
     return out
+
+
+def limits_context(spec: RobotSpec) -> dict:
+    """The joint limits and the locked joints for the model module (docs/limits.md)."""
+    from .description.limits import JointLimits
+
+    def num(x):
+        return None if x is None else float(x)
+
+    lims = spec.limits or (JointLimits(),) * spec.n
+    return {"position_limits": repr(tuple((num(lim.lower), num(lim.upper)) for lim in lims)),
+            "velocity_limits": repr(tuple(num(lim.velocity) for lim in lims)),
+            "effort_limits": repr(tuple(num(lim.effort) for lim in lims)),
+            "locked": "{" + ", ".join(f"{name!r}: {float(v)!r}" for name, v in spec.locked) + "}"}
 
 
 def constraint_context(spec: RobotSpec) -> dict:
@@ -249,10 +264,15 @@ def write_build(result: Build, target: Path) -> None:
 
 
 def build_file(path: str | Path, outdir: str | Path = "generated", check: bool = False,
-               progress: Progress = _quiet) -> tuple[Build, list[str]]:
+               progress: Progress = _quiet,
+               before_build: Callable[[RobotSpec], object] | None = None) -> tuple[Build, list[str]]:
     """Load, build and write (or, with ``check``, diff against disk).  Returns the build
-    and the diff lines (empty when written, or when the check found no difference)."""
+    and the diff lines (empty when written, or when the check found no difference).
+    ``before_build(spec)``: input checks run after loading, before any derivation (the
+    CLI's joint-limit check, docs/limits.md); they raise InputError to stop."""
     spec = load_robot(path)
+    if before_build is not None:
+        before_build(spec)
     target = Path(outdir) / spec.name
     # the table is streamed next to the output, so that writing it is a rename
     parent = target.parent if not check and target.parent.is_dir() else None

@@ -208,6 +208,10 @@ class RobotSpec:
     gains: Gains = field(default_factory=Gains)
     contact: Contact = field(default_factory=Contact)
     force_law: ForceLaw = field(default_factory=ForceLaw)
+    #: per joint (robot order) its description.limits.JointLimits; () = none given
+    limits: tuple = ()
+    #: joints held fixed by robot.yaml ``lock`` (name, value), folded into the model
+    locked: tuple[tuple[str, float], ...] = ()
 
     @property
     def n(self) -> int:
