@@ -31,10 +31,12 @@ from ahcgen.simulate.setup import prepare  # noqa: E402
 #: roughly 1 < Kf < 1 + 1/(zeta theta), docs/theory.md 9.2: 2.5 for planar3, 7 for the Panda)
 KF_SWEEP = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0)
 SWEEP_SECONDS = 3.0
-#: robot -> the controllers run with the integral law, with gains (the Panda's Newton-Euler
-#: controller tracks to 2 % only with a larger rho and a smaller Gamma than robot.yaml's)
+#: robot -> the controllers run with the integral law, with gains.  Tracking to 2 % in 10 s
+#: needs faster adaptation than robot.yaml's Gamma = 10 on the planar3 wall (7.8 % at 10 s
+#: with it, under either force law: the force law does not touch the motion), and a larger rho
+#: and a smaller Gamma for the Panda's Newton-Euler controller
 CASES = {
-    "planar3_wall": {"lagrange": {}},
+    "planar3_wall": {"lagrange": {"Gamma": 1.0}},
     "panda": {"lagrange": {}, "newton-euler": {"Gamma": 1.0, "rho": 20.0}},
 }
 
