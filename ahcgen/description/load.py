@@ -380,7 +380,7 @@ class _Loader:
                 self.fail(_join(key, where), f"lower limit {lim.lower:g} ({lim.source('lower')}) is not below "
                                              f"the upper limit {lim.upper:g} ({lim.source('upper')})")
             out.append(lim)
-        return tuple(out)
+        return tuple(out) if any(lim.any() for lim in out) else ()  # (): none given
 
     def dh_row(self, value, key: str) -> dh_module.DHRow:
         row = self.mapping(value, key, required=("name", "type"),
