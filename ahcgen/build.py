@@ -109,6 +109,7 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> di
         "base_columns2": repr(reg.base2.columns),
         "T1": _pylist(reg.base1.T),
         "T2": _pylist(reg.base2.T),
+        **friction_context(spec),
         "gains": repr({k: getattr(g, k) for k in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")}),
         "dt": repr(float(spec.trajectory.dt)),
         "duration": repr(float(spec.trajectory.duration)),
@@ -116,6 +117,13 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> di
         "constraint": c.kind,
         **constraint_context(spec),
     }
+
+
+def friction_context(spec: RobotSpec) -> dict:
+    """The friction/armature part of the model module (docs/theory.md); n_friction 0: none."""
+    return {"n_friction": len(spec.friction_columns()), "friction_nominal": _pylist(spec.friction_nominal()),
+            "friction_columns": repr(spec.friction_columns()),
+            "coulomb_smoothing": repr(float(spec.friction.coulomb_smoothing))}
 
 
 def constraint_context(spec: RobotSpec) -> dict:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..symbolic import friction as fr
 from ..symbolic.trajectory import trajectory_function
 from ..tables import row_doubles
 from .controllers import c_prefix, definition
@@ -44,10 +45,10 @@ def initial_state(build) -> dict[str, np.ndarray]:
     dq = np.zeros(spec.n)
     dq[list(c.dependent)] = (E @ dq2d).ravel()
     dq[list(c.independent)] = dq2d
-    pi = np.asarray(spec.pi_nominal(), dtype=float).ravel()
+    pi = fr.parameters(spec)  # pi, then the friction coefficients (symbolic/friction.py)
     theta = np.concatenate([reg.base1.T @ pi, reg.base2.T @ pi])
     out = {"q": q, "dq": dq, "lam": lam_d, "q2d": q2d, "dq2d": dq2d, "ddq2d": ddq2d,
-           "lam_d": lam_d, "theta": theta, "m_hat": pi}
+           "lam_d": lam_d, "theta": theta, "m_hat": fr.m_hat_nominal(spec).ravel()}
     for key, value in out.items():
         if not np.isfinite(value).all():
             raise ArithmeticError(f"{spec.name}: {key} at t = 0 is not finite")

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..kernel import Kernel, make_kernel
+from ..symbolic import friction as fr
 from ..symbolic.base_parameters import BaseParameters, reduce_columns
 from ..symbolic.newton_euler import CHRISTOFFEL, NEWTON_EULER
 from ..symbolic.reduced import ConstrainedModel
@@ -25,6 +26,32 @@ class Regressors:
     base2: BaseParameters
     w1: ca.SX  # (n-m) x p1
     w2: ca.SX  # m x p2
+
+
+def coulomb_positions(spec, base: BaseParameters) -> list[int]:
+    """Positions, among a block's base parameters, of the Coulomb friction columns (those
+    read the measured velocity: symbolic/friction.py)."""
+    cols, n10 = spec.friction_columns(), 10 * spec.n
+    return [i for i, c in enumerate(base.columns) if c >= n10 and cols[c - n10][1] == fr.COULOMB]
+
+
+def coulomb_online(cm: ConstrainedModel, reg: Regressors, x, W1: ca.SX, W2: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The table controller's rows W1, W2 with their Coulomb columns evaluated on line at the
+    measured velocity, sgn(X(q2) dq2) as in w1, w2 (docs/theory.md, "Friction and rotor
+    inertia"): the one regressor column a table of the desired trajectory cannot hold.  The
+    other columns stay the table's; without Coulomb friction W1, W2 are returned as given."""
+    from .base import on_model
+
+    out = []
+    for W, w, base in ((W1, reg.w1, reg.base1), (W2, reg.w2, reg.base2)):
+        cols = coulomb_positions(cm.spec, base)
+        if cols:
+            W = ca.SX(W)
+            (online,) = on_model(cm, [w[:, cols]], x, x.dq2r, x.ddq2r)
+            for i, c in enumerate(cols):
+                W[:, c] = online[:, i]
+        out.append(W)
+    return out[0], out[1]
 
 
 def sample_states(cm: ConstrainedModel, count: int, seed: int = 0) -> list[tuple[np.ndarray, ...]]:

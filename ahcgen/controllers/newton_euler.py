@@ -6,6 +6,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..kernel import make_kernel
+from ..symbolic import friction as fr
 from ..symbolic import newton_euler as ne
 from ..symbolic.chain import chain_links
 from ..symbolic.constraint import assemble, split_rows
@@ -18,7 +19,8 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
     n, m, nd = spec.n, spec.m, spec.n - spec.m
     q2d, dq2d, ddq2d, lam_d = (ca.SX.sym(nm, k) for nm, k in
                                (("q2d", m), ("dq2d", m), ("ddq2d", m), ("lam_d", nd)))
-    m_hat = ca.SX.sym("m_hat", n, 10)
+    block = fr.link_block(spec)  # 10, or 13 with [viscous, coulomb, armature] per joint
+    m_hat = ca.SX.sym("m_hat", n, block)
     g = gain_symbols(cm)
     x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
     zero = ca.SX.zeros(m)
@@ -39,6 +41,8 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
         wrenches.append(ne.body_wrench(params, acc, out.v[i], out.vr[i], ne.NEWTON_EULER))
         w.append(ne.adaptation_regressor(acc, out.v[i], out.vr[i], vt).T)
     tau_r = ne.inward_torques(links, wrenches)
+    if block > 10:  # friction and rotor inertia beside the recursion (docs/theory.md)
+        tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, qdr, qddr, g["rho"])
     tau1r, tau2r = split_rows(spec, tau_r)
     # C3) (3.17)-(3.18)
     tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
@@ -47,12 +51,33 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
                ("ddq2d", ddq2d), ("lam_d", lam_d), ("m_hat", m_hat))
     gains = tuple((k, g[k]) for k in NEWTON_EULER.gains)
     kernel = make_kernel("newton_euler", "Newton-Euler adaptive hybrid controller C1)-C3) "
-                         "(3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.",
+                         f"(3.14)-(3.18): tau and y = -w (n x {block}), d/dt m_hat_i = Gamma_i^-1 y_i.",
                          list(signals + gains), [("tau", tau), ("y", y)], matrices=("y",))
     stages = (("kinematics", (x.q2_err, x.dq2r, x.ddq2r, q_c, E, qdr, qddr, dq_full)),
               ("recursion", (tau_r,)), ("adaptation", (y,)), ("force", (tau, y)))
     return Controller("newton_euler", kernel, tuple(nm for nm, _ in signals), tuple(nm for nm, _ in gains),
-                      (10,) * n, signals + gains, stages)
+                      (block,) * n, signals + gains, stages)
+
+
+def joint_friction(spec, m_hat, tau_r, w, dq, qdr, qddr, rho):
+    """Per joint j, beside the recursion, with m_hat[j, 10:13] = [Fv, Fc, Ia] estimates:
+
+        tau_rj += Ia_j (qddr_j - rho qt_j) + Fv_j qdr_j + Fc_j sgn(dq_j),  qt = dq - qdr = X s
+
+    the armature on the same acceleration as the links (a_ir - rho v~_i of C2), so that
+    Lemma 3.4 holds with M + Ia; and the adaptation entries w_j = qt_j [qdr_j, sgn(dq_j),
+    qddr_j - rho qt_j], so that the power identity sum_j m~_j' w_j = s' X' p_r(m~) of
+    docs/theory.md section 5 still holds.  Kinds without a column (spec.friction_columns())
+    are left out: their tau term and their rate are zero."""
+    eps = spec.friction.coulomb_smoothing
+    tau = [tau_r[j] for j in range(spec.n)]
+    w = [ca.horzcat(wj, ca.SX.zeros(1, 3)) for wj in w]  # rows of y
+    for j, kind in spec.friction_columns():
+        qt = dq[j] - qdr[j]
+        x = (qdr[j], fr.coulomb_law(dq[j], eps), qddr[j] - rho * qt)[kind]
+        tau[j] = tau[j] + m_hat[j, 10 + kind] * x
+        w[j][0, 10 + kind] = qt * x
+    return ca.vertcat(*tau), w
 
 
 NEWTON_EULER = ControllerDef(

@@ -8,7 +8,7 @@ from ..kernel import make_kernel
 from ..symbolic.constraint import assemble
 from ..symbolic.reduced import ConstrainedModel
 from .base import Controller, ControllerDef, gain_symbols, measured, on_model
-from .model import Regressors
+from .model import Regressors, coulomb_online
 
 
 def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
@@ -21,9 +21,10 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     g = gain_symbols(cm)
     x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
     (E,) = on_model(cm, [cm.E], x, x.dq2r, x.ddq2r)
-    W1t, W2t = ca.mtimes(W1, theta[:p1]), ca.mtimes(W2, theta[p1:])
+    Wc1, Wc2 = coulomb_online(cm, reg, x, W1, W2)  # Coulomb columns at the measured dq (docs/theory.md)
+    W1t, W2t = ca.mtimes(Wc1, theta[:p1]), ca.mtimes(Wc2, theta[p1:])
     # (3.13) with the measured E(q2) in the first block (docs/theory.md section 4: exact cancellation)
-    y = -ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, x.s)), ca.mtimes(W2.T, x.s))
+    y = -ca.vertcat(ca.mtimes(Wc1.T, ca.mtimes(E, x.s)), ca.mtimes(Wc2.T, x.s))
     feedback = (ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err),
                 g["sigma"] * ca.sumsqr(x.q2_err) * x.s)
     tau1 = W1t + x.K  # (3.11)

@@ -25,8 +25,9 @@ import yaml
 from ahcgen.description import dh as dh_module
 from ahcgen.description.expressions import (MAX_MAGNITUDE, RESERVED_NAMES, evaluate_constant,
                                             parse_expression)
-from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, Constraint, Contact, Gains,
-                                       Inertia, Joint, RobotSpec, Surface, Trajectory, freeze_mat)
+from ahcgen.description.schema import (FRICTION_KINDS, JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, Constraint,
+                                       Contact, Friction, Gains, Inertia, Joint, RobotSpec, Surface, Trajectory,
+                                       freeze_mat)
 from ahcgen.errors import ExpressionError, InputError
 
 ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
@@ -55,7 +56,13 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: relative tolerance of the symmetry and triangle-inequality checks
 TOLERANCE = 1e-9
 
-TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains", "contact")
+TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains", "contact",
+            "joints", "friction")
+#: joints.<name>.<kind>: largest viscous (N m s/rad), Coulomb (N m) and armature (kg m^2)
+MAX_FRICTION = {"viscous": 1e6, "coulomb": 1e6, "armature": MAX_INERTIA}
+#: friction.coulomb_smoothing eps of tanh(dq / eps), rad/s (or m/s)
+SMOOTHING_BOUNDS = (1e-9, 1e3)
+FRICTION_COLUMNS = ("nonzero", "all")
 #: contact.<key>: (smallest, largest) accepted value; friction 0 = frictionless
 CONTACT_BOUNDS = {"stiffness": (1.0, 1e9), "damping_ratio": (1e-3, 100.0), "friction": (0.0, 10.0)}
 
@@ -194,6 +201,8 @@ class _Loader:
         gravity = (self.vector(doc["gravity"], "gravity", 3, limit=MAX_GRAVITY, unit=" m/s^2")
                    if "gravity" in doc else DEFAULT_GRAVITY)
         joints, extra_bytes = self.kinematics(doc)
+        friction = self.friction(doc["friction"]) if "friction" in doc else (Friction(), True)
+        joints = self.joint_friction(doc.get("joints"), joints, from_urdf=friction[1])
         names = tuple(j.name for j in joints)
         symbols = tuple(sympy.Symbol(n, real=True) for n in names)
         self.joint_names = names
@@ -206,7 +215,7 @@ class _Loader:
         digest.update(extra_bytes)
         return RobotSpec(name=name, source=self.file, input_hash=digest.hexdigest(),
                          gravity=gravity, joints=joints, constraint=constraint,
-                         trajectory=trajectory, gains=gains, contact=contact)
+                         trajectory=trajectory, gains=gains, contact=contact, friction=friction[0])
 
     def _read_bytes(self) -> bytes:
         if not self.path.is_file():
@@ -363,6 +372,48 @@ class _Loader:
         names = [j.name for j in joints]
         self.check_joint_names(names, [_join(key, "file")] * len(names))
         return joints, text.encode("utf-8")
+
+    # ---- friction and rotor inertia (docs/theory.md, "Friction and rotor inertia") ----------
+    def friction(self, value) -> tuple[Friction, bool]:
+        """friction: {coulomb_smoothing: eps, columns: nonzero|all, from_urdf: true|false}."""
+        f = self.mapping(value, "friction", optional=("coulomb_smoothing", "columns", "from_urdf"))
+        out = {}
+        if "coulomb_smoothing" in f:
+            key = "friction.coulomb_smoothing"
+            eps = self.number(f["coulomb_smoothing"], key, minimum=0.0)
+            low, high = SMOOTHING_BOUNDS
+            if eps != 0.0 and not low <= eps <= high:
+                self.fail(key, f"must be 0 (exact sign) or in [{low:g}, {high:g}], got {eps:g}")
+            out["coulomb_smoothing"] = eps
+        if "columns" in f:
+            if f["columns"] not in FRICTION_COLUMNS:
+                self.fail("friction.columns", f"must be one of {', '.join(FRICTION_COLUMNS)}, got {f['columns']!r}")
+            out["columns"] = f["columns"]
+        from_urdf = f.get("from_urdf", True)
+        if not isinstance(from_urdf, bool):
+            self.fail("friction.from_urdf", f"expected true or false, got {_kind(from_urdf)}")
+        return Friction(**out), from_urdf
+
+    def joint_friction(self, value, joints: tuple[Joint, ...], from_urdf: bool) -> tuple[Joint, ...]:
+        """joints: {NAME: {viscous, coulomb, armature}}: each >= 0, overriding the URDF's
+        <dynamics damping friction> (which ``friction.from_urdf: false`` ignores)."""
+        import dataclasses
+
+        names = [j.name for j in joints]
+        if not from_urdf:
+            joints = tuple(dataclasses.replace(j, viscous=0.0, coulomb=0.0) for j in joints)
+        if value is None:
+            return joints
+        spec = self.mapping(value, "joints", optional=names)
+        out = list(joints)
+        for name, entry in spec.items():
+            key = _join("joints", name)
+            e = self.mapping(entry, key, optional=FRICTION_KINDS)
+            values = {kind: self.number(e[kind], _join(key, kind), minimum=0.0, limit=MAX_FRICTION[kind])
+                      for kind in FRICTION_KINDS if kind in e}
+            i = names.index(name)
+            out[i] = dataclasses.replace(out[i], **values)
+        return tuple(out)
 
     # ---- constraint and trajectory ----------------------------------------------------
     def constraint(self, value, names: tuple[str, ...], symbols) -> Constraint:

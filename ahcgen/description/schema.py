@@ -55,6 +55,15 @@ class Joint:
     rotation: Mat3  # placement of this joint frame in the previous joint's frame
     translation: Vec3
     inertia: Inertia  # of the body this joint moves, in this joint frame
+    # joint friction and rotor inertia (docs/theory.md, "Friction and rotor inertia"):
+    # tau_f = armature ddq + viscous dq + coulomb sgn(dq); 0 = none
+    viscous: float = 0.0  # N m s/rad (N s/m prismatic)
+    coulomb: float = 0.0  # N m (N)
+    armature: float = 0.0  # kg m^2 (kg)
+
+    def friction(self) -> tuple[float, float, float]:
+        """[viscous, coulomb, armature], the order of FRICTION_KINDS."""
+        return (self.viscous, self.coulomb, self.armature)
 
     def placement(self) -> np.ndarray:
         """4x4 homogeneous placement of this joint frame in its parent's frame."""
@@ -169,6 +178,21 @@ class Contact:
     friction: float = 0.0  # Coulomb coefficient mu; 0 = frictionless
 
 
+#: the per-joint friction parameters, in the order of model.FRICTION_NOMINAL's columns
+FRICTION_KINDS = ("viscous", "coulomb", "armature")
+
+
+@dataclass(frozen=True)
+class Friction:
+    """robot.yaml ``friction``: how the per-joint friction and rotor inertia enter the model.
+    ``coulomb_smoothing`` eps > 0 replaces sgn(dq) by tanh(dq / eps) (0: the exact sign);
+    ``columns``: "nonzero" gives a regressor column to each nonzero nominal value only,
+    "all" to every joint and kind (to adapt from a zero estimate)."""
+
+    coulomb_smoothing: float = 0.0
+    columns: str = "nonzero"
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     name: str  # [a-z][a-z0-9_]*
@@ -180,6 +204,7 @@ class RobotSpec:
     trajectory: Trajectory
     gains: Gains = field(default_factory=Gains)
     contact: Contact = field(default_factory=Contact)
+    friction: Friction = field(default_factory=Friction)
 
     @property
     def n(self) -> int:
@@ -197,6 +222,17 @@ class RobotSpec:
         """(10n,) standard inertial parameters, Pinocchio order, link by link."""
         return np.concatenate([j.inertia.parameters() for j in self.joints])
 
+    def friction_nominal(self) -> np.ndarray:
+        """(n, 3) per joint [viscous, coulomb, armature] (FRICTION_KINDS), robot order."""
+        return np.array([j.friction() for j in self.joints], dtype=float).reshape(self.n, 3)
+
+    def friction_columns(self) -> tuple[tuple[int, int], ...]:
+        """(joint, kind) of every friction/armature parameter the model adapts, joint by
+        joint in robot order, kinds in FRICTION_KINDS order; empty: the rigid model only."""
+        every = self.friction.columns == "all"
+        return tuple((j, k) for j, joint in enumerate(self.joints)
+                     for k, x in enumerate(joint.friction()) if every or x != 0.0)
+
 
 def freeze_vec(v) -> tuple[float, ...]:
     return tuple(float(x) for x in np.asarray(v, dtype=float).ravel())
@@ -206,5 +242,5 @@ def freeze_mat(a) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(x) for x in row) for row in np.asarray(a, dtype=float))
 
 
-__all__ = ["Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "Contact", "RobotSpec", "GainValue",
+__all__ = ["Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "Contact", "Friction", "FRICTION_KINDS", "RobotSpec", "GainValue",
            "gain_matrix", "freeze_vec", "freeze_mat", "REVOLUTE", "PRISMATIC", "JOINT_KINDS", "T"]

@@ -69,6 +69,7 @@ _NUMERIC = {
     "inertia": {k: (1, MAX_INERTIA) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
     "origin": {"xyz": (3, MAX_LENGTH), "rpy": (3, MAX_ANGLE)},
     "axis": {"xyz": (3, None)},
+    "dynamics": {"damping": (1, 1e6), "friction": (1, 1e6)},
 }
 
 
@@ -149,6 +150,8 @@ def check_numbers(text: str) -> None:
                     raise UrdfError("file", f"{label}: out of range (|x| <= {bound:g})")
                 if element.tag == "mass" and values[0] < 0:
                     raise UrdfError("file", f"{label}: negative mass")
+                if element.tag == "dynamics" and values[0] < 0:  # viscous / Coulomb friction
+                    raise UrdfError("file", f"{label}: negative (friction is >= 0)")
                 if element.tag == "axis" and not np.linalg.norm(values) > 1e-9:
                     raise UrdfError("file", f"{label}: the axis is zero")
 
@@ -225,11 +228,14 @@ def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
     kind, axis = _kind_and_axis(jmodel)
     placement = pre * model.jointPlacements[jid]
     inertia = model.inertias[jid]
+    iv = model.joints[jid].idx_v
     return Joint(
         name=model.names[jid], kind=kind, axis=freeze_vec(axis),
         rotation=freeze_mat(placement.rotation), translation=freeze_vec(placement.translation),
         inertia=Inertia(mass=float(inertia.mass), com=freeze_vec(inertia.lever),
-                        inertia_com=freeze_mat(inertia.inertia)))
+                        inertia_com=freeze_mat(inertia.inertia)),
+        # <dynamics damping friction>: viscous and Coulomb nominal values (docs/theory.md)
+        viscous=float(model.damping[iv]), coulomb=float(model.friction[iv]))
 
 
 def _kind_and_axis(jmodel) -> tuple[str, np.ndarray]:

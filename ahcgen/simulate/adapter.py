@@ -21,12 +21,19 @@ class ControllerAdapter:
         self.n = md.N_JOINTS
         self.dt = float(self.table.dt) if self.table is not None else float(md.DT)
         pi = np.asarray(md.PI_NOMINAL, dtype=float)
+        # joint friction and rotor inertia (docs/theory.md): scaled like pi
+        fric = getattr(md, "FRICTION_NOMINAL", None)
+        self.block = 10 if fric is None else 13
         if self.defn.estimate_is_matrix:
-            self.true = pi.copy()
-            self.initial = opts.param_scale * pi
-        else:
+            true = pi if fric is None else np.hstack([pi.reshape(self.n, 10), fric]).ravel()
+            self.true = true.copy()
+            self.initial = opts.param_scale * true
+        elif fric is None:
             self.true = np.concatenate(md.theta_from_pi(pi))
             self.initial = np.concatenate(md.theta_from_pi(opts.param_scale * pi))
+        else:
+            self.true = np.concatenate(md.theta_from_pi(pi, fric))
+            self.initial = np.concatenate(md.theta_from_pi(opts.param_scale * pi, opts.param_scale * fric))
         blocks = [np.linalg.inv(b) for b in np.asarray(self.ctrl.Gamma_inv)]
         self.Gamma = _block_diag(blocks)
         self.Kf = np.atleast_2d(np.asarray(self.ctrl.Kf, dtype=float))
@@ -40,7 +47,7 @@ class ControllerAdapter:
 
     def step(self, k, q, dq, lam, des, est):
         if self.defn.estimate_is_matrix:
-            est = est.reshape(self.n, 10)
+            est = est.reshape(self.n, self.block)
         if self.defn.uses_table:
             tau, d = self.ctrl.step(k, q, dq, lam, est)
         else:

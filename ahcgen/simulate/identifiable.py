@@ -21,7 +21,9 @@ def identifiable_basis(pkg, spec, controller: str, samples: int | None = None, s
     rng = np.random.default_rng(seed)
     plant = Plant(spec, md)
     rows = []
-    p = 10 * n if BY_CLI_NAME[controller].estimate_is_matrix else md.N_THETA1 + md.N_THETA2
+    fric = getattr(md, "FRICTION_NOMINAL", None)  # joint friction: m_hat is n x 13
+    block = 10 if fric is None else 13
+    p = block * n if BY_CLI_NAME[controller].estimate_is_matrix else md.N_THETA1 + md.N_THETA2
     target = samples or max(4 * p // max(m, 1), 20)
     tries = 0
     while len(rows) < target and tries < 50 * target:
@@ -34,6 +36,8 @@ def identifiable_basis(pkg, spec, controller: str, samples: int | None = None, s
                 a = X @ u
                 a[plant.dep] += F @ dq2
                 Y = pin.computeJointTorqueRegressor(plant.pin, plant.data, q, dq, a)
+                if fric is not None:
+                    Y = _with_friction(Y, md, dq, a, n)
                 rows.append(X.T @ Y)
             else:
                 config = q if plant.surface else q2  # what the model functions take
@@ -46,6 +50,19 @@ def identifiable_basis(pkg, spec, controller: str, samples: int | None = None, s
     _, sv, vt = np.linalg.svd(W, full_matrices=False)
     r = int(np.sum(sv > 1e-9 * sv[0]))
     return vt[:r].T
+
+
+def _with_friction(Y, md, dq, a, n):
+    """Y (n x 10n) -> (n x 13n) in m_hat's per-joint layout: link j's 10 columns, then
+    e_j [dq_j, sgn(dq_j), a_j] for the joint's adapted kinds (md.FRICTION_COLUMNS)."""
+    from ahcgen.symbolic.friction import coulomb_law_numeric
+
+    out = np.zeros((n, 13 * n))
+    for j in range(n):
+        out[:, 13 * j:13 * j + 10] = Y[:, 10 * j:10 * j + 10]
+    for j, kind in md.FRICTION_COLUMNS:
+        out[j, 13 * j + 10 + kind] = (dq[j], coulomb_law_numeric(dq[j], md.COULOMB_SMOOTHING), a[j])[kind]
+    return out
 
 
 __all__ = ["identifiable_basis"]

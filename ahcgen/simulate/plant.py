@@ -25,6 +25,7 @@ import pinocchio as pin
 
 from ahcgen.description.pinocchio_model import to_pinocchio
 from ahcgen.description.schema import RobotSpec
+from ahcgen.symbolic.friction import coulomb_law_numeric
 
 #: condition number of Mbar beyond which the plant refuses to integrate
 MBAR_CONDITION_LIMIT = 1e12
@@ -67,7 +68,7 @@ class PlantState:
     E: np.ndarray
     X: np.ndarray  # (n, m), robot order
     M: np.ndarray
-    nle: np.ndarray  # C(q, dq) dq + G(q)
+    nle: np.ndarray  # C(q, dq) dq + G(q) (+ Fv dq + Fc sgn(dq) with joint friction)
     Mbar: np.ndarray
     lam_joint: np.ndarray  # (n-m,) the joint-space multiplier lambda of (2.5)
 
@@ -79,6 +80,13 @@ class Plant:
         self.spec = spec
         self.model = model  # the generated model module (for Omega, E, F only)
         self.pin = to_pinocchio(spec)
+        # joint friction and rotor inertia (docs/theory.md): Ia in Pinocchio's armature (crba
+        # and rnea add it), Fv dq + Fc sgn(dq) added to the nonlinear effects
+        f = spec.friction_nominal()
+        self.pin.armature = f[:, 2].copy()
+        self._fv, self._fc = f[:, 0].copy(), f[:, 1].copy()
+        self._friction = bool(f[:, :2].any())
+        self._eps = spec.friction.coulomb_smoothing
         self.data = self.pin.createData()
         self.n, self.m = spec.n, spec.m
         self.dep = list(spec.constraint.dependent)
@@ -152,6 +160,8 @@ class Plant:
         q, dq, E, F, X = self.constraint(q2, dq2) if con is None else con
         M = self.mass_matrix(q)
         nle = pin.nonLinearEffects(self.pin, self.data, q, dq).copy()
+        if self._friction:
+            nle += self.friction(dq)
         ab = self._q.copy()
         ab[self.dep] = F @ dq2
         Mbar = X.T @ M @ X
@@ -173,6 +183,10 @@ class Plant:
         lam_joint = (M @ ddq + nle - tau)[self.dep]  # (2.5)
         return PlantState(q, dq, ddq, ddq2, self.measured(q, lam_joint), E, X, M, nle, Mbar, lam_joint)
 
+    def friction(self, dq) -> np.ndarray:
+        """Fv dq + Fc sgn(dq) (or tanh(dq / eps), robot.yaml friction.coulomb_smoothing)."""
+        return self._fv * dq + self._fc * coulomb_law_numeric(dq, self._eps)
+
     def Mbar(self, q2) -> np.ndarray:
         q, _, _, _, X = self.constraint(q2, np.zeros(self.m))
         return X.T @ self.mass_matrix(q) @ X
@@ -181,6 +195,8 @@ class Plant:
         """M ddq + C dq + G - tau - A' lambda of (2.3), with Pinocchio's rnea (an algorithm
         independent of crba/nonLinearEffects used to integrate)."""
         lhs = np.array(pin.rnea(self.pin, self.data, st.q, st.dq, st.ddq))
+        if self._friction:
+            lhs += self.friction(st.dq)
         lam = self.joint_multiplier(st.q, lam)
         At_lam = np.zeros(self.n)
         At_lam[self.dep] = lam

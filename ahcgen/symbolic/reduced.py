@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..description.schema import RobotSpec
+from . import friction as fr
 from . import newton_euler as ne
 from .chain import chain_links
 from .constraint import ConstraintForm, assemble, constraint_form, split_rows
@@ -38,7 +39,8 @@ class ConstrainedModel:
     Mbar: ca.SX
     Cbar: dict  # factorization -> Cbar(q2, dq2)
     Gbar: ca.SX
-    # regressors of (3.1)-(3.2) in the 10n standard parameters (Christoffel C)
+    # regressors of (3.1)-(3.2) in the 10n standard parameters (Christoffel C), then one
+    # column per friction/armature parameter (spec.friction_columns(), symbolic/friction.py)
     w1_std: ca.SX
     w2_std: ca.SX
 
@@ -79,6 +81,8 @@ def derive(spec: RobotSpec) -> ConstrainedModel:
                                ne.CHRISTOFFEL), af)
     C = {mode: ca.jacobian(ne.torques(links, dq, vf, ca.SX.zeros(n), [0, 0, 0], params, mode), vf)
          for mode in ne.FACTORIZATIONS}
+    if fr.has_armature(spec):  # rotor inertia: M + Ia (docs/theory.md, friction and rotor inertia)
+        M = M + ca.diag(fr.armature(spec))
 
     # the constrained state and the reduced dynamics: Mbar u + Cbar v + Gbar = X' (M a + C v + G)  (2.6)
     qc, dqc, vc, ac = constrained_state(spec, ck, v, u)
@@ -96,8 +100,16 @@ def derive(spec: RobotSpec) -> ConstrainedModel:
                                             assemble(spec, ca.mtimes(ck.F, v), ca.SX.zeros(m)),
                                             [0, 0, 0], params, mode)), v)
             for mode in ne.FACTORIZATIONS}
+    if fr.has_armature(spec):  # X' Ia X and X' Ia [F; 0]: the rotor inertia's share of (2.6)
+        ia = fr.armature(spec)
+        Mbar = Mbar + ca.jacobian(xt(ia * assemble(spec, ca.mtimes(ck.E, u), u)), u)
+        cbar_a = ca.jacobian(xt(ia * assemble(spec, ca.mtimes(ck.F, v), ca.SX.zeros(m))), v)
+        Cbar = {mode: c + cbar_a for mode, c in Cbar.items()}
 
-    # (3.1)-(3.2): the q1 rows and the q2 rows of Y at the constrained state
+    # (3.1)-(3.2): the q1 rows and the q2 rows of Y at the constrained state, then the friction
+    # and armature columns: Fv on v, Fc on the measured dq, Ia on the acceleration
     Y = ne.regressor(links_c, dqc, vc, ac, g, ne.CHRISTOFFEL)
+    if spec.friction_columns():
+        Y = ca.horzcat(Y, fr.regressor(spec, dqc, vc, ac))
     w1_std, w2_std = split_rows(spec, Y)
     return ConstrainedModel(spec, ck.config, ck.dq2, v, u, ck, X, q, dq, M, C, G, Mbar, Cbar, Gbar, w1_std, w2_std)
