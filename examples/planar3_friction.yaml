@@ -26,8 +26,15 @@ trajectory:
   lambda_d: {q3: "5 + sin(t)"}
   duration: 10.0
   dt: 0.001
-gains: {kr: 5, Kv: 20, Kp: 100, Kf: 2, Gamma: 10, sigma: 1, rho: 5}
+# Gamma 0.2 (faster adaptation than planar3's 10): the closed loop from a 0.5 x estimate of
+# every parameter reaches 0.5 % of the initial error in 4 s (tests/test_friction.py).
+gains: {kr: 5, Kv: 20, Kp: 100, Kf: 2, Gamma: 0.2, sigma: 1, rho: 5}
+# per joint: viscous Fv (N m s/rad), Coulomb Fc (N m), armature Ia (kg m^2, the rotor
+# inertia reflected through the gear, added to M's diagonal)
 joints:
   q1: {viscous: 0.8, coulomb: 1.5, armature: 0.05}
   q2: {viscous: 0.5, coulomb: 1.0, armature: 0.03}
   q3: {viscous: 0.3, coulomb: 0.5, armature: 0.01}
+# Coulomb friction as Fc tanh(dq / 0.05): the exact sign switches inside a control tick,
+# which the zero-order hold cannot follow (V then rises on the ticks of a velocity reversal)
+friction: {coulomb_smoothing: 0.05}
