@@ -496,3 +496,24 @@ def test_all_columns_adapt_from_zero(tmp_path):
 
     spec = load_robot(variant(tmp_path, ROOT / "examples" / "planar3.yaml", "p3all", "friction: {columns: all}\n"))
     assert spec.friction_columns() == tuple((j, k) for j in range(3) for k in range(3))
+
+
+def test_mujoco_plant_model_carries_armature_and_damping(robots):
+    """The MuJoCo plant's MJCF: M(q) with the armature equals the generated M (which includes
+    it), the passive force is -Fv dq, and the dry friction loss is Fc per joint."""
+    mujoco = pytest.importorskip("mujoco")
+    from ahcgen.simulate.mujoco_model import full_mass_matrix, mjcf_from_spec
+
+    b, pkg = robots("wall_friction")
+    mj = mujoco.MjModel.from_xml_string(mjcf_from_spec(b.spec))
+    d = mujoco.MjData(mj)
+    fric = b.spec.friction_nominal()
+    assert np.array_equal(mj.dof_frictionloss, fric[:, 1]) and np.array_equal(mj.dof_armature, fric[:, 2])
+    rng = np.random.default_rng(9)
+    for _ in range(4):
+        d.qpos[:] = rng.uniform(-1, 1, size=mj.nq)
+        d.qvel[:] = rng.normal(size=mj.nv)
+        mujoco.mj_forward(mj, d)
+        M = full_mass_matrix(mj, d)
+        assert rel_err(M, pkg.model.M(d.qpos.copy())) < 1e-9
+        assert rel_err(d.qfrc_passive, -fric[:, 0] * d.qvel) < 1e-12

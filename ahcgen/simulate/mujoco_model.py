@@ -4,8 +4,9 @@ The MJCF reproduces the spec's rigid-body model exactly: one body per joint, nes
 the robot's joint order, with ``pos``/``quat`` = the joint's placement in its parent's
 joint frame, one hinge/slide joint about the spec's axis at the body origin, and
 ``<inertial pos=com mass fullinertia>`` copied from the spec (inertia about the COM in
-the joint frame).  Nothing else carries mass: no armature, no joint damping, no joint
-limits, and inertias are never taken from geoms (``inertiafromgeom="false"``).  So
+the joint frame).  Nothing else carries mass: no joint limits; armature, joint damping
+and friction loss only from the spec's joint friction (zero unless robot.yaml or the URDF
+give it); inertias are never taken from geoms (``inertiafromgeom="false"``).  So
 MuJoCo's M(q) and bias forces equal Pinocchio's model of the same spec (checked in
 tests/test_mujoco_model.py).
 
@@ -302,8 +303,9 @@ def _xml(spec, surfaces, contact, body, xyz, timestep, integrator, tool_radius,
                                         ic[0, 1], ic[0, 2], ic[1, 2]]))
         kind = {REVOLUTE: "hinge", PRISMATIC: "slide"}[joint.kind]
         ET.SubElement(el, "joint", name=joint.name, type=kind, pos="0 0 0",
-                      axis=_vec(joint.axis), armature="0", damping="0", frictionloss="0",
-                      limited="false")
+                      # joint friction and rotor inertia (docs/theory.md): MuJoCo's armature,
+                      # viscous damping and dry friction loss (a constraint, not a smoothed sign)
+                      axis=_vec(joint.axis), **_joint_friction(joint), limited="false")
         if i == body:
             ET.SubElement(el, "geom", name=TOOL_GEOM, type="sphere", size=_num(tool_radius),
                           pos=_vec(xyz), contype="1", conaffinity="1", **geom_attrs)
@@ -313,6 +315,12 @@ def _xml(spec, surfaces, contact, body, xyz, timestep, integrator, tool_radius,
         ET.SubElement(actuator, "motor", name=joint.name, joint=joint.name, gear="1")
     ET.indent(root)
     return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _joint_friction(joint) -> dict:
+    """armature, damping, frictionloss attributes: "0" for a rigid joint (as before)."""
+    return {key: (_num(x) if x else "0") for key, x in
+            (("armature", joint.armature), ("damping", joint.viscous), ("frictionloss", joint.coulomb))}
 
 
 def _check_inertia(joint) -> None:

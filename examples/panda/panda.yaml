@@ -35,3 +35,7 @@ trajectory:
   duration: 10.0
   dt: 0.001
 gains: {kr: 5, Kv: [20, 20, 20, 5, 5, 1], Kp: [100, 100, 100, 25, 25, 5], Kf: 2, Gamma: 10, sigma: 1, rho: 5}
+# The URDF's <dynamics damping friction> would be read as viscous and Coulomb friction
+# (docs/theory.md, "Friction and rotor inertia"); this example keeps the rigid model: with
+# the URDF's friction the gains above reach only 6 % (Lagrange) of the initial error in 10 s.
+friction: {from_urdf: false}
