@@ -35,6 +35,11 @@ PY_SIGNAL_DOCS = {
     "theta": ("(p1+p2,)", "parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi)"),
     "m_hat": ("(n, 10)", "per-link parameter estimate, Pinocchio order [m, mc, I] per row"),
 }
+#: m_hat of a robot with joint friction (docs/theory.md section 10)
+FRICTION_SIGNAL_DOCS = {
+    "m_hat": ("(n, 13)", "per-link parameter estimate, Pinocchio order [m, mc, I] per row, then the "
+                         "joint's [viscous, coulomb, armature]"),
+}
 SURFACE_SIGNAL_DOCS = {
     "lam": ("(n-m,)", "measured contact force f in newtons (one per surface equation; > 0 pushing)"),
     "lam_d": ("(n-m,)", "desired contact force f_d in newtons"),
@@ -90,14 +95,19 @@ def c_context(spec: RobotSpec, c: Controller) -> dict:
     prefix = c_prefix(spec, c)
     d = definition(c)
     estimate_name, estimate_doc = d.estimate_out, d.estimate_doc
+    docs = SIGNAL_DOCS
+    if spec.friction_columns() and d.estimate_is_matrix:  # docs/theory.md section 10
+        estimate_doc = "m_hat (n x 13, one row per link: its 10 parameters, then the joint's viscous, coulomb, armature)"
+        docs = SIGNAL_DOCS | {"m_hat": "estimate m_hat, n x 13 row-major (per link 10 parameters, "
+                                       "Pinocchio order, then viscous, coulomb, armature)"}
     kernel_args = [p.name for p in c.kernel.inputs]
     if d.uses_table:
         step_args = [{"name": "table", "ctype": f"{name}_table *", "doc": "the loaded table", "pointer": True},
                      {"name": "k", "ctype": "long ", "doc": "control tick, t = k dt", "pointer": False}]
-        step_args += [{"name": s, "ctype": "double *", "doc": SIGNAL_DOCS[s], "pointer": True}
+        step_args += [{"name": s, "ctype": "double *", "doc": docs[s], "pointer": True}
                       for s in c.signals if s not in d.table_inputs]
     else:
-        step_args = [{"name": s, "ctype": "double *", "doc": SIGNAL_DOCS[s], "pointer": True}
+        step_args = [{"name": s, "ctype": "double *", "doc": docs[s], "pointer": True}
                      for s in c.signals]
     call = []
     for a in kernel_args:
@@ -134,6 +144,7 @@ def constructor_arguments(c: Controller) -> list[str]:
 def _python_arg_docs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[str]:
     """One line per step argument: name, shape, meaning, unit; then what step returns."""
     docs = PY_SIGNAL_DOCS | (SURFACE_SIGNAL_DOCS if spec.constraint.kind == "surface" else {})
+    docs |= FRICTION_SIGNAL_DOCS if spec.friction_columns() else {}
     args = (["k"] if d.uses_table else []) + [s for s in c.signals if s not in d.table_inputs]
     lines = []
     for a in args:
