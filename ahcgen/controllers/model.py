@@ -107,21 +107,25 @@ def model_kernels(cm: ConstrainedModel, reg: Regressors) -> list[Kernel]:
     d = desired_trajectory(cm.spec)
     own = [_kernel(f.name, f.doc, list(f.inputs), list(f.outputs)) for f in cm.ck.functions]
     e_doc, f_doc = cm.ck.derivative_docs
+    # joint friction and rotor inertia (docs/theory.md section 10): said only where present
+    arm = " M includes the rotor inertias (armature)." if fr.has_armature(cm.spec) else ""
+    wf = (" Then the friction/armature columns (FRICTION_COLUMNS): Fv on v, Fc on sgn(dq), Ia on the "
+          "acceleration." if cm.spec.friction_columns() else "")
     return own + [
         _kernel("E", e_doc, [q2], [("E", cm.E)]),
         _kernel("F", f_doc, [q2, dq2], [("F", cm.F)]),
         _kernel("X", "X = [E; I] (n x m), rows in [q1; q2] order.", [q2], [("X", cm.X)]),
-        _kernel("Mbar", "Reduced inertia X' M X (2.6), nominal parameters.", [q2], [("Mbar", cm.Mbar)]),
+        _kernel("Mbar", "Reduced inertia X' M X (2.6), nominal parameters." + arm, [q2], [("Mbar", cm.Mbar)]),
         _kernel("Cbar", "Reduced Coriolis matrix X' M [F; 0] + X' C X (2.6), Christoffel C.",
                     [q2, dq2], [("Cbar", cm.Cbar[CHRISTOFFEL])]),
         _kernel("Cbar_ne", "Reduced Coriolis matrix with the Newton-Euler factorization of C.",
                     [q2, dq2], [("Cbar", cm.Cbar[NEWTON_EULER])]),
         _kernel("Gbar", "Reduced gravity X' G (2.6), nominal parameters.", [q2], [("Gbar", cm.Gbar)]),
         _kernel("w1", "Regressor of the force part (3.1): w1 @ theta1 = (M11 E + M12) u + "
-                    "(M11 F + C1 X) v + G1, Christoffel C, base parameters.", slotine, [("w1", reg.w1)]),
+                    "(M11 F + C1 X) v + G1, Christoffel C, base parameters." + wf, slotine, [("w1", reg.w1)]),
         _kernel("w2", "Regressor of the motion rows (3.2): w2 @ theta2 = (M21 E + M22) u + "
-                    "(M21 F + C2 X) v + G2, Christoffel C, base parameters.", slotine, [("w2", reg.w2)]),
-        _kernel("M", "Joint-space inertia of the chain, robot joint order, nominal parameters.",
+                    "(M21 F + C2 X) v + G2, Christoffel C, base parameters." + wf, slotine, [("w2", reg.w2)]),
+        _kernel("M", "Joint-space inertia of the chain, robot joint order, nominal parameters." + arm,
                     [("q", cm.q)], [("M", cm.M)]),
         _kernel("C", "Christoffel Coriolis matrix C(q, dq) (Pinocchio's computeCoriolisMatrix).",
                     [("q", cm.q), ("dq", cm.dq)], [("C", cm.C[CHRISTOFFEL])]),
