@@ -12,7 +12,7 @@
 #define PANDA_N_LINK_PARAMS 10
 #define PANDA_N_PARAMS 70
 /* sha256 of robot.yaml and the files it references: tables must carry the same */
-#define PANDA_INPUT_HASH "9ee6a3a86d4e2117e3b1b8d10442e29657ecac8c2cc3630b65590920b35caff4"
+#define PANDA_INPUT_HASH "eaaac277ff862b75d7732219df334f995e1248127837fcddde26736ca8b770cf"
 
 /* Status codes returned by every function (0 = success). */
 enum {
