@@ -4,7 +4,6 @@ Newton-Euler identities with the per-joint terms, C against Python, the closed l
 friction in the plant, robot.yaml / URDF input, and no trace when the values are zero."""
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -50,7 +49,8 @@ def robots(tmp_path_factory):
     from ahcgen.description.load import load_robot
 
     tmp = tmp_path_factory.mktemp("friction")
-    os.environ.setdefault("AHCGEN_CACHE", str(tmp / "cache"))
+    mp = pytest.MonkeyPatch()  # the C backend compiles into a cache of this module's own
+    mp.setenv("AHCGEN_CACHE", str(tmp / "cache"))
     sources = {"planar3_friction": EXAMPLE,
                "wall_friction": variant(tmp, WALL, "wall_friction", WALL_FRICTION)}
     cache = {}
@@ -62,7 +62,8 @@ def robots(tmp_path_factory):
             cache[name] = (b, load(tmp / "out" / b.spec.name))
         return cache[name]
 
-    return get
+    yield get
+    mp.undo()
 
 
 NAMES = ("planar3_friction", "wall_friction")
@@ -409,17 +410,20 @@ def test_urdf_dynamics_are_the_nominal_friction(tmp_path):
     robot.yaml joints: overrides per key; friction.from_urdf: false ignores them."""
     from ahcgen.description.load import load_robot
 
-    spec = load_robot(PANDA)
+    def keep_urdf(text):  # the shipped panda.yaml opts out; read the URDF's values here
+        return text.replace("friction: {from_urdf: false}", "")
+
+    spec = load_robot(variant(tmp_path, PANDA, "panda_urdf", edit=keep_urdf))
     pm = pin.buildModelFromUrdf(str(PANDA.parent / "panda.urdf"))
     idx = [pm.joints[pm.getJointId(nm)].idx_v for nm in spec.joint_names]
     f = spec.friction_nominal()
     assert np.array_equal(f[:, 0], pm.damping[idx]) and np.array_equal(f[:, 1], pm.friction[idx])
     assert np.all(f[:, 2] == 0) and np.any(f[:, :2] > 0)
-    over = variant(tmp_path, PANDA, "panda_over", "joints:\n  panda_joint2: {coulomb: 3, armature: 0.2}\n")
+    over = variant(tmp_path, PANDA, "panda_over", "joints:\n  panda_joint2: {coulomb: 3, armature: 0.2}\n",
+                   edit=keep_urdf)
     g = load_robot(over).friction_nominal()
     assert g[1].tolist() == [f[1, 0], 3.0, 0.2] and np.array_equal(np.delete(g, 1, 0), np.delete(f, 1, 0))
-    off = variant(tmp_path, PANDA, "panda_off", "friction: {from_urdf: false}\n")
-    assert not load_robot(off).friction_nominal().any()
+    assert not load_robot(PANDA).friction_nominal().any()  # friction: {from_urdf: false}
 
 
 BAD = {
@@ -517,3 +521,20 @@ def test_mujoco_plant_model_carries_armature_and_damping(robots):
         M = full_mass_matrix(mj, d)
         assert rel_err(M, pkg.model.M(d.qpos.copy())) < 1e-9
         assert rel_err(d.qfrc_passive, -fric[:, 0] * d.qvel) < 1e-12
+
+
+def test_param_scale_scales_the_friction_estimate(robots):
+    """simulate's initial estimate: param_scale x (pi and friction), for both estimate kinds."""
+    from ahcgen.simulate.adapter import ControllerAdapter
+    from ahcgen.simulate.setup import Options
+
+    _, pkg = robots("planar3_friction")
+    md = pkg.model
+    lag = ControllerAdapter(pkg, Options(controller="lagrange", param_scale=0.5))
+    want = np.concatenate(md.theta_from_pi(0.5 * md.PI_NOMINAL, 0.5 * md.FRICTION_NOMINAL))
+    assert rel_err(lag.initial, want) == 0.0
+    assert rel_err(lag.true, np.concatenate(md.theta_from_pi(md.PI_NOMINAL))) == 0.0
+    ne = ControllerAdapter(pkg, Options(controller="newton-euler", param_scale=0.5))
+    m = ne.initial.reshape(md.N_JOINTS, 13)
+    assert rel_err(m[:, :10].ravel(), 0.5 * md.PI_NOMINAL) == 0.0
+    assert rel_err(m[:, 10:], 0.5 * md.FRICTION_NOMINAL) == 0.0
