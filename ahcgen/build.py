@@ -120,7 +120,7 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> di
 
 
 def friction_context(spec: RobotSpec) -> dict:
-    """The friction/armature part of the model module (docs/theory.md); n_friction 0: none."""
+    """The friction/armature part of the model module (docs/theory.md section 10); n_friction 0: none."""
     return {"n_friction": len(spec.friction_columns()), "friction_nominal": _pylist(spec.friction_nominal()),
             "friction_columns": repr(spec.friction_columns()),
             "coulomb_smoothing": repr(float(spec.friction.coulomb_smoothing))}

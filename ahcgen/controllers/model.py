@@ -37,8 +37,8 @@ def coulomb_positions(spec, base: BaseParameters) -> list[int]:
 
 def coulomb_online(cm: ConstrainedModel, reg: Regressors, x, W1: ca.SX, W2: ca.SX) -> tuple[ca.SX, ca.SX]:
     """The table controller's rows W1, W2 with their Coulomb columns evaluated on line at the
-    measured velocity, sgn(X(q2) dq2) as in w1, w2 (docs/theory.md, "Friction and rotor
-    inertia"): the one regressor column a table of the desired trajectory cannot hold.  The
+    measured velocity, sgn(X(q2) dq2) as in w1, w2 (docs/theory.md
+    section 10): the one regressor column a table of the desired trajectory cannot hold.  The
     other columns stay the table's; without Coulomb friction W1, W2 are returned as given."""
     from .base import on_model
 

@@ -41,7 +41,7 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
         wrenches.append(ne.body_wrench(params, acc, out.v[i], out.vr[i], ne.NEWTON_EULER))
         w.append(ne.adaptation_regressor(acc, out.v[i], out.vr[i], vt).T)
     tau_r = ne.inward_torques(links, wrenches)
-    if block > 10:  # friction and rotor inertia beside the recursion (docs/theory.md)
+    if block > 10:  # friction and rotor inertia beside the recursion (docs/theory.md section 10)
         tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, qdr, qddr, g["rho"])
     tau1r, tau2r = split_rows(spec, tau_r)
     # C3) (3.17)-(3.18)

@@ -21,7 +21,7 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     g = gain_symbols(cm)
     x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
     (E,) = on_model(cm, [cm.E], x, x.dq2r, x.ddq2r)
-    Wc1, Wc2 = coulomb_online(cm, reg, x, W1, W2)  # Coulomb columns at the measured dq (docs/theory.md)
+    Wc1, Wc2 = coulomb_online(cm, reg, x, W1, W2)  # Coulomb columns at the measured dq (docs/theory.md section 10)
     W1t, W2t = ca.mtimes(Wc1, theta[:p1]), ca.mtimes(Wc2, theta[p1:])
     # (3.13) with the measured E(q2) in the first block (docs/theory.md section 4: exact cancellation)
     y = -ca.vertcat(ca.mtimes(Wc1.T, ca.mtimes(E, x.s)), ca.mtimes(Wc2.T, x.s))

@@ -373,7 +373,7 @@ class _Loader:
         self.check_joint_names(names, [_join(key, "file")] * len(names))
         return joints, text.encode("utf-8")
 
-    # ---- friction and rotor inertia (docs/theory.md, "Friction and rotor inertia") ----------
+    # ---- friction and rotor inertia (docs/theory.md section 10) ----------
     def friction(self, value) -> tuple[Friction, bool]:
         """friction: {coulomb_smoothing: eps, columns: nonzero|all, from_urdf: true|false}."""
         f = self.mapping(value, "friction", optional=("coulomb_smoothing", "columns", "from_urdf"))

@@ -55,7 +55,7 @@ class Joint:
     rotation: Mat3  # placement of this joint frame in the previous joint's frame
     translation: Vec3
     inertia: Inertia  # of the body this joint moves, in this joint frame
-    # joint friction and rotor inertia (docs/theory.md, "Friction and rotor inertia"):
+    # joint friction and rotor inertia (docs/theory.md section 10):
     # tau_f = armature ddq + viscous dq + coulomb sgn(dq); 0 = none
     viscous: float = 0.0  # N m s/rad (N s/m prismatic)
     coulomb: float = 0.0  # N m (N)

@@ -234,7 +234,7 @@ def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
         rotation=freeze_mat(placement.rotation), translation=freeze_vec(placement.translation),
         inertia=Inertia(mass=float(inertia.mass), com=freeze_vec(inertia.lever),
                         inertia_com=freeze_mat(inertia.inertia)),
-        # <dynamics damping friction>: viscous and Coulomb nominal values (docs/theory.md)
+        # <dynamics damping friction>: viscous and Coulomb nominal values (docs/theory.md section 10)
         viscous=float(model.damping[iv]), coulomb=float(model.friction[iv]))
 
 

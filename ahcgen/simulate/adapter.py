@@ -21,7 +21,7 @@ class ControllerAdapter:
         self.n = md.N_JOINTS
         self.dt = float(self.table.dt) if self.table is not None else float(md.DT)
         pi = np.asarray(md.PI_NOMINAL, dtype=float)
-        # joint friction and rotor inertia (docs/theory.md): scaled like pi
+        # joint friction and rotor inertia (docs/theory.md section 10): scaled like pi
         fric = getattr(md, "FRICTION_NOMINAL", None)
         self.block = 10 if fric is None else 13
         if self.defn.estimate_is_matrix:

@@ -303,7 +303,7 @@ def _xml(spec, surfaces, contact, body, xyz, timestep, integrator, tool_radius,
                                         ic[0, 1], ic[0, 2], ic[1, 2]]))
         kind = {REVOLUTE: "hinge", PRISMATIC: "slide"}[joint.kind]
         ET.SubElement(el, "joint", name=joint.name, type=kind, pos="0 0 0",
-                      # joint friction and rotor inertia (docs/theory.md): MuJoCo's armature,
+                      # joint friction and rotor inertia (docs/theory.md section 10): MuJoCo's armature,
                       # viscous damping and dry friction loss (a constraint, not a smoothed sign)
                       axis=_vec(joint.axis), **_joint_friction(joint), limited="false")
         if i == body:

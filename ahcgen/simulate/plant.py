@@ -80,7 +80,7 @@ class Plant:
         self.spec = spec
         self.model = model  # the generated model module (for Omega, E, F only)
         self.pin = to_pinocchio(spec)
-        # joint friction and rotor inertia (docs/theory.md): Ia in Pinocchio's armature (crba
+        # joint friction and rotor inertia (docs/theory.md section 10): Ia in Pinocchio's armature (crba
         # and rnea add it), Fv dq + Fc sgn(dq) added to the nonlinear effects
         f = spec.friction_nominal()
         self.pin.armature = f[:, 2].copy()

@@ -1,5 +1,5 @@
-"""Joint friction and rotor inertia as regressor columns (docs/theory.md, "Friction and
-rotor inertia").
+"""Joint friction and rotor inertia as regressor columns (docs/theory.md
+section 10).
 
 The joint-space model gains per-joint terms beside the rigid body dynamics (2.3):
 

@@ -81,7 +81,7 @@ def derive(spec: RobotSpec) -> ConstrainedModel:
                                ne.CHRISTOFFEL), af)
     C = {mode: ca.jacobian(ne.torques(links, dq, vf, ca.SX.zeros(n), [0, 0, 0], params, mode), vf)
          for mode in ne.FACTORIZATIONS}
-    if fr.has_armature(spec):  # rotor inertia: M + Ia (docs/theory.md, friction and rotor inertia)
+    if fr.has_armature(spec):  # rotor inertia: M + Ia (docs/theory.md section 10)
         M = M + ca.diag(fr.armature(spec))
 
     # the constrained state and the reduced dynamics: Mbar u + Cbar v + Gbar = X' (M a + C v + G)  (2.6)

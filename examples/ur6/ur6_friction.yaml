@@ -31,4 +31,4 @@ joints:
 friction: {coulomb_smoothing: 0.05}
 # The armature raises the wrists' Mbar_jj from 1e-4 to about 0.05 kg m^2, so the wrist
 # velocity loops take far larger gains than in ur6.yaml (Kv h / Mbar_jj < 2, docs/simulate.md)
-gains: {kr: 5, Kv: [20, 20, 20, 10, 5], Kp: [100, 100, 100, 50, 25], Kf: 2, Gamma: 1, sigma: 1, rho: 5}
+gains: {kr: 5, Kv: [20, 20, 20, 10, 5], Kp: [100, 100, 100, 50, 25], Kf: 2, Gamma: 0.1, sigma: 1, rho: 5}
