@@ -52,7 +52,8 @@ def robots(tmp_path_factory):
     mp = pytest.MonkeyPatch()  # the C backend compiles into a cache of this module's own
     mp.setenv("AHCGEN_CACHE", str(tmp / "cache"))
     sources = {"planar3_friction": EXAMPLE,
-               "wall_friction": variant(tmp, WALL, "wall_friction", WALL_FRICTION)}
+               "wall_friction": variant(tmp, WALL, "wall_friction", WALL_FRICTION),
+               "ur6_friction": ROOT / "examples" / "ur6" / "ur6_friction.yaml"}
     cache = {}
 
     def get(name):
@@ -67,6 +68,8 @@ def robots(tmp_path_factory):
 
 
 NAMES = ("planar3_friction", "wall_friction")
+#: the same with the shipped 6R example (UR-class values)
+WITH_UR6 = NAMES + ("ur6_friction",)
 
 
 # ---- helpers: states on the constraint and the Pinocchio truth --------------------------
@@ -137,7 +140,7 @@ class Robot:
 
 
 # ---- the regressors ------------------------------------------------------------------------
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", WITH_UR6)
 def test_regressors_equal_pinocchio_with_armature_and_friction(robots, name):
     """w1 theta1 + w2 theta2 = rnea (with armature) + Fv dq + Fc sgn(dq) at v = dq2, u = ddq2,
     and the Slotine-Li form (M + Ia) a + C v + G + Fv v + Fc sgn(dq) for any v, u; for the
@@ -210,7 +213,7 @@ def ne_state(R):
     return c, q, R.X(c) @ dq2, q2d, dq2d, ddq2d
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", WITH_UR6)
 def test_newton_euler_lemma_3_4_with_friction(robots, name):
     """tau_r = (M^ + Ia^) acc + C_ne^ qdr + G^ + Fv^ qdr + Fc^ sgn(dq), acc = X nu + [F dq2r; 0],
     nu = ddq2r - rho s (Lemma 3.4 with the rotor inertia in M); C_ne^ qdr from the reference
@@ -242,7 +245,7 @@ def test_newton_euler_lemma_3_4_with_friction(robots, name):
         assert rel_err(tau_r, want) < 1e-9
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", WITH_UR6)
 def test_newton_euler_power_identity_with_friction(robots, name):
     """sum_i m~_i' w_i = s' X' p_r(m~) for any m~ (n x 13, friction entries included), and
     the entries of kinds without a column have rate 0."""
