@@ -45,6 +45,7 @@ trajectory:
   lambda_d: {{panda_joint4: "1"}}
   duration: 1.0
   dt: 0.001
+friction: {{from_urdf: false}}  # the rigid model: no damping/friction loss from <dynamics>
 """)
     return load_robot(yaml)
 
