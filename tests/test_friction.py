@@ -378,7 +378,8 @@ def test_c_equals_python_with_friction(robots, name):
 @pytest.mark.parametrize("controller", ["lagrange", "table", "newton-euler"])
 def test_closed_loop_with_friction_converges_from_half_the_friction(robots, controller):
     """Friction and rotor inertia in the plant, every parameter (inertial and friction) at
-    0.5 x nominal at t = 0: |q2~| falls below 2 % of its initial value in 4 s."""
+    0.5 x nominal at t = 0: |q2~| falls below 2 % of its initial value in 4 s (measured
+    0.37 %, 0.32 %, 0.61 % for Lagrange, table, Newton-Euler)."""
     from ahcgen.simulate import Options, simulate
 
     b, pkg = robots("planar3_friction")
@@ -387,6 +388,8 @@ def test_closed_loop_with_friction_converges_from_half_the_friction(robots, cont
     assert s["complete"]
     assert s["q2_err"]["final_over_initial"] < 0.02, s["q2_err"]
     assert s["residual_2_3"]["relative"] < 1e-12  # the plant satisfies the model with friction
+    # smoothed Coulomb friction: V never rises beyond the sample-and-hold bound (docs/theory.md section 10)
+    assert s["V"]["ticks_rising_beyond_tolerance"] == 0, s["V"]
 
 
 def test_plant_residual_includes_friction(robots):
