@@ -110,6 +110,7 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force
         "base_columns2": repr(reg.base2.columns),
         "T1": _pylist(reg.base1.T),
         "T2": _pylist(reg.base2.T),
+        **friction_context(spec),
         "gains": repr(default_gains(spec, force)),
         "force_law": repr(spec.force_law.law),
         "dt": repr(float(spec.trajectory.dt)),
@@ -146,6 +147,13 @@ def limits_context(spec: RobotSpec) -> dict:
             "velocity_limits": repr(tuple(num(lim.velocity) for lim in lims)),
             "effort_limits": repr(tuple(num(lim.effort) for lim in lims)),
             "locked": "{" + ", ".join(f"{name!r}: {float(v)!r}" for name, v in spec.locked) + "}"}
+
+
+def friction_context(spec: RobotSpec) -> dict:
+    """The friction/armature part of the model module (docs/theory.md section 10); n_friction 0: none."""
+    return {"n_friction": len(spec.friction_columns()), "friction_nominal": _pylist(spec.friction_nominal()),
+            "friction_columns": repr(spec.friction_columns()),
+            "coulomb_smoothing": repr(float(spec.friction.coulomb_smoothing))}
 
 
 def constraint_context(spec: RobotSpec) -> dict:

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..kernel import Kernel, make_kernel
+from ..symbolic import friction as fr
 from ..symbolic.base_parameters import BaseParameters, reduce_columns
 from ..symbolic.newton_euler import CHRISTOFFEL, NEWTON_EULER
 from ..symbolic.reduced import ConstrainedModel
@@ -25,6 +26,32 @@ class Regressors:
     base2: BaseParameters
     w1: ca.SX  # (n-m) x p1
     w2: ca.SX  # m x p2
+
+
+def coulomb_positions(spec, base: BaseParameters) -> list[int]:
+    """Positions, among a block's base parameters, of the Coulomb friction columns (those
+    read the measured velocity: symbolic/friction.py)."""
+    cols, n10 = spec.friction_columns(), 10 * spec.n
+    return [i for i, c in enumerate(base.columns) if c >= n10 and cols[c - n10][1] == fr.COULOMB]
+
+
+def coulomb_online(cm: ConstrainedModel, reg: Regressors, x, W1: ca.SX, W2: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The table controller's rows W1, W2 with their Coulomb columns evaluated on line at the
+    measured velocity, sgn(X(q2) dq2) as in w1, w2 (docs/theory.md
+    section 10): the one regressor column a table of the desired trajectory cannot hold.  The
+    other columns stay the table's; without Coulomb friction W1, W2 are returned as given."""
+    from .base import on_model
+
+    out = []
+    for W, w, base in ((W1, reg.w1, reg.base1), (W2, reg.w2, reg.base2)):
+        cols = coulomb_positions(cm.spec, base)
+        if cols:
+            W = ca.SX(W)
+            (online,) = on_model(cm, [w[:, cols]], x, x.dq2r, x.ddq2r)
+            for i, c in enumerate(cols):
+                W[:, c] = online[:, i]
+        out.append(W)
+    return out[0], out[1]
 
 
 def sample_states(cm: ConstrainedModel, count: int, seed: int = 0) -> list[tuple[np.ndarray, ...]]:
@@ -80,21 +107,25 @@ def model_kernels(cm: ConstrainedModel, reg: Regressors) -> list[Kernel]:
     d = desired_trajectory(cm.spec)
     own = [_kernel(f.name, f.doc, list(f.inputs), list(f.outputs)) for f in cm.ck.functions]
     e_doc, f_doc = cm.ck.derivative_docs
+    # joint friction and rotor inertia (docs/theory.md section 10): said only where present
+    arm = " M includes the rotor inertias (armature)." if fr.has_armature(cm.spec) else ""
+    wf = (" Then the friction/armature columns (FRICTION_COLUMNS): Fv on v, Fc on sgn(dq), Ia on the "
+          "acceleration." if cm.spec.friction_columns() else "")
     return own + [
         _kernel("E", e_doc, [q2], [("E", cm.E)]),
         _kernel("F", f_doc, [q2, dq2], [("F", cm.F)]),
         _kernel("X", "X = [E; I] (n x m), rows in [q1; q2] order.", [q2], [("X", cm.X)]),
-        _kernel("Mbar", "Reduced inertia X' M X (2.6), nominal parameters.", [q2], [("Mbar", cm.Mbar)]),
+        _kernel("Mbar", "Reduced inertia X' M X (2.6), nominal parameters." + arm, [q2], [("Mbar", cm.Mbar)]),
         _kernel("Cbar", "Reduced Coriolis matrix X' M [F; 0] + X' C X (2.6), Christoffel C.",
                     [q2, dq2], [("Cbar", cm.Cbar[CHRISTOFFEL])]),
         _kernel("Cbar_ne", "Reduced Coriolis matrix with the Newton-Euler factorization of C.",
                     [q2, dq2], [("Cbar", cm.Cbar[NEWTON_EULER])]),
         _kernel("Gbar", "Reduced gravity X' G (2.6), nominal parameters.", [q2], [("Gbar", cm.Gbar)]),
         _kernel("w1", "Regressor of the force part (3.1): w1 @ theta1 = (M11 E + M12) u + "
-                    "(M11 F + C1 X) v + G1, Christoffel C, base parameters.", slotine, [("w1", reg.w1)]),
+                    "(M11 F + C1 X) v + G1, Christoffel C, base parameters." + wf, slotine, [("w1", reg.w1)]),
         _kernel("w2", "Regressor of the motion rows (3.2): w2 @ theta2 = (M21 E + M22) u + "
-                    "(M21 F + C2 X) v + G2, Christoffel C, base parameters.", slotine, [("w2", reg.w2)]),
-        _kernel("M", "Joint-space inertia of the chain, robot joint order, nominal parameters.",
+                    "(M21 F + C2 X) v + G2, Christoffel C, base parameters." + wf, slotine, [("w2", reg.w2)]),
+        _kernel("M", "Joint-space inertia of the chain, robot joint order, nominal parameters." + arm,
                     [("q", cm.q)], [("M", cm.M)]),
         _kernel("C", "Christoffel Coriolis matrix C(q, dq) (Pinocchio's computeCoriolisMatrix).",
                     [("q", cm.q), ("dq", cm.dq)], [("C", cm.C[CHRISTOFFEL])]),

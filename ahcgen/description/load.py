@@ -29,8 +29,9 @@ from ahcgen.description import locking
 from ahcgen.description.limits import LIMIT_KEYS
 from ahcgen.description.expressions import (MAX_MAGNITUDE, RESERVED_NAMES, evaluate_constant,
                                             parse_expression)
-from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, Constraint, Contact, FORCE_LAWS, PAPER, SURFACE, ForceLaw, Gains,
-                                       Inertia, Joint, RobotSpec, Surface, Trajectory, freeze_mat)
+from ahcgen.description.schema import (FRICTION_KINDS, FORCE_LAWS, JOINT_KINDS, PAPER, PRISMATIC, REVOLUTE, SURFACE, T,
+                                       X, Y, Z, Constraint, Contact, ForceLaw, Friction, Gains, Inertia, Joint,
+                                       RobotSpec, Surface, Trajectory, freeze_mat)
 from ahcgen.errors import ExpressionError, InputError
 
 ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
@@ -60,12 +61,17 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 TOLERANCE = 1e-9
 
 TOP_KEYS = ("name", "gravity", "kinematics", "links", "constraint", "trajectory", "gains", "contact",
-            "joints", "lock", "force_law")
+            "joints", "lock", "force_law", "friction")
 #: robot.yaml ``joints.<NAME>`` keys, each optional (docs/limits.md); other per-joint keys
 #: (friction, ...) join this tuple
-JOINT_KEYS = LIMIT_KEYS
+JOINT_KEYS = LIMIT_KEYS + FRICTION_KINDS
 #: |velocity| and |effort| limits accepted from robot.yaml (rad/s or m/s; N m or N)
 MAX_RATE_LIMIT = 1e6
+#: joints.<name>.<kind>: largest viscous (N m s/rad), Coulomb (N m) and armature (kg m^2)
+MAX_FRICTION = {"viscous": 1e6, "coulomb": 1e6, "armature": MAX_INERTIA}
+#: friction.coulomb_smoothing eps of tanh(dq / eps), rad/s (or m/s)
+SMOOTHING_BOUNDS = (1e-9, 1e3)
+FRICTION_COLUMNS = ("nonzero", "all")
 #: contact.<key>: (smallest, largest) accepted value; friction 0 = frictionless
 FORCE_LAW_KEYS = ("law", "Kf", "Ki", "f_max", "lift_off")
 CONTACT_BOUNDS = {"stiffness": (1.0, 1e9), "damping_ratio": (1e-3, 100.0), "friction": (0.0, 10.0)}
@@ -218,6 +224,8 @@ class _Loader:
         gravity = (self.vector(doc["gravity"], "gravity", 3, limit=MAX_GRAVITY, unit=" m/s^2")
                    if "gravity" in doc else DEFAULT_GRAVITY)
         joints, extra_bytes = self.kinematics(doc)
+        friction = self.friction(doc["friction"]) if "friction" in doc else (Friction(), True)
+        joints = self.joint_friction(doc.get("joints"), joints, from_urdf=friction[1])
         names = tuple(j.name for j in joints)
         self.check_locked_not_dependent(doc.get("constraint"))
         joint_limits = self.joint_limits(doc.get("joints", {}), joints)
@@ -234,7 +242,8 @@ class _Loader:
         return RobotSpec(name=name, source=self.file, input_hash=digest.hexdigest(),
                          gravity=gravity, joints=joints, constraint=constraint,
                          trajectory=trajectory, gains=gains, contact=contact, limits=joint_limits,
-                         locked=tuple(self.locked.items()), force_law=force_law)
+                         locked=tuple(self.locked.items()), force_law=force_law,
+                         friction=friction[0])
 
     def _read_bytes(self) -> bytes:
         if not self.path.is_file():
@@ -505,6 +514,48 @@ class _Loader:
                 self.fail(key, f"{value:g} {unit} is below the joint's lower limit {lim['lower']:g} {unit} (URDF)")
             if "upper" in lim and value > lim["upper"]:
                 self.fail(key, f"{value:g} {unit} is above the joint's upper limit {lim['upper']:g} {unit} (URDF)")
+
+    # ---- friction and rotor inertia (docs/theory.md section 10) ----------
+    def friction(self, value) -> tuple[Friction, bool]:
+        """friction: {coulomb_smoothing: eps, columns: nonzero|all, from_urdf: true|false}."""
+        f = self.mapping(value, "friction", optional=("coulomb_smoothing", "columns", "from_urdf"))
+        out = {}
+        if "coulomb_smoothing" in f:
+            key = "friction.coulomb_smoothing"
+            eps = self.number(f["coulomb_smoothing"], key, minimum=0.0)
+            low, high = SMOOTHING_BOUNDS
+            if eps != 0.0 and not low <= eps <= high:
+                self.fail(key, f"must be 0 (exact sign) or in [{low:g}, {high:g}], got {eps:g}")
+            out["coulomb_smoothing"] = eps
+        if "columns" in f:
+            if f["columns"] not in FRICTION_COLUMNS:
+                self.fail("friction.columns", f"must be one of {', '.join(FRICTION_COLUMNS)}, got {f['columns']!r}")
+            out["columns"] = f["columns"]
+        from_urdf = f.get("from_urdf", True)
+        if not isinstance(from_urdf, bool):
+            self.fail("friction.from_urdf", f"expected true or false, got {_kind(from_urdf)}")
+        return Friction(**out), from_urdf
+
+    def joint_friction(self, value, joints: tuple[Joint, ...], from_urdf: bool) -> tuple[Joint, ...]:
+        """joints: {NAME: {viscous, coulomb, armature}}: each >= 0, overriding the URDF's
+        <dynamics damping friction> (which ``friction.from_urdf: false`` ignores)."""
+        import dataclasses
+
+        names = [j.name for j in joints]
+        if not from_urdf:
+            joints = tuple(dataclasses.replace(j, viscous=0.0, coulomb=0.0) for j in joints)
+        if value is None:
+            return joints
+        spec = self.mapping(value, "joints", optional=names)
+        out = list(joints)
+        for name, entry in spec.items():
+            key = _join("joints", name)
+            e = self.mapping(entry, key, optional=JOINT_KEYS)  # the limit keys: joint_limits
+            values = {kind: self.number(e[kind], _join(key, kind), minimum=0.0, limit=MAX_FRICTION[kind])
+                      for kind in FRICTION_KINDS if kind in e}
+            i = names.index(name)
+            out[i] = dataclasses.replace(out[i], **values)
+        return tuple(out)
 
     # ---- constraint and trajectory ----------------------------------------------------
     def constraint(self, value, names: tuple[str, ...], symbols) -> Constraint:

@@ -31,6 +31,14 @@ BASE_COLUMNS1 = (21, 22, 29)
 BASE_COLUMNS2 = (1, 2, 9, 11, 12, 19, 21, 22, 29)
 _T1 = _np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]).reshape(3, 30)
 _T2 = _np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]).reshape(9, 30)
+#: (n, 3) per joint [viscous, coulomb, armature] (N m s/rad, N m, kg m^2), JOINT_NAMES order
+#: (robot.yaml joints: / the URDF's <dynamics>; all zero: a rigid model without friction)
+FRICTION_NOMINAL = _np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).reshape(3, 3)
+#: (joint, kind) of the friction parameters the controllers adapt, kind 0 viscous, 1 Coulomb,
+#: 2 armature: the columns 10n.. of _T1, _T2 and the order of the theta entries they give
+FRICTION_COLUMNS = ()
+#: eps of the Coulomb law tanh(dq / eps); 0: the exact sign
+COULOMB_SMOOTHING = 0.0
 #: default gains from robot.yaml (with the force law's: docs/theory.md section 9)
 DEFAULT_GAINS = {'kr': 5.0, 'Kv': 20.0, 'Kp': 100.0, 'Kf': 2.0, 'Gamma': 10.0, 'sigma': 1.0, 'rho': 5.0}
 #: the force law of robot.yaml: "paper" (3.5), or "integral" (the controllers' step takes the
@@ -49,11 +57,19 @@ EFFORT_LIMITS = (None, None, None)
 LOCKED = {}
 
 
-def theta_from_pi(pi):
-    """(theta1, theta2) = base parameters of w1, w2 for standard parameters pi (10n,)."""
+def theta_from_pi(pi, friction=None):
+    """(theta1, theta2) = base parameters of w1, w2 for standard parameters pi (10n,) and
+    the joint friction (n, 3) = per joint [viscous, coulomb, armature] (default
+    FRICTION_NOMINAL)."""
     pi = _np.asarray(pi, dtype=float).reshape(-1)
     if pi.shape != (30,):
         raise ValueError("pi must have 30 entries, got %d" % pi.size)
+    f = FRICTION_NOMINAL if friction is None else _np.asarray(friction, dtype=float)
+    if f.shape != (3, 3):
+        raise ValueError("friction must be (%d, 3), got %r" % (3, f.shape))
+    if _np.any(f != 0.0):
+        raise ValueError("planar3_wall is built without friction columns (robot.yaml joints: all zero); "
+                         "declare viscous/coulomb/armature there to adapt them")
     return _T1 @ pi, _T2 @ pi
 
 
