@@ -546,11 +546,9 @@ class _Loader:
             joints = tuple(dataclasses.replace(j, viscous=0.0, coulomb=0.0) for j in joints)
         if value is None:
             return joints
-        spec = self.mapping(value, "joints", optional=names)
         out = list(joints)
-        for name, entry in spec.items():
+        for name, e in self.joint_options(value, joints).items():  # the limit keys: joint_limits
             key = _join("joints", name)
-            e = self.mapping(entry, key, optional=JOINT_KEYS)  # the limit keys: joint_limits
             values = {kind: self.number(e[kind], _join(key, kind), minimum=0.0, limit=MAX_FRICTION[kind])
                       for kind in FRICTION_KINDS if kind in e}
             i = names.index(name)
