@@ -30,6 +30,7 @@ from .controllers import CONTROLLERS
 from .controllers.base import Controller
 from .controllers.model import Regressors
 from .derivation import Derivation, derive, quiet
+from .gains.resolve import controller_defaults, shared_defaults
 from .description.load import load_robot
 from .description.schema import RobotSpec
 from .symbolic.constraint import NEWTON_MAX_ITER, NEWTON_TOL
@@ -109,13 +110,24 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel]) -> di
         "base_columns2": repr(reg.base2.columns),
         "T1": _pylist(reg.base1.T),
         "T2": _pylist(reg.base2.T),
-        "gains": repr({k: getattr(g, k) for k in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")}),
+        "gains": repr(shared_defaults(g)),
+        "controller_gains": repr(controller_defaults(g)),
         "dt": repr(float(spec.trajectory.dt)),
         "duration": repr(float(spec.trajectory.duration)),
         "functions": [function_context(k) for k in kernels],
         "constraint": c.kind,
         **constraint_context(spec),
     }
+
+
+def check_gains(d: Derivation, progress: Progress = _quiet) -> None:
+    """The sampled-loop condition along the trajectory for the gains generated
+    (docs/gains.md); InputError naming the joint, the time and a gain that passes."""
+    from .gains import along_trajectory, check_sampled_loops, origin
+
+    along = along_trajectory(d.spec, d.model)
+    for note in check_sampled_loops(d.spec, along, CONTROLLERS, origin):
+        progress(f"{d.spec.name}: {note}")
 
 
 def constraint_context(spec: RobotSpec) -> dict:
@@ -156,6 +168,8 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     ``table_dir`` (default: the system's temporary directory), removed with the Build
     unless write_build moves it into place."""
     d = derive(spec, progress)
+    spec = d.spec  # with every controller's own gains (ahcgen/gains/resolve.py)
+    check_gains(d, progress)
     progress(f"{spec.name}: rendering")
     files = {
         "__init__.py": render("__init__.py.jinja", name=spec.name,

@@ -16,6 +16,7 @@ from .controllers.base import Controller
 from .controllers.model import Regressors, base_regressors, model_kernels
 from .description.schema import RobotSpec
 from .errors import InputError
+from .gains.resolve import check_sections, origin, resolve_gains
 from .kernel import Kernel
 from .symbolic.reduced import ConstrainedModel, derive as derive_model
 
@@ -44,6 +45,7 @@ class Derivation:
 
 
 def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
+    check_sections(spec)  # gains.<controller> names, before the long part
     progress(f"{spec.name}: deriving the constrained model (n={spec.n}, m={spec.m}, "
              f"{spec.constraint.kind} constraint)")
     model = derive_model(spec)
@@ -53,6 +55,7 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     kernels = tuple(model_kernels(model, reg))
     progress(f"{spec.name}: generating the controllers ({', '.join(c.cli_name for c in CONTROLLERS)})")
     controllers = {c.name: c.make(model, reg) for c in CONTROLLERS}
+    spec = resolve_gains(spec, model, reg, progress)  # per-controller and automatic gains (docs/gains.md)
     d = Derivation(spec, model, reg, kernels, controllers)
     validate(d)
     return d
@@ -60,13 +63,13 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
 
 def validate(d: Derivation) -> None:
     """Input checks that need the derivation's sizes, before anything is rendered."""
-    gamma = np.asarray(d.spec.gains.Gamma, dtype=float).ravel()
-    if gamma.size == 1:
-        return
     for c in d.controllers.values():
+        gamma = np.asarray(d.spec.gains.for_controller(c.name).Gamma, dtype=float).ravel()
+        if gamma.size == 1:
+            continue
         total = sum(c.gamma_blocks)
         fits = gamma.size == total or (len(c.gamma_blocks) > 1 and gamma.size == c.gamma_blocks[0])
         if not fits:
-            raise InputError(d.spec.source, "gains.Gamma",
+            raise InputError(d.spec.source, origin(d.spec.gains, c.name, "Gamma"),
                              f"a list must have {total} entries for the {c.name} controller "
                              f"(or be a scalar), it has {gamma.size}")

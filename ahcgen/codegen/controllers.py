@@ -45,7 +45,7 @@ SCALAR_GAINS = ("kr", "sigma", "rho")  # everything else is a matrix, even when 
 def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], int]:
     """Gamma^-1 of robot.yaml's Gamma in the controller's block layout, and whether it is
     diagonal.  A scalar fits every controller; a list must match the controller's size."""
-    gamma = spec.gains.Gamma
+    gamma = spec.gains.for_controller(c.name).Gamma
     total = sum(c.gamma_blocks)
     diag = np.asarray(gamma, dtype=float).ravel()
     if diag.size == 1:
@@ -67,7 +67,7 @@ def _gain_entries(spec: RobotSpec, c: Controller) -> list[dict]:
     out = []
     for g in c.gains:
         rows = ports[g].shape[0]
-        value = getattr(spec.gains, g)
+        value = getattr(spec.gains.for_controller(c.name), g)
         default = [value] if g in SCALAR_GAINS else gain_matrix(value, rows).ravel()
         out.append({"name": g, "size": ports[g].size, "dim": rows, "doc": GAIN_DOCS[g],
                     "array": g not in SCALAR_GAINS,

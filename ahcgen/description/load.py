@@ -25,7 +25,7 @@ import yaml
 from ahcgen.description import dh as dh_module
 from ahcgen.description.expressions import (MAX_MAGNITUDE, RESERVED_NAMES, evaluate_constant,
                                             parse_expression)
-from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, Constraint, Contact, Gains,
+from ahcgen.description.schema import (JOINT_KINDS, PRISMATIC, REVOLUTE, T, X, Y, Z, AutoGains, Constraint, Contact, Gains,
                                        Inertia, Joint, RobotSpec, Surface, Trajectory, freeze_mat)
 from ahcgen.errors import ExpressionError, InputError
 
@@ -45,6 +45,8 @@ MAX_ANGLE = 1e3  # rad: DH alpha, revolute offsets
 MAX_INERTIA = 1e6  # kg m^2, every entry of an inertia matrix
 MAX_GRAVITY = 1e3  # m/s^2, every component
 MAX_GAIN = 1e9  # every gain entry (kr, Kv, Kp, Kf, Gamma, sigma, rho)
+GAIN_NAMES = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
+MAX_BANDWIDTH = 1e6  # rad/s, gains.auto.bandwidth
 #: samples of the trajectory checked at load time (the build checks every tick)
 TRAJECTORY_SAMPLES = 101
 #: of those, where Omega must be defined (the build needs states to sample)
@@ -559,18 +561,47 @@ class _Loader:
 
     # ---- gains ----------------------------------------------------------------------------
     def gains(self, value, m: int, n_dep: int) -> Gains:
-        names = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
-        g = self.mapping(value, "gains", optional=names)
+        """gains: the shared keys, ``auto`` (or the string ``auto``) and per-controller
+        sections ``<controller>: {...}`` (docs/gains.md); controller names are checked
+        against the registry by the build (ahcgen/gains/resolve.py)."""
+        if value == "auto":
+            return Gains(auto=AutoGains())
+        if isinstance(value, dict):
+            sections = {k: v for k, v in value.items() if isinstance(k, str) and k not in GAIN_NAMES
+                        and k != "auto" and isinstance(v, dict)}
+            shared = {k: v for k, v in value.items() if k not in sections}
+        else:
+            sections, shared = {}, value
+        g = self.mapping(shared, "gains", optional=(*GAIN_NAMES, "auto"))
+        out = self.gain_values(g, "gains", m, n_dep)
+        auto = self.auto_gains(g["auto"]) if "auto" in g else None
+        per = tuple((name, tuple(self.gain_values(self.mapping(sec, _join("gains", name), optional=GAIN_NAMES),
+                                                  _join("gains", name), m, n_dep).items()))
+                    for name, sec in sorted(sections.items()))
+        return Gains(**out, given=tuple(k for k in GAIN_NAMES if k in out), auto=auto, per_controller=per)
+
+    def gain_values(self, g: dict, key: str, m: int, n_dep: int) -> dict:
         out = {}
         for k in ("kr", "sigma", "rho"):
             if k in g:
-                out[k] = self.number(g[k], _join("gains", k), positive=True, limit=MAX_GAIN)
+                out[k] = self.number(g[k], _join(key, k), positive=True, limit=MAX_GAIN)
         for k, size in (("Kv", m), ("Kp", m), ("Kf", n_dep)):
             if k in g:
-                out[k] = self.gain_matrix(g[k], _join("gains", k), size)
+                out[k] = self.gain_matrix(g[k], _join(key, k), size)
         if "Gamma" in g:
-            out["Gamma"] = self.gamma(g["Gamma"], "gains.Gamma")
-        return Gains(**out)
+            out["Gamma"] = self.gamma(g["Gamma"], _join(key, "Gamma"))
+        return out
+
+    def auto_gains(self, value) -> AutoGains:
+        """gains.auto: ``{bandwidth: rad/s}`` (or ``{}`` / ``true`` for the default)."""
+        key = "gains.auto"
+        if value is True:
+            return AutoGains()
+        a = self.mapping(value if value is not None else {}, key, optional=("bandwidth",))
+        if "bandwidth" not in a:
+            return AutoGains()
+        return AutoGains(bandwidth=self.number(a["bandwidth"], _join(key, "bandwidth"), positive=True,
+                                               limit=MAX_BANDWIDTH, unit=" rad/s"))
 
     def contact(self, value) -> Contact:
         """contact: {stiffness: N/m, damping_ratio, friction: mu}, each optional, bounded."""

@@ -141,6 +141,28 @@ class Gains:
     Gamma: GainValue = 10.0
     sigma: float = 1.0
     rho: float = 5.0
+    #: the keys written at the top level of robot.yaml's gains (the others are defaults,
+    #: or computed by ``auto``); docs/gains.md
+    given: tuple[str, ...] = ()
+    #: ``gains: auto`` / ``gains: {auto: {bandwidth: ..}}``: computed at build (ahcgen/gains)
+    auto: "AutoGains | None" = None
+    #: per-controller sections as written: ((controller name, ((gain, value), ...)), ...)
+    per_controller: tuple[tuple[str, tuple[tuple[str, GainValue], ...]], ...] = ()
+    #: filled by the build (ahcgen/gains/resolve.py): every controller's own gains
+    resolved: tuple[tuple[str, "Gains"], ...] = ()
+
+    def for_controller(self, name: str) -> "Gains":
+        """The gains the controller ``name`` is generated with (itself when nothing is
+        per-controller or automatic)."""
+        return dict(self.resolved).get(name, self)
+
+
+@dataclass(frozen=True)
+class AutoGains:
+    """robot.yaml ``gains.auto``: the closed-loop bandwidth in rad/s (None: the default of
+    ahcgen/gains/auto.py); docs/gains.md."""
+
+    bandwidth: float | None = None
 
 
 def gain_matrix(value: GainValue, size: int) -> np.ndarray:
@@ -206,5 +228,5 @@ def freeze_mat(a) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(x) for x in row) for row in np.asarray(a, dtype=float))
 
 
-__all__ = ["Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "Contact", "RobotSpec", "GainValue",
+__all__ = ["Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "AutoGains", "Contact", "RobotSpec", "GainValue",
            "gain_matrix", "freeze_vec", "freeze_mat", "REVOLUTE", "PRISMATIC", "JOINT_KINDS", "T"]

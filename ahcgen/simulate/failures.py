@@ -120,4 +120,106 @@ def diagnose_constraint(spec, q2) -> str | None:
     return None
 
 
-__all__ = ["SimulationFailure", "Diagnosis", "LIMITS", "check_limits", "first_bad", "diagnose_constraint"]
+# ---- which joint's loop diverged first, and why (docs/gains.md, "When a run diverges") ------
+
+#: a joint's velocity error oscillating tick to tick with a growing amplitude this many
+#: ticks in a row is the signature of a sampled loop beyond its limit
+OSCILLATION_TICKS = 4
+#: the sampled velocity loop diverges at h Kv_jj / Mbar_jj = 2 (ahcgen/gains/sampled.py)
+SAMPLING_LIMIT = 2.0
+
+
+def oscillation_onsets(dq2t) -> list[int | None]:
+    """Per joint, the first tick from which its velocity error's tick-to-tick increment
+    alternates in sign and grows in magnitude OSCILLATION_TICKS times in a row (None: never)."""
+    x = np.asarray(dq2t, dtype=float)
+    x = x.reshape(len(x), -1)
+    out: list[int | None] = []
+    for j in range(x.shape[1]):
+        inc = np.diff(x[:, j])
+        ok = np.isfinite(inc[1:]) & np.isfinite(inc[:-1])
+        floor = 1e-9 * (1.0 + float(np.abs(inc[np.isfinite(inc)]).max(initial=0.0)))  # not rounding noise
+        good = ok & (inc[1:] * inc[:-1] < 0) & (np.abs(inc[1:]) > np.abs(inc[:-1])) & (np.abs(inc[:-1]) > floor)
+        run, onset = 0, None
+        for k, g in enumerate(good):
+            run = run + 1 if g else 0
+            if run >= OSCILLATION_TICKS:
+                onset = k - OSCILLATION_TICKS + 2  # tick of the first increment of the run
+                break
+        out.append(onset)
+    return out
+
+
+def _loop_ratio(md, ctrl, q, j: int) -> tuple[str, float, float | None] | None:
+    """(gain name, h x the joint's loop gain / Mbar_jj at q, the gain that passes) of joint
+    j (independent index) for the controller ``ctrl``, or None if it has no velocity gain."""
+    dt = float(md.DT)
+    config = np.asarray(q, dtype=float) if getattr(md, "CONSTRAINT", "omega") == "surface" \
+        else np.asarray(q, dtype=float)[list(md.INDEPENDENT)]
+    mjj = float(np.asarray(md.Mbar(config))[j, j])
+    if hasattr(ctrl, "Kv"):
+        kv = float(np.atleast_2d(ctrl.Kv)[j, j])
+        return "Kv", kv * dt / mjj, SAMPLING_LIMIT * mjj / dt
+    if hasattr(ctrl, "rho"):  # C2): the per-joint gain is rho Mbar_jj, the ratio rho h
+        return "rho", float(ctrl.rho) * dt, SAMPLING_LIMIT / dt
+    return None
+
+
+def divergence_note(series: dict, md, ctrl, independent: list[str]) -> str:
+    """``; joint J's loop diverged first (...); likely cause: ...`` for a run that stopped,
+    from its recorded series (dq2t, q, t) and the controller's gains; '' when the series
+    are too short to tell.  Never raises."""
+    try:
+        dq2t, qs, t = series["dq2t"], series["q"], series["t"]
+        if len(t) < OSCILLATION_TICKS + 3:
+            return ""
+        dq2t = np.asarray(dq2t, dtype=float).reshape(len(t), -1)
+        onsets = oscillation_onsets(dq2t)
+        started = [(k, j) for j, k in enumerate(onsets) if k is not None]
+        if started:
+            # coupled joints oscillate together: of those starting within a few ticks of the
+            # first, the one whose own loop ratio is the largest (else the largest error)
+            k0 = min(k for k, _ in started)
+            near = [(k, j) for k, j in started if k <= k0 + OSCILLATION_TICKS]
+
+            def rank(item):
+                k, j = item
+                r = _loop_ratio(md, ctrl, qs[k], j)
+                return (r[1] if r is not None else 0.0, abs(float(dq2t[-1, j])))
+
+            k, j = max(near, key=rank)
+            how = f"a tick-to-tick oscillation of its velocity error growing from t = {t[k]:.6g} s"
+        else:  # no oscillation: the joint with the largest velocity error, relative to its peers
+            last = np.where(np.isfinite(dq2t[-1]), np.abs(dq2t[-1]), np.inf)
+            j, k = int(np.argmax(last)), len(t) - 1
+            how = f"the largest velocity error at t = {t[k]:.6g} s, without a sampling oscillation"
+        note = f"; joint {independent[j]}'s loop diverged first ({how})"
+        ratio = _loop_ratio(md, ctrl, qs[k], j)
+        if ratio is not None:
+            name, r, passes = ratio
+            expr = "Kv h / Mbar_jj" if name == "Kv" else "rho h (its gain rho Mbar_jj over Mbar_jj)"
+            if r >= SAMPLING_LIMIT:
+                return note + (f"; likely cause: its sampled velocity loop {expr} = {r:.3g} at t = {t[k]:.6g} s "
+                               f"exceeds the sampling limit 2 ({name} < {passes:.3g} for this joint passes; "
+                               f"docs/gains.md, or gains: auto)")
+            if started:
+                return note + (f"; likely cause: the sampled loop beyond its limit through the coupling of the "
+                               f"joints or the force loop ({expr} = {r:.3g} < 2 on this joint alone: lower Kf, "
+                               f"Kv or rho, or the control period; docs/gains.md)")
+            return note + (f"; likely cause: not the sampling ({expr} = {r:.3g} < 2): the initial estimate or "
+                           f"gains too low to hold the error (docs/gains.md)")
+        return note
+    except Exception:  # the diagnosis must never hide the original failure
+        return ""
+
+
+def explain(exc: SimulationFailure, note: str) -> SimulationFailure:
+    """Append ``note`` to the failure's ``why`` (and its message)."""
+    if note:
+        exc.why += note
+        exc.args = (f"simulation stopped at t = {exc.t:.6g} s (tick {exc.tick}): {exc.where}: {exc.why}",)
+    return exc
+
+
+__all__ = ["SimulationFailure", "Diagnosis", "LIMITS", "check_limits", "first_bad", "diagnose_constraint",
+           "divergence_note", "oscillation_onsets", "explain"]

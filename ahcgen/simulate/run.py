@@ -20,7 +20,8 @@ import time
 import numpy as np
 
 from .adapter import ControllerAdapter
-from .failures import LIMITS, Diagnosis, SimulationFailure, check_limits, diagnose_constraint
+from .failures import (LIMITS, Diagnosis, SimulationFailure, check_limits, diagnose_constraint,
+                       divergence_note, explain)
 from .identifiable import identifiable_basis
 from .integrator import hold_step
 from .plant import Plant
@@ -61,6 +62,7 @@ def simulate(spec, pkg, opts: Options, csv_path=None, progress: bool | None = No
         _closed_loop(K, ctrl, plant, opts, rec, diag, basis, names, bar)
     except SimulationFailure as exc:
         exc.result = result(complete=False)
+        explain(exc, divergence_note(exc.result.series, pkg.model, ctrl.ctrl, names["independent"]))
         raise
     finally:
         np.seterr(**err_state)

@@ -9,9 +9,13 @@
 #   |d z / d q4| >= 0.429 m/rad (with panda_joint2 dependent instead it drops to 0.273),
 #   and q4 stays in [-2.525, -2.367] rad, well inside its limits [-3.0718, -0.0698].
 # * Reduced inertia Mbar = X' M X along the trajectory, diagonal, smallest values
-#   (joints 1, 2, 3, 5, 6, 7): 0.516, 0.978, 0.832, 0.0378, 0.0371, 0.00668 kg m^2.
-#   With h = 1 ms, Kv below gives Kv h / Mbar_jj = 0.039, 0.020, 0.024, 0.13, 0.13, 0.15
-#   (< 1 on every joint); Kp = 5 Kv.
+#   (joints 1, 2, 3, 5, 6, 7): 0.516, 0.978, 0.832, 0.0378, 0.0371, 0.00668 kg m^2.  One Kv
+#   for all joints would have to respect the wrist: Kv = 20 gives Kv h / Mbar_77 = 3 at
+#   h = 1 ms, beyond the sampling limit 2 (the build refuses it, docs/gains.md).
+# * gains: auto computes per-joint Kv, Kp (critically damped at 40 rad/s at each joint's
+#   lightest configuration), kr, rho and a per-parameter Gamma from Mbar along this
+#   trajectory; Kf and sigma are written here.  `ahcgen build` prints the resulting
+#   sampled-loop ratios (max h Kv_jj / Mbar_jj = 0.06; coupled through Mbar 0.23).
 name: panda
 gravity: [0, 0, -9.81]
 kinematics:
@@ -34,4 +38,4 @@ trajectory:
   lambda_d: {panda_joint4: "10"}
   duration: 10.0
   dt: 0.001
-gains: {kr: 5, Kv: [20, 20, 20, 5, 5, 1], Kp: [100, 100, 100, 25, 25, 5], Kf: 2, Gamma: 10, sigma: 1, rho: 5}
+gains: {auto: {bandwidth: 40}, Kf: 2, sigma: 1}

@@ -1,0 +1,95 @@
+"""robot.yaml's gains -> every controller's own gains (docs/gains.md, "Which value wins"):
+a per-controller key, else a shared key written in robot.yaml, else ``auto``'s value, else
+the default.  Controller names and their gains are checked against the registry here (the
+loader does not know the controllers)."""
+from __future__ import annotations
+
+from dataclasses import fields, replace
+
+from ..controllers import CONTROLLERS, BY_NAME
+from ..description.schema import Gains, RobotSpec
+from ..errors import InputError
+
+#: the value fields of Gains (not the bookkeeping ones)
+VALUE_FIELDS = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
+
+
+def check_sections(spec: RobotSpec) -> None:
+    """Every ``gains.<controller>`` names a controller and only gains it takes."""
+    shared = VALUE_FIELDS + ("auto",)
+    for name, values in spec.gains.per_controller:
+        if name not in BY_NAME:
+            allowed = ", ".join(shared + tuple(c.name for c in CONTROLLERS))
+            raise InputError(spec.source, f"gains.{name}", f"unknown key (allowed: {allowed})")
+        takes = BY_NAME[name].constructor_gains
+        for k, _ in values:
+            if k not in takes:
+                raise InputError(spec.source, f"gains.{name}.{k}",
+                                 f"the {name} controller has no gain {k} (its gains: {', '.join(takes)})")
+
+
+def origin(gains: Gains, controller: str, key: str) -> str:
+    """The robot.yaml key a controller's gain came from, for messages."""
+    if key in dict(dict(gains.per_controller).get(controller, ())):
+        return f"gains.{controller}.{key}"
+    if gains.auto is not None and key not in gains.given:
+        return "gains.auto"
+    return f"gains.{key}"
+
+
+def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None) -> RobotSpec:
+    """The spec with ``gains.resolved`` filled (unchanged when robot.yaml has neither
+    ``auto`` nor per-controller sections)."""
+    g = spec.gains
+    check_sections(spec)
+    if g.auto is None and not g.per_controller:
+        return spec
+    auto: dict[str, dict] = {}
+    if g.auto is not None:
+        from .along import along_trajectory
+        from .auto import DEFAULT_BANDWIDTH, auto_gains
+
+        progress(f"{spec.name}: automatic gains at the bandwidth "
+                 f"{g.auto.bandwidth or DEFAULT_BANDWIDTH:g} rad/s (Mbar along the trajectory)")
+        along = along_trajectory(spec, cm, reg, regressors=True)
+        auto = auto_gains(spec, along, reg, CONTROLLERS, g.auto.bandwidth)
+    per = {name: dict(values) for name, values in g.per_controller}
+    resolved = []
+    for d in CONTROLLERS:
+        vals = {}
+        for k in VALUE_FIELDS:
+            if k in per.get(d.name, {}):
+                vals[k] = per[d.name][k]
+            elif k in g.given:
+                vals[k] = getattr(g, k)
+            elif k in auto.get(d.name, {}):
+                vals[k] = auto[d.name][k]
+            else:
+                vals[k] = getattr(g, k)
+        resolved.append((d.name, Gains(**vals, given=tuple(VALUE_FIELDS))))
+    return replace(spec, gains=replace(g, resolved=tuple(resolved)))
+
+
+def shared_defaults(gains: Gains) -> dict:
+    """model.DEFAULT_GAINS: each gain of the first controller (registry order) that takes
+    it; robot.yaml's shared values when nothing is per-controller or automatic."""
+    out = {}
+    for k in VALUE_FIELDS:
+        for d in CONTROLLERS:
+            if k in d.constructor_gains:
+                out[k] = getattr(gains.for_controller(d.name), k)
+                break
+        else:
+            out[k] = getattr(gains, k)
+    return out
+
+
+def controller_defaults(gains: Gains) -> dict:
+    """model.CONTROLLER_GAINS: {controller: {gain: default}} for the gains each takes."""
+    return {d.name: {k: getattr(gains.for_controller(d.name), k) for k in d.constructor_gains}
+            for d in CONTROLLERS}
+
+
+assert set(VALUE_FIELDS) <= {f.name for f in fields(Gains)}
+
+__all__ = ["check_sections", "origin", "resolve_gains", "shared_defaults", "controller_defaults", "VALUE_FIELDS"]

@@ -1,0 +1,108 @@
+"""The sampled-loop check of ``ahcgen build`` (docs/gains.md, "The sampled loop").
+
+With the torque held over the control period h, the velocity loop of joint j,
+Mbar_jj ds_j = -Kv_jj s_j + ..., advances as s_j <- (1 - h Kv_jj / Mbar_jj) s_j per tick:
+stable only for h Kv_jj / Mbar_jj < 2.  Coupled through Mbar the condition is on the
+eigenvalues of h Mbar^-1 Kv.  The Newton-Euler law C1)-C3) feeds back -rho Mbar_hat s
+(3.16), its per-joint gain rho Mbar_jj: the ratio is rho h on every joint."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..description.schema import gain_matrix
+from ..errors import InputError
+
+#: the sampled velocity loop diverges at h Kv_jj / Mbar_jj = 2 (period-2 oscillation)
+SAMPLING_LIMIT = 2.0
+
+
+def _below(x: float, digits: int = 3) -> str:
+    """x rounded down to ``digits`` significant digits (a bound that passes as printed)."""
+    if not x > 0 or not math.isfinite(x):
+        return f"{x:.3g}"
+    e = math.floor(math.log10(x)) - digits + 1
+    return f"{math.floor(x / 10 ** e * (1 - 1e-12)) * 10 ** e:.{max(-e, 0)}f}"
+
+
+def loop_ratios(Kv: np.ndarray, Mbar: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-joint ratios h Kv_jj / Mbar_jj (S, m) and the coupled loop's largest eigenvalue
+    of h Mbar^-1 Kv (S,), for Mbar (S, m, m)."""
+    diag = np.einsum("sjj->sj", Mbar)
+    per_joint = h * np.diag(Kv)[None, :] / diag
+    coupled = np.array([np.linalg.eigvals(np.linalg.solve(M, Kv)).real.max() for M in Mbar]) * h
+    return per_joint, coupled
+
+
+def passing_gain(Kv: np.ndarray, j: int, Mbar: np.ndarray, h: float, steps: int = 30) -> float:
+    """The largest Kv_jj (the rest of Kv kept) with h Kv_jj / Mbar_jj < 2 and every
+    eigenvalue of h Mbar^-1 Kv < 2 along the samples: bisection below the per-joint bound
+    2 min_t Mbar_jj / h (the eigenvalues grow with Kv_jj)."""
+    hi = SAMPLING_LIMIT * float(np.einsum("sjj->sj", Mbar)[:, j].min()) / h
+
+    def ok(x):
+        K = Kv.copy()
+        K[j, j] = x
+        return loop_ratios(K, Mbar, h)[1].max() < SAMPLING_LIMIT
+
+    if ok(hi * (1 - 1e-9)):
+        return hi
+    lo = 0.0
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
+    """InputError for the first controller (registry order) whose gains break the sampled
+    loop somewhere along the trajectory; else one progress line per checked gain."""
+    h = float(spec.trajectory.dt)
+    names = [spec.joint_names[j] for j in spec.constraint.independent]
+    m = spec.m
+    notes = []
+    diag = along.diagonal
+    for d in controllers:
+        g = spec.gains.for_controller(d.name)
+        if "Kv" in d.constructor_gains:
+            key = origin(spec.gains, d.name, "Kv")
+            Kv = gain_matrix(g.Kv, m)
+            per_joint, coupled = loop_ratios(Kv, along.Mbar, h)
+            k, j = np.unravel_index(int(np.argmax(per_joint)), per_joint.shape)
+            r = float(per_joint[k, j])
+            if not r < SAMPLING_LIMIT:
+                bound = passing_gain(Kv, j, along.Mbar, h)
+                raise InputError(spec.source, key,
+                                 f"{d.name}: joint {names[j]}'s velocity loop Kv h / Mbar_jj = "
+                                 f"{r:.3g} at t = {along.t[k]:.6g} s exceeds the sampling limit 2 "
+                                 f"(h = trajectory.dt = {h:g} s); Kv <= {_below(bound)} for this joint passes")
+            kc = int(np.argmax(coupled))
+            c = float(coupled[kc])
+            if not c < SAMPLING_LIMIT:
+                M = along.Mbar[kc]
+                w, V = np.linalg.eig(np.linalg.solve(M, Kv))
+                vec = np.abs(V[:, int(np.argmax(w.real))])
+                jc = int(np.argmax(vec * np.sqrt(np.diag(M))))
+                raise InputError(spec.source, key,
+                                 f"{d.name}: the coupled velocity loop h Mbar^-1 Kv has the eigenvalue {c:.3g} "
+                                 f"at t = {along.t[kc]:.6g} s, mostly joint {names[jc]}, beyond the sampling "
+                                 f"limit 2 (every h Kv_jj / Mbar_jj < 2, but Mbar couples the joints); "
+                                 f"Kv scaled by {_below(SAMPLING_LIMIT / c)} passes")
+            notes.append(f"{d.name}: sampled velocity loop max h Kv_jj / Mbar_jj = {r:.3g} (joint {names[j]}), "
+                         f"coupled max eig(h Mbar^-1 Kv) = {c:.3g}, limit 2")
+        if "rho" in d.constructor_gains:
+            key = origin(spec.gains, d.name, "rho")
+            r = float(g.rho) * h  # (rho Mbar_jj) h / Mbar_jj: every joint, every time
+            j = int(np.argmin(diag.min(axis=0)))
+            if not r < SAMPLING_LIMIT:
+                raise InputError(spec.source, key,
+                                 f"{d.name}: joint {names[j]}'s velocity loop (rho Mbar_jj) h / "
+                                 f"Mbar_jj = rho h = {r:.3g} at t = {along.t[0]:.6g} s exceeds the "
+                                 f"sampling limit 2 (the same on every joint: C2) feeds back rho Mbar_hat s); "
+                                 f"rho < {SAMPLING_LIMIT / h:.6g} passes")
+            notes.append(f"{d.name}: sampled velocity loop rho h = {r:.3g} on every joint, limit 2")
+    return notes
+
+
+__all__ = ["SAMPLING_LIMIT", "check_sampled_loops", "loop_ratios"]
