@@ -51,4 +51,6 @@ trajectory:
   lambda_d: {q2: "5 + sin(t)"}
   duration: 10.0
   dt: 0.001
-gains: {kr: 5, Kv: 20, Kp: 100, Kf: 2, Gamma: 10, sigma: 1, rho: 5}
+# per-joint Kv, Kp as gains: auto computes them (docs/gains.md): one Kv = 20 for all joints
+# breaks the light distal joints' sampled loops at dt = 1 ms (h Kv / Mbar_jj >= 2)
+gains: {kr: 5, Kv: [53.4, 26.5, 23.9, 13.8, 11.2, 10.1, 5.18, 3.97, 1.26, 0.947, 0.0685], Kp: [45.6, 22.7, 20.4, 11.8, 9.59, 8.65, 4.42, 3.4, 1.08, 0.809, 0.0585], Kf: 2, Gamma: 10, sigma: 1, rho: 5}

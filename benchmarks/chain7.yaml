@@ -36,4 +36,6 @@ trajectory:
   lambda_d: {q4: "3 + sin(2*t)"}
   duration: 2.0
   dt: 0.001
-gains: {kr: 5, Kv: 20, Kp: 100, Kf: 2, Gamma: 10, sigma: 1, rho: 5}
+# per-joint Kv, Kp as gains: auto computes them (docs/gains.md): one Kv = 20 for all joints
+# breaks the light distal joints' sampled loops at dt = 1 ms (h Kv / Mbar_jj >= 2)
+gains: {kr: 5, Kv: [62.1, 108.0, 27.4, 0.488, 0.502, 0.0105], Kp: [194.0, 337.0, 85.7, 1.53, 1.57, 0.033], Kf: 2, Gamma: 10, sigma: 1, rho: 5}
