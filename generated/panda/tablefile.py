@@ -19,7 +19,7 @@ import zlib
 import numpy as _np
 
 ROBOT = "panda"
-INPUT_SHA256 = "9ee6a3a86d4e2117e3b1b8d10442e29657ecac8c2cc3630b65590920b35caff4"
+INPUT_SHA256 = "35999c7bdf38fdc18adc9eae20bdc3a5b7c1f6312481bf7af859b7ce13898fe3"
 N_JOINTS = 7
 N_INDEPENDENT = 6
 N_THETA1 = 28

@@ -385,7 +385,7 @@ class NewtonEulerController:
     """
 
     def __init__(self, kr=None, rho=None, Kf=None, Gamma=None, backend="python"):
-        d = _model.DEFAULT_GAINS
+        d = _model.CONTROLLER_GAINS["newton_euler"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
         self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)

@@ -346,7 +346,7 @@ class ComputedTorqueController:
     """
 
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, backend="python"):
-        d = _model.DEFAULT_GAINS
+        d = _model.CONTROLLER_GAINS["computed_torque"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 3, symmetric=True)
         self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 3, symmetric=True)

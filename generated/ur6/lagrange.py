@@ -2605,7 +2605,7 @@ class LagrangeController:
     """
 
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, Gamma=None, backend="python"):
-        d = _model.DEFAULT_GAINS
+        d = _model.CONTROLLER_GAINS["lagrange"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 5, symmetric=True)
         self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 5, symmetric=True)

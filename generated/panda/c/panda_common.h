@@ -12,7 +12,7 @@
 #define PANDA_N_LINK_PARAMS 10
 #define PANDA_N_PARAMS 70
 /* sha256 of robot.yaml and the files it references: tables must carry the same */
-#define PANDA_INPUT_HASH "9ee6a3a86d4e2117e3b1b8d10442e29657ecac8c2cc3630b65590920b35caff4"
+#define PANDA_INPUT_HASH "35999c7bdf38fdc18adc9eae20bdc3a5b7c1f6312481bf7af859b7ce13898fe3"
 
 /* Status codes returned by every function (0 = success). */
 enum {

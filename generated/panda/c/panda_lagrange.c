@@ -3822,81 +3822,81 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
 
 void panda_lagrange_gains_default(panda_lagrange_gains *gains)
 {
-    gains->kr = 5.0;
-    gains->Kv[0] = 20.0;
+    gains->kr = 20.0;
+    gains->Kv[0] = 30.9717;
     gains->Kv[1] = 0.0;
     gains->Kv[2] = 0.0;
     gains->Kv[3] = 0.0;
     gains->Kv[4] = 0.0;
     gains->Kv[5] = 0.0;
     gains->Kv[6] = 0.0;
-    gains->Kv[7] = 20.0;
+    gains->Kv[7] = 58.6885;
     gains->Kv[8] = 0.0;
     gains->Kv[9] = 0.0;
     gains->Kv[10] = 0.0;
     gains->Kv[11] = 0.0;
     gains->Kv[12] = 0.0;
     gains->Kv[13] = 0.0;
-    gains->Kv[14] = 20.0;
+    gains->Kv[14] = 49.9082;
     gains->Kv[15] = 0.0;
     gains->Kv[16] = 0.0;
     gains->Kv[17] = 0.0;
     gains->Kv[18] = 0.0;
     gains->Kv[19] = 0.0;
     gains->Kv[20] = 0.0;
-    gains->Kv[21] = 5.0;
+    gains->Kv[21] = 2.26723;
     gains->Kv[22] = 0.0;
     gains->Kv[23] = 0.0;
     gains->Kv[24] = 0.0;
     gains->Kv[25] = 0.0;
     gains->Kv[26] = 0.0;
     gains->Kv[27] = 0.0;
-    gains->Kv[28] = 5.0;
+    gains->Kv[28] = 2.2285;
     gains->Kv[29] = 0.0;
     gains->Kv[30] = 0.0;
     gains->Kv[31] = 0.0;
     gains->Kv[32] = 0.0;
     gains->Kv[33] = 0.0;
     gains->Kv[34] = 0.0;
-    gains->Kv[35] = 1.0;
-    gains->Kp[0] = 100.0;
+    gains->Kv[35] = 0.401038;
+    gains->Kp[0] = 206.478;
     gains->Kp[1] = 0.0;
     gains->Kp[2] = 0.0;
     gains->Kp[3] = 0.0;
     gains->Kp[4] = 0.0;
     gains->Kp[5] = 0.0;
     gains->Kp[6] = 0.0;
-    gains->Kp[7] = 100.0;
+    gains->Kp[7] = 391.257;
     gains->Kp[8] = 0.0;
     gains->Kp[9] = 0.0;
     gains->Kp[10] = 0.0;
     gains->Kp[11] = 0.0;
     gains->Kp[12] = 0.0;
     gains->Kp[13] = 0.0;
-    gains->Kp[14] = 100.0;
+    gains->Kp[14] = 332.721;
     gains->Kp[15] = 0.0;
     gains->Kp[16] = 0.0;
     gains->Kp[17] = 0.0;
     gains->Kp[18] = 0.0;
     gains->Kp[19] = 0.0;
     gains->Kp[20] = 0.0;
-    gains->Kp[21] = 25.0;
+    gains->Kp[21] = 15.1149;
     gains->Kp[22] = 0.0;
     gains->Kp[23] = 0.0;
     gains->Kp[24] = 0.0;
     gains->Kp[25] = 0.0;
     gains->Kp[26] = 0.0;
     gains->Kp[27] = 0.0;
-    gains->Kp[28] = 25.0;
+    gains->Kp[28] = 14.8567;
     gains->Kp[29] = 0.0;
     gains->Kp[30] = 0.0;
     gains->Kp[31] = 0.0;
     gains->Kp[32] = 0.0;
     gains->Kp[33] = 0.0;
     gains->Kp[34] = 0.0;
-    gains->Kp[35] = 5.0;
+    gains->Kp[35] = 2.67359;
     gains->Kf[0] = 2.0;
-    gains->Gamma_inv[0] = 0.1;
+    gains->Gamma_inv[0] = 0.8009804000096118;
     gains->Gamma_inv[1] = 0.0;
     gains->Gamma_inv[2] = 0.0;
     gains->Gamma_inv[3] = 0.0;
@@ -3968,7 +3968,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[69] = 0.0;
     gains->Gamma_inv[70] = 0.0;
     gains->Gamma_inv[71] = 0.0;
-    gains->Gamma_inv[72] = 0.1;
+    gains->Gamma_inv[72] = 10.619499099466477;
     gains->Gamma_inv[73] = 0.0;
     gains->Gamma_inv[74] = 0.0;
     gains->Gamma_inv[75] = 0.0;
@@ -4040,7 +4040,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[141] = 0.0;
     gains->Gamma_inv[142] = 0.0;
     gains->Gamma_inv[143] = 0.0;
-    gains->Gamma_inv[144] = 0.1;
+    gains->Gamma_inv[144] = 1.1001886823590246;
     gains->Gamma_inv[145] = 0.0;
     gains->Gamma_inv[146] = 0.0;
     gains->Gamma_inv[147] = 0.0;
@@ -4112,7 +4112,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[213] = 0.0;
     gains->Gamma_inv[214] = 0.0;
     gains->Gamma_inv[215] = 0.0;
-    gains->Gamma_inv[216] = 0.1;
+    gains->Gamma_inv[216] = 0.0695279745805725;
     gains->Gamma_inv[217] = 0.0;
     gains->Gamma_inv[218] = 0.0;
     gains->Gamma_inv[219] = 0.0;
@@ -4184,7 +4184,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[285] = 0.0;
     gains->Gamma_inv[286] = 0.0;
     gains->Gamma_inv[287] = 0.0;
-    gains->Gamma_inv[288] = 0.1;
+    gains->Gamma_inv[288] = 0.00020666878846622826;
     gains->Gamma_inv[289] = 0.0;
     gains->Gamma_inv[290] = 0.0;
     gains->Gamma_inv[291] = 0.0;
@@ -4256,7 +4256,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[357] = 0.0;
     gains->Gamma_inv[358] = 0.0;
     gains->Gamma_inv[359] = 0.0;
-    gains->Gamma_inv[360] = 0.1;
+    gains->Gamma_inv[360] = 0.00020666878846622826;
     gains->Gamma_inv[361] = 0.0;
     gains->Gamma_inv[362] = 0.0;
     gains->Gamma_inv[363] = 0.0;
@@ -4328,7 +4328,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[429] = 0.0;
     gains->Gamma_inv[430] = 0.0;
     gains->Gamma_inv[431] = 0.0;
-    gains->Gamma_inv[432] = 0.1;
+    gains->Gamma_inv[432] = 1.4740370484471756;
     gains->Gamma_inv[433] = 0.0;
     gains->Gamma_inv[434] = 0.0;
     gains->Gamma_inv[435] = 0.0;
@@ -4400,7 +4400,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[501] = 0.0;
     gains->Gamma_inv[502] = 0.0;
     gains->Gamma_inv[503] = 0.0;
-    gains->Gamma_inv[504] = 0.1;
+    gains->Gamma_inv[504] = 0.0013125323211084074;
     gains->Gamma_inv[505] = 0.0;
     gains->Gamma_inv[506] = 0.0;
     gains->Gamma_inv[507] = 0.0;
@@ -4472,7 +4472,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[573] = 0.0;
     gains->Gamma_inv[574] = 0.0;
     gains->Gamma_inv[575] = 0.0;
-    gains->Gamma_inv[576] = 0.1;
+    gains->Gamma_inv[576] = 0.012064385210994033;
     gains->Gamma_inv[577] = 0.0;
     gains->Gamma_inv[578] = 0.0;
     gains->Gamma_inv[579] = 0.0;
@@ -4544,7 +4544,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[645] = 0.0;
     gains->Gamma_inv[646] = 0.0;
     gains->Gamma_inv[647] = 0.0;
-    gains->Gamma_inv[648] = 0.1;
+    gains->Gamma_inv[648] = 0.002378986884645305;
     gains->Gamma_inv[649] = 0.0;
     gains->Gamma_inv[650] = 0.0;
     gains->Gamma_inv[651] = 0.0;
@@ -4616,7 +4616,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[717] = 0.0;
     gains->Gamma_inv[718] = 0.0;
     gains->Gamma_inv[719] = 0.0;
-    gains->Gamma_inv[720] = 0.1;
+    gains->Gamma_inv[720] = 4.376597458072196e-05;
     gains->Gamma_inv[721] = 0.0;
     gains->Gamma_inv[722] = 0.0;
     gains->Gamma_inv[723] = 0.0;
@@ -4688,7 +4688,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[789] = 0.0;
     gains->Gamma_inv[790] = 0.0;
     gains->Gamma_inv[791] = 0.0;
-    gains->Gamma_inv[792] = 0.1;
+    gains->Gamma_inv[792] = 5.542469170015242e-05;
     gains->Gamma_inv[793] = 0.0;
     gains->Gamma_inv[794] = 0.0;
     gains->Gamma_inv[795] = 0.0;
@@ -4760,7 +4760,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[861] = 0.0;
     gains->Gamma_inv[862] = 0.0;
     gains->Gamma_inv[863] = 0.0;
-    gains->Gamma_inv[864] = 0.1;
+    gains->Gamma_inv[864] = 4.376597458072196e-05;
     gains->Gamma_inv[865] = 0.0;
     gains->Gamma_inv[866] = 0.0;
     gains->Gamma_inv[867] = 0.0;
@@ -4832,7 +4832,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[933] = 0.0;
     gains->Gamma_inv[934] = 0.0;
     gains->Gamma_inv[935] = 0.0;
-    gains->Gamma_inv[936] = 0.1;
+    gains->Gamma_inv[936] = 0.0028592341827165008;
     gains->Gamma_inv[937] = 0.0;
     gains->Gamma_inv[938] = 0.0;
     gains->Gamma_inv[939] = 0.0;
@@ -4904,7 +4904,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1005] = 0.0;
     gains->Gamma_inv[1006] = 0.0;
     gains->Gamma_inv[1007] = 0.0;
-    gains->Gamma_inv[1008] = 0.1;
+    gains->Gamma_inv[1008] = 0.1410918818553018;
     gains->Gamma_inv[1009] = 0.0;
     gains->Gamma_inv[1010] = 0.0;
     gains->Gamma_inv[1011] = 0.0;
@@ -4976,7 +4976,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1077] = 0.0;
     gains->Gamma_inv[1078] = 0.0;
     gains->Gamma_inv[1079] = 0.0;
-    gains->Gamma_inv[1080] = 0.1;
+    gains->Gamma_inv[1080] = 0.08060810756345874;
     gains->Gamma_inv[1081] = 0.0;
     gains->Gamma_inv[1082] = 0.0;
     gains->Gamma_inv[1083] = 0.0;
@@ -5048,7 +5048,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1149] = 0.0;
     gains->Gamma_inv[1150] = 0.0;
     gains->Gamma_inv[1151] = 0.0;
-    gains->Gamma_inv[1152] = 0.1;
+    gains->Gamma_inv[1152] = 0.00026287012113055183;
     gains->Gamma_inv[1153] = 0.0;
     gains->Gamma_inv[1154] = 0.0;
     gains->Gamma_inv[1155] = 0.0;
@@ -5120,7 +5120,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1221] = 0.0;
     gains->Gamma_inv[1222] = 0.0;
     gains->Gamma_inv[1223] = 0.0;
-    gains->Gamma_inv[1224] = 0.1;
+    gains->Gamma_inv[1224] = 0.0005808381494496559;
     gains->Gamma_inv[1225] = 0.0;
     gains->Gamma_inv[1226] = 0.0;
     gains->Gamma_inv[1227] = 0.0;
@@ -5192,7 +5192,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1293] = 0.0;
     gains->Gamma_inv[1294] = 0.0;
     gains->Gamma_inv[1295] = 0.0;
-    gains->Gamma_inv[1296] = 0.1;
+    gains->Gamma_inv[1296] = 4.0409428327817446e-06;
     gains->Gamma_inv[1297] = 0.0;
     gains->Gamma_inv[1298] = 0.0;
     gains->Gamma_inv[1299] = 0.0;
@@ -5264,7 +5264,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1365] = 0.0;
     gains->Gamma_inv[1366] = 0.0;
     gains->Gamma_inv[1367] = 0.0;
-    gains->Gamma_inv[1368] = 0.1;
+    gains->Gamma_inv[1368] = 4.0409428327817446e-06;
     gains->Gamma_inv[1369] = 0.0;
     gains->Gamma_inv[1370] = 0.0;
     gains->Gamma_inv[1371] = 0.0;
@@ -5336,7 +5336,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1437] = 0.0;
     gains->Gamma_inv[1438] = 0.0;
     gains->Gamma_inv[1439] = 0.0;
-    gains->Gamma_inv[1440] = 0.1;
+    gains->Gamma_inv[1440] = 0.007386833707599574;
     gains->Gamma_inv[1441] = 0.0;
     gains->Gamma_inv[1442] = 0.0;
     gains->Gamma_inv[1443] = 0.0;
@@ -5408,7 +5408,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1509] = 0.0;
     gains->Gamma_inv[1510] = 0.0;
     gains->Gamma_inv[1511] = 0.0;
-    gains->Gamma_inv[1512] = 0.1;
+    gains->Gamma_inv[1512] = 0.0013445848190995584;
     gains->Gamma_inv[1513] = 0.0;
     gains->Gamma_inv[1514] = 0.0;
     gains->Gamma_inv[1515] = 0.0;
@@ -5480,7 +5480,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1581] = 0.0;
     gains->Gamma_inv[1582] = 0.0;
     gains->Gamma_inv[1583] = 0.0;
-    gains->Gamma_inv[1584] = 0.1;
+    gains->Gamma_inv[1584] = 0.0013445848190995584;
     gains->Gamma_inv[1585] = 0.0;
     gains->Gamma_inv[1586] = 0.0;
     gains->Gamma_inv[1587] = 0.0;
@@ -5552,7 +5552,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1653] = 0.0;
     gains->Gamma_inv[1654] = 0.0;
     gains->Gamma_inv[1655] = 0.0;
-    gains->Gamma_inv[1656] = 0.1;
+    gains->Gamma_inv[1656] = 0.0001229776328281412;
     gains->Gamma_inv[1657] = 0.0;
     gains->Gamma_inv[1658] = 0.0;
     gains->Gamma_inv[1659] = 0.0;
@@ -5624,7 +5624,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1725] = 0.0;
     gains->Gamma_inv[1726] = 0.0;
     gains->Gamma_inv[1727] = 0.0;
-    gains->Gamma_inv[1728] = 0.1;
+    gains->Gamma_inv[1728] = 3.074444601582724e-05;
     gains->Gamma_inv[1729] = 0.0;
     gains->Gamma_inv[1730] = 0.0;
     gains->Gamma_inv[1731] = 0.0;
@@ -5696,7 +5696,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1797] = 0.0;
     gains->Gamma_inv[1798] = 0.0;
     gains->Gamma_inv[1799] = 0.0;
-    gains->Gamma_inv[1800] = 0.1;
+    gains->Gamma_inv[1800] = 3.074444601582724e-05;
     gains->Gamma_inv[1801] = 0.0;
     gains->Gamma_inv[1802] = 0.0;
     gains->Gamma_inv[1803] = 0.0;
@@ -5768,7 +5768,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1869] = 0.0;
     gains->Gamma_inv[1870] = 0.0;
     gains->Gamma_inv[1871] = 0.0;
-    gains->Gamma_inv[1872] = 0.1;
+    gains->Gamma_inv[1872] = 3.074444601582724e-05;
     gains->Gamma_inv[1873] = 0.0;
     gains->Gamma_inv[1874] = 0.0;
     gains->Gamma_inv[1875] = 0.0;
@@ -5840,7 +5840,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[1941] = 0.0;
     gains->Gamma_inv[1942] = 0.0;
     gains->Gamma_inv[1943] = 0.0;
-    gains->Gamma_inv[1944] = 0.1;
+    gains->Gamma_inv[1944] = 0.0001170065511968015;
     gains->Gamma_inv[1945] = 0.0;
     gains->Gamma_inv[1946] = 0.0;
     gains->Gamma_inv[1947] = 0.0;
@@ -5912,7 +5912,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2013] = 0.0;
     gains->Gamma_inv[2014] = 0.0;
     gains->Gamma_inv[2015] = 0.0;
-    gains->Gamma_inv[2016] = 0.1;
+    gains->Gamma_inv[2016] = 0.014830370225362308;
     gains->Gamma_inv[2017] = 0.0;
     gains->Gamma_inv[2018] = 0.0;
     gains->Gamma_inv[2019] = 0.0;
@@ -5984,7 +5984,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2085] = 0.0;
     gains->Gamma_inv[2086] = 0.0;
     gains->Gamma_inv[2087] = 0.0;
-    gains->Gamma_inv[2088] = 0.1;
+    gains->Gamma_inv[2088] = 0.0005350912865734895;
     gains->Gamma_inv[2089] = 0.0;
     gains->Gamma_inv[2090] = 0.0;
     gains->Gamma_inv[2091] = 0.0;
@@ -6056,7 +6056,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2157] = 0.0;
     gains->Gamma_inv[2158] = 0.0;
     gains->Gamma_inv[2159] = 0.0;
-    gains->Gamma_inv[2160] = 0.1;
+    gains->Gamma_inv[2160] = 29.31175987806308;
     gains->Gamma_inv[2161] = 0.0;
     gains->Gamma_inv[2162] = 0.0;
     gains->Gamma_inv[2163] = 0.0;
@@ -6128,7 +6128,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2229] = 0.0;
     gains->Gamma_inv[2230] = 0.0;
     gains->Gamma_inv[2231] = 0.0;
-    gains->Gamma_inv[2232] = 0.1;
+    gains->Gamma_inv[2232] = 3.0041216549105374;
     gains->Gamma_inv[2233] = 0.0;
     gains->Gamma_inv[2234] = 0.0;
     gains->Gamma_inv[2235] = 0.0;
@@ -6200,7 +6200,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2301] = 0.0;
     gains->Gamma_inv[2302] = 0.0;
     gains->Gamma_inv[2303] = 0.0;
-    gains->Gamma_inv[2304] = 0.1;
+    gains->Gamma_inv[2304] = 4.1556714526149565e-05;
     gains->Gamma_inv[2305] = 0.0;
     gains->Gamma_inv[2306] = 0.0;
     gains->Gamma_inv[2307] = 0.0;
@@ -6272,7 +6272,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2373] = 0.0;
     gains->Gamma_inv[2374] = 0.0;
     gains->Gamma_inv[2375] = 0.0;
-    gains->Gamma_inv[2376] = 0.1;
+    gains->Gamma_inv[2376] = 0.00027575861194145093;
     gains->Gamma_inv[2377] = 0.0;
     gains->Gamma_inv[2378] = 0.0;
     gains->Gamma_inv[2379] = 0.0;
@@ -6344,7 +6344,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2445] = 0.0;
     gains->Gamma_inv[2446] = 0.0;
     gains->Gamma_inv[2447] = 0.0;
-    gains->Gamma_inv[2448] = 0.1;
+    gains->Gamma_inv[2448] = 2.6121868967480887e-05;
     gains->Gamma_inv[2449] = 0.0;
     gains->Gamma_inv[2450] = 0.0;
     gains->Gamma_inv[2451] = 0.0;
@@ -6416,7 +6416,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2517] = 0.0;
     gains->Gamma_inv[2518] = 0.0;
     gains->Gamma_inv[2519] = 0.0;
-    gains->Gamma_inv[2520] = 0.1;
+    gains->Gamma_inv[2520] = 3.26863612888886;
     gains->Gamma_inv[2521] = 0.0;
     gains->Gamma_inv[2522] = 0.0;
     gains->Gamma_inv[2523] = 0.0;
@@ -6488,7 +6488,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2589] = 0.0;
     gains->Gamma_inv[2590] = 0.0;
     gains->Gamma_inv[2591] = 0.0;
-    gains->Gamma_inv[2592] = 0.1;
+    gains->Gamma_inv[2592] = 1.461825878995901;
     gains->Gamma_inv[2593] = 0.0;
     gains->Gamma_inv[2594] = 0.0;
     gains->Gamma_inv[2595] = 0.0;
@@ -6560,7 +6560,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2661] = 0.0;
     gains->Gamma_inv[2662] = 0.0;
     gains->Gamma_inv[2663] = 0.0;
-    gains->Gamma_inv[2664] = 0.1;
+    gains->Gamma_inv[2664] = 0.027165497644751353;
     gains->Gamma_inv[2665] = 0.0;
     gains->Gamma_inv[2666] = 0.0;
     gains->Gamma_inv[2667] = 0.0;
@@ -6632,7 +6632,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2733] = 0.0;
     gains->Gamma_inv[2734] = 0.0;
     gains->Gamma_inv[2735] = 0.0;
-    gains->Gamma_inv[2736] = 0.1;
+    gains->Gamma_inv[2736] = 0.0015195720884998783;
     gains->Gamma_inv[2737] = 0.0;
     gains->Gamma_inv[2738] = 0.0;
     gains->Gamma_inv[2739] = 0.0;
@@ -6704,7 +6704,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2805] = 0.0;
     gains->Gamma_inv[2806] = 0.0;
     gains->Gamma_inv[2807] = 0.0;
-    gains->Gamma_inv[2808] = 0.1;
+    gains->Gamma_inv[2808] = 0.00031913603492624763;
     gains->Gamma_inv[2809] = 0.0;
     gains->Gamma_inv[2810] = 0.0;
     gains->Gamma_inv[2811] = 0.0;
@@ -6776,7 +6776,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2877] = 0.0;
     gains->Gamma_inv[2878] = 0.0;
     gains->Gamma_inv[2879] = 0.0;
-    gains->Gamma_inv[2880] = 0.1;
+    gains->Gamma_inv[2880] = 0.00010664391596459421;
     gains->Gamma_inv[2881] = 0.0;
     gains->Gamma_inv[2882] = 0.0;
     gains->Gamma_inv[2883] = 0.0;
@@ -6848,7 +6848,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[2949] = 0.0;
     gains->Gamma_inv[2950] = 0.0;
     gains->Gamma_inv[2951] = 0.0;
-    gains->Gamma_inv[2952] = 0.1;
+    gains->Gamma_inv[2952] = 0.00010664391596459421;
     gains->Gamma_inv[2953] = 0.0;
     gains->Gamma_inv[2954] = 0.0;
     gains->Gamma_inv[2955] = 0.0;
@@ -6920,7 +6920,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3021] = 0.0;
     gains->Gamma_inv[3022] = 0.0;
     gains->Gamma_inv[3023] = 0.0;
-    gains->Gamma_inv[3024] = 0.1;
+    gains->Gamma_inv[3024] = 0.047619047619047616;
     gains->Gamma_inv[3025] = 0.0;
     gains->Gamma_inv[3026] = 0.0;
     gains->Gamma_inv[3027] = 0.0;
@@ -6992,7 +6992,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3093] = 0.0;
     gains->Gamma_inv[3094] = 0.0;
     gains->Gamma_inv[3095] = 0.0;
-    gains->Gamma_inv[3096] = 0.1;
+    gains->Gamma_inv[3096] = 0.8009804000096118;
     gains->Gamma_inv[3097] = 0.0;
     gains->Gamma_inv[3098] = 0.0;
     gains->Gamma_inv[3099] = 0.0;
@@ -7064,7 +7064,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3165] = 0.0;
     gains->Gamma_inv[3166] = 0.0;
     gains->Gamma_inv[3167] = 0.0;
-    gains->Gamma_inv[3168] = 0.1;
+    gains->Gamma_inv[3168] = 10.619499099466477;
     gains->Gamma_inv[3169] = 0.0;
     gains->Gamma_inv[3170] = 0.0;
     gains->Gamma_inv[3171] = 0.0;
@@ -7136,7 +7136,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3237] = 0.0;
     gains->Gamma_inv[3238] = 0.0;
     gains->Gamma_inv[3239] = 0.0;
-    gains->Gamma_inv[3240] = 0.1;
+    gains->Gamma_inv[3240] = 1.1001886823590246;
     gains->Gamma_inv[3241] = 0.0;
     gains->Gamma_inv[3242] = 0.0;
     gains->Gamma_inv[3243] = 0.0;
@@ -7208,7 +7208,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3309] = 0.0;
     gains->Gamma_inv[3310] = 0.0;
     gains->Gamma_inv[3311] = 0.0;
-    gains->Gamma_inv[3312] = 0.1;
+    gains->Gamma_inv[3312] = 0.0695279745805725;
     gains->Gamma_inv[3313] = 0.0;
     gains->Gamma_inv[3314] = 0.0;
     gains->Gamma_inv[3315] = 0.0;
@@ -7280,7 +7280,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3381] = 0.0;
     gains->Gamma_inv[3382] = 0.0;
     gains->Gamma_inv[3383] = 0.0;
-    gains->Gamma_inv[3384] = 0.1;
+    gains->Gamma_inv[3384] = 0.00020666878846622826;
     gains->Gamma_inv[3385] = 0.0;
     gains->Gamma_inv[3386] = 0.0;
     gains->Gamma_inv[3387] = 0.0;
@@ -7352,7 +7352,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3453] = 0.0;
     gains->Gamma_inv[3454] = 0.0;
     gains->Gamma_inv[3455] = 0.0;
-    gains->Gamma_inv[3456] = 0.1;
+    gains->Gamma_inv[3456] = 0.00020666878846622826;
     gains->Gamma_inv[3457] = 0.0;
     gains->Gamma_inv[3458] = 0.0;
     gains->Gamma_inv[3459] = 0.0;
@@ -7424,7 +7424,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3525] = 0.0;
     gains->Gamma_inv[3526] = 0.0;
     gains->Gamma_inv[3527] = 0.0;
-    gains->Gamma_inv[3528] = 0.1;
+    gains->Gamma_inv[3528] = 1.4740370484471756;
     gains->Gamma_inv[3529] = 0.0;
     gains->Gamma_inv[3530] = 0.0;
     gains->Gamma_inv[3531] = 0.0;
@@ -7496,7 +7496,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3597] = 0.0;
     gains->Gamma_inv[3598] = 0.0;
     gains->Gamma_inv[3599] = 0.0;
-    gains->Gamma_inv[3600] = 0.1;
+    gains->Gamma_inv[3600] = 0.0013125323211084074;
     gains->Gamma_inv[3601] = 0.0;
     gains->Gamma_inv[3602] = 0.0;
     gains->Gamma_inv[3603] = 0.0;
@@ -7568,7 +7568,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3669] = 0.0;
     gains->Gamma_inv[3670] = 0.0;
     gains->Gamma_inv[3671] = 0.0;
-    gains->Gamma_inv[3672] = 0.1;
+    gains->Gamma_inv[3672] = 0.012064385210994033;
     gains->Gamma_inv[3673] = 0.0;
     gains->Gamma_inv[3674] = 0.0;
     gains->Gamma_inv[3675] = 0.0;
@@ -7640,7 +7640,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3741] = 0.0;
     gains->Gamma_inv[3742] = 0.0;
     gains->Gamma_inv[3743] = 0.0;
-    gains->Gamma_inv[3744] = 0.1;
+    gains->Gamma_inv[3744] = 0.002378986884645305;
     gains->Gamma_inv[3745] = 0.0;
     gains->Gamma_inv[3746] = 0.0;
     gains->Gamma_inv[3747] = 0.0;
@@ -7712,7 +7712,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3813] = 0.0;
     gains->Gamma_inv[3814] = 0.0;
     gains->Gamma_inv[3815] = 0.0;
-    gains->Gamma_inv[3816] = 0.1;
+    gains->Gamma_inv[3816] = 4.376597458072196e-05;
     gains->Gamma_inv[3817] = 0.0;
     gains->Gamma_inv[3818] = 0.0;
     gains->Gamma_inv[3819] = 0.0;
@@ -7784,7 +7784,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3885] = 0.0;
     gains->Gamma_inv[3886] = 0.0;
     gains->Gamma_inv[3887] = 0.0;
-    gains->Gamma_inv[3888] = 0.1;
+    gains->Gamma_inv[3888] = 5.542469170015242e-05;
     gains->Gamma_inv[3889] = 0.0;
     gains->Gamma_inv[3890] = 0.0;
     gains->Gamma_inv[3891] = 0.0;
@@ -7856,7 +7856,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[3957] = 0.0;
     gains->Gamma_inv[3958] = 0.0;
     gains->Gamma_inv[3959] = 0.0;
-    gains->Gamma_inv[3960] = 0.1;
+    gains->Gamma_inv[3960] = 4.376597458072196e-05;
     gains->Gamma_inv[3961] = 0.0;
     gains->Gamma_inv[3962] = 0.0;
     gains->Gamma_inv[3963] = 0.0;
@@ -7928,7 +7928,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4029] = 0.0;
     gains->Gamma_inv[4030] = 0.0;
     gains->Gamma_inv[4031] = 0.0;
-    gains->Gamma_inv[4032] = 0.1;
+    gains->Gamma_inv[4032] = 0.0028592341827165008;
     gains->Gamma_inv[4033] = 0.0;
     gains->Gamma_inv[4034] = 0.0;
     gains->Gamma_inv[4035] = 0.0;
@@ -8000,7 +8000,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4101] = 0.0;
     gains->Gamma_inv[4102] = 0.0;
     gains->Gamma_inv[4103] = 0.0;
-    gains->Gamma_inv[4104] = 0.1;
+    gains->Gamma_inv[4104] = 0.1410918818553018;
     gains->Gamma_inv[4105] = 0.0;
     gains->Gamma_inv[4106] = 0.0;
     gains->Gamma_inv[4107] = 0.0;
@@ -8072,7 +8072,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4173] = 0.0;
     gains->Gamma_inv[4174] = 0.0;
     gains->Gamma_inv[4175] = 0.0;
-    gains->Gamma_inv[4176] = 0.1;
+    gains->Gamma_inv[4176] = 0.08060810756345874;
     gains->Gamma_inv[4177] = 0.0;
     gains->Gamma_inv[4178] = 0.0;
     gains->Gamma_inv[4179] = 0.0;
@@ -8144,7 +8144,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4245] = 0.0;
     gains->Gamma_inv[4246] = 0.0;
     gains->Gamma_inv[4247] = 0.0;
-    gains->Gamma_inv[4248] = 0.1;
+    gains->Gamma_inv[4248] = 0.00026287012113055183;
     gains->Gamma_inv[4249] = 0.0;
     gains->Gamma_inv[4250] = 0.0;
     gains->Gamma_inv[4251] = 0.0;
@@ -8216,7 +8216,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4317] = 0.0;
     gains->Gamma_inv[4318] = 0.0;
     gains->Gamma_inv[4319] = 0.0;
-    gains->Gamma_inv[4320] = 0.1;
+    gains->Gamma_inv[4320] = 0.0005808381494496559;
     gains->Gamma_inv[4321] = 0.0;
     gains->Gamma_inv[4322] = 0.0;
     gains->Gamma_inv[4323] = 0.0;
@@ -8288,7 +8288,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4389] = 0.0;
     gains->Gamma_inv[4390] = 0.0;
     gains->Gamma_inv[4391] = 0.0;
-    gains->Gamma_inv[4392] = 0.1;
+    gains->Gamma_inv[4392] = 4.0409428327817446e-06;
     gains->Gamma_inv[4393] = 0.0;
     gains->Gamma_inv[4394] = 0.0;
     gains->Gamma_inv[4395] = 0.0;
@@ -8360,7 +8360,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4461] = 0.0;
     gains->Gamma_inv[4462] = 0.0;
     gains->Gamma_inv[4463] = 0.0;
-    gains->Gamma_inv[4464] = 0.1;
+    gains->Gamma_inv[4464] = 4.0409428327817446e-06;
     gains->Gamma_inv[4465] = 0.0;
     gains->Gamma_inv[4466] = 0.0;
     gains->Gamma_inv[4467] = 0.0;
@@ -8432,7 +8432,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4533] = 0.0;
     gains->Gamma_inv[4534] = 0.0;
     gains->Gamma_inv[4535] = 0.0;
-    gains->Gamma_inv[4536] = 0.1;
+    gains->Gamma_inv[4536] = 0.007386833707599574;
     gains->Gamma_inv[4537] = 0.0;
     gains->Gamma_inv[4538] = 0.0;
     gains->Gamma_inv[4539] = 0.0;
@@ -8504,7 +8504,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4605] = 0.0;
     gains->Gamma_inv[4606] = 0.0;
     gains->Gamma_inv[4607] = 0.0;
-    gains->Gamma_inv[4608] = 0.1;
+    gains->Gamma_inv[4608] = 0.0013445848190995584;
     gains->Gamma_inv[4609] = 0.0;
     gains->Gamma_inv[4610] = 0.0;
     gains->Gamma_inv[4611] = 0.0;
@@ -8576,7 +8576,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4677] = 0.0;
     gains->Gamma_inv[4678] = 0.0;
     gains->Gamma_inv[4679] = 0.0;
-    gains->Gamma_inv[4680] = 0.1;
+    gains->Gamma_inv[4680] = 0.0013445848190995584;
     gains->Gamma_inv[4681] = 0.0;
     gains->Gamma_inv[4682] = 0.0;
     gains->Gamma_inv[4683] = 0.0;
@@ -8648,7 +8648,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4749] = 0.0;
     gains->Gamma_inv[4750] = 0.0;
     gains->Gamma_inv[4751] = 0.0;
-    gains->Gamma_inv[4752] = 0.1;
+    gains->Gamma_inv[4752] = 0.0001229776328281412;
     gains->Gamma_inv[4753] = 0.0;
     gains->Gamma_inv[4754] = 0.0;
     gains->Gamma_inv[4755] = 0.0;
@@ -8720,7 +8720,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4821] = 0.0;
     gains->Gamma_inv[4822] = 0.0;
     gains->Gamma_inv[4823] = 0.0;
-    gains->Gamma_inv[4824] = 0.1;
+    gains->Gamma_inv[4824] = 3.074444601582724e-05;
     gains->Gamma_inv[4825] = 0.0;
     gains->Gamma_inv[4826] = 0.0;
     gains->Gamma_inv[4827] = 0.0;
@@ -8792,7 +8792,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4893] = 0.0;
     gains->Gamma_inv[4894] = 0.0;
     gains->Gamma_inv[4895] = 0.0;
-    gains->Gamma_inv[4896] = 0.1;
+    gains->Gamma_inv[4896] = 3.074444601582724e-05;
     gains->Gamma_inv[4897] = 0.0;
     gains->Gamma_inv[4898] = 0.0;
     gains->Gamma_inv[4899] = 0.0;
@@ -8864,7 +8864,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[4965] = 0.0;
     gains->Gamma_inv[4966] = 0.0;
     gains->Gamma_inv[4967] = 0.0;
-    gains->Gamma_inv[4968] = 0.1;
+    gains->Gamma_inv[4968] = 3.074444601582724e-05;
     gains->Gamma_inv[4969] = 0.0;
     gains->Gamma_inv[4970] = 0.0;
     gains->Gamma_inv[4971] = 0.0;
@@ -8936,7 +8936,7 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_inv[5037] = 0.0;
     gains->Gamma_inv[5038] = 0.0;
     gains->Gamma_inv[5039] = 0.0;
-    gains->Gamma_inv[5040] = 0.1;
+    gains->Gamma_inv[5040] = 0.0001170065511968015;
     gains->Gamma_diagonal = 1;
 }
 

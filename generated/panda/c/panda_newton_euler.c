@@ -2500,10 +2500,10 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
 
 void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
 {
-    gains->kr = 5.0;
-    gains->rho = 5.0;
+    gains->kr = 40.0;
+    gains->rho = 40.0;
     gains->Kf[0] = 2.0;
-    gains->Gamma_inv[0] = 0.1;
+    gains->Gamma_inv[0] = 123.85879601818743;
     gains->Gamma_inv[1] = 0.0;
     gains->Gamma_inv[2] = 0.0;
     gains->Gamma_inv[3] = 0.0;
@@ -2514,7 +2514,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[8] = 0.0;
     gains->Gamma_inv[9] = 0.0;
     gains->Gamma_inv[10] = 0.0;
-    gains->Gamma_inv[11] = 0.1;
+    gains->Gamma_inv[11] = 17.963706128138707;
     gains->Gamma_inv[12] = 0.0;
     gains->Gamma_inv[13] = 0.0;
     gains->Gamma_inv[14] = 0.0;
@@ -2525,7 +2525,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[19] = 0.0;
     gains->Gamma_inv[20] = 0.0;
     gains->Gamma_inv[21] = 0.0;
-    gains->Gamma_inv[22] = 0.1;
+    gains->Gamma_inv[22] = 17.963706128138707;
     gains->Gamma_inv[23] = 0.0;
     gains->Gamma_inv[24] = 0.0;
     gains->Gamma_inv[25] = 0.0;
@@ -2536,7 +2536,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[30] = 0.0;
     gains->Gamma_inv[31] = 0.0;
     gains->Gamma_inv[32] = 0.0;
-    gains->Gamma_inv[33] = 0.1;
+    gains->Gamma_inv[33] = 17.963706128138707;
     gains->Gamma_inv[34] = 0.0;
     gains->Gamma_inv[35] = 0.0;
     gains->Gamma_inv[36] = 0.0;
@@ -2547,7 +2547,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[41] = 0.0;
     gains->Gamma_inv[42] = 0.0;
     gains->Gamma_inv[43] = 0.0;
-    gains->Gamma_inv[44] = 0.1;
+    gains->Gamma_inv[44] = 2.605340426806869;
     gains->Gamma_inv[45] = 0.0;
     gains->Gamma_inv[46] = 0.0;
     gains->Gamma_inv[47] = 0.0;
@@ -2558,7 +2558,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[52] = 0.0;
     gains->Gamma_inv[53] = 0.0;
     gains->Gamma_inv[54] = 0.0;
-    gains->Gamma_inv[55] = 0.1;
+    gains->Gamma_inv[55] = 2.605340426806869;
     gains->Gamma_inv[56] = 0.0;
     gains->Gamma_inv[57] = 0.0;
     gains->Gamma_inv[58] = 0.0;
@@ -2569,7 +2569,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[63] = 0.0;
     gains->Gamma_inv[64] = 0.0;
     gains->Gamma_inv[65] = 0.0;
-    gains->Gamma_inv[66] = 0.1;
+    gains->Gamma_inv[66] = 2.605340426806869;
     gains->Gamma_inv[67] = 0.0;
     gains->Gamma_inv[68] = 0.0;
     gains->Gamma_inv[69] = 0.0;
@@ -2580,7 +2580,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[74] = 0.0;
     gains->Gamma_inv[75] = 0.0;
     gains->Gamma_inv[76] = 0.0;
-    gains->Gamma_inv[77] = 0.1;
+    gains->Gamma_inv[77] = 2.605340426806869;
     gains->Gamma_inv[78] = 0.0;
     gains->Gamma_inv[79] = 0.0;
     gains->Gamma_inv[80] = 0.0;
@@ -2591,7 +2591,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[85] = 0.0;
     gains->Gamma_inv[86] = 0.0;
     gains->Gamma_inv[87] = 0.0;
-    gains->Gamma_inv[88] = 0.1;
+    gains->Gamma_inv[88] = 2.605340426806869;
     gains->Gamma_inv[89] = 0.0;
     gains->Gamma_inv[90] = 0.0;
     gains->Gamma_inv[91] = 0.0;
@@ -2602,8 +2602,8 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[96] = 0.0;
     gains->Gamma_inv[97] = 0.0;
     gains->Gamma_inv[98] = 0.0;
-    gains->Gamma_inv[99] = 0.1;
-    gains->Gamma_inv[100] = 0.1;
+    gains->Gamma_inv[99] = 2.605340426806869;
+    gains->Gamma_inv[100] = 2.097993059838958;
     gains->Gamma_inv[101] = 0.0;
     gains->Gamma_inv[102] = 0.0;
     gains->Gamma_inv[103] = 0.0;
@@ -2614,7 +2614,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[108] = 0.0;
     gains->Gamma_inv[109] = 0.0;
     gains->Gamma_inv[110] = 0.0;
-    gains->Gamma_inv[111] = 0.1;
+    gains->Gamma_inv[111] = 0.10241893029572441;
     gains->Gamma_inv[112] = 0.0;
     gains->Gamma_inv[113] = 0.0;
     gains->Gamma_inv[114] = 0.0;
@@ -2625,7 +2625,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[119] = 0.0;
     gains->Gamma_inv[120] = 0.0;
     gains->Gamma_inv[121] = 0.0;
-    gains->Gamma_inv[122] = 0.1;
+    gains->Gamma_inv[122] = 0.10241893029572441;
     gains->Gamma_inv[123] = 0.0;
     gains->Gamma_inv[124] = 0.0;
     gains->Gamma_inv[125] = 0.0;
@@ -2636,7 +2636,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[130] = 0.0;
     gains->Gamma_inv[131] = 0.0;
     gains->Gamma_inv[132] = 0.0;
-    gains->Gamma_inv[133] = 0.1;
+    gains->Gamma_inv[133] = 0.10241893029572441;
     gains->Gamma_inv[134] = 0.0;
     gains->Gamma_inv[135] = 0.0;
     gains->Gamma_inv[136] = 0.0;
@@ -2647,7 +2647,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[141] = 0.0;
     gains->Gamma_inv[142] = 0.0;
     gains->Gamma_inv[143] = 0.0;
-    gains->Gamma_inv[144] = 0.1;
+    gains->Gamma_inv[144] = 0.004999850004499865;
     gains->Gamma_inv[145] = 0.0;
     gains->Gamma_inv[146] = 0.0;
     gains->Gamma_inv[147] = 0.0;
@@ -2658,7 +2658,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[152] = 0.0;
     gains->Gamma_inv[153] = 0.0;
     gains->Gamma_inv[154] = 0.0;
-    gains->Gamma_inv[155] = 0.1;
+    gains->Gamma_inv[155] = 0.004999850004499865;
     gains->Gamma_inv[156] = 0.0;
     gains->Gamma_inv[157] = 0.0;
     gains->Gamma_inv[158] = 0.0;
@@ -2669,7 +2669,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[163] = 0.0;
     gains->Gamma_inv[164] = 0.0;
     gains->Gamma_inv[165] = 0.0;
-    gains->Gamma_inv[166] = 0.1;
+    gains->Gamma_inv[166] = 0.004999850004499865;
     gains->Gamma_inv[167] = 0.0;
     gains->Gamma_inv[168] = 0.0;
     gains->Gamma_inv[169] = 0.0;
@@ -2680,7 +2680,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[174] = 0.0;
     gains->Gamma_inv[175] = 0.0;
     gains->Gamma_inv[176] = 0.0;
-    gains->Gamma_inv[177] = 0.1;
+    gains->Gamma_inv[177] = 0.004999850004499865;
     gains->Gamma_inv[178] = 0.0;
     gains->Gamma_inv[179] = 0.0;
     gains->Gamma_inv[180] = 0.0;
@@ -2691,7 +2691,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[185] = 0.0;
     gains->Gamma_inv[186] = 0.0;
     gains->Gamma_inv[187] = 0.0;
-    gains->Gamma_inv[188] = 0.1;
+    gains->Gamma_inv[188] = 0.004999850004499865;
     gains->Gamma_inv[189] = 0.0;
     gains->Gamma_inv[190] = 0.0;
     gains->Gamma_inv[191] = 0.0;
@@ -2702,8 +2702,8 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[196] = 0.0;
     gains->Gamma_inv[197] = 0.0;
     gains->Gamma_inv[198] = 0.0;
-    gains->Gamma_inv[199] = 0.1;
-    gains->Gamma_inv[200] = 0.1;
+    gains->Gamma_inv[199] = 0.004999850004499865;
+    gains->Gamma_inv[200] = 52.25452132245742;
     gains->Gamma_inv[201] = 0.0;
     gains->Gamma_inv[202] = 0.0;
     gains->Gamma_inv[203] = 0.0;
@@ -2714,7 +2714,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[208] = 0.0;
     gains->Gamma_inv[209] = 0.0;
     gains->Gamma_inv[210] = 0.0;
-    gains->Gamma_inv[211] = 0.1;
+    gains->Gamma_inv[211] = 1.0327772516351446;
     gains->Gamma_inv[212] = 0.0;
     gains->Gamma_inv[213] = 0.0;
     gains->Gamma_inv[214] = 0.0;
@@ -2725,7 +2725,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[219] = 0.0;
     gains->Gamma_inv[220] = 0.0;
     gains->Gamma_inv[221] = 0.0;
-    gains->Gamma_inv[222] = 0.1;
+    gains->Gamma_inv[222] = 1.0327772516351446;
     gains->Gamma_inv[223] = 0.0;
     gains->Gamma_inv[224] = 0.0;
     gains->Gamma_inv[225] = 0.0;
@@ -2736,7 +2736,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[230] = 0.0;
     gains->Gamma_inv[231] = 0.0;
     gains->Gamma_inv[232] = 0.0;
-    gains->Gamma_inv[233] = 0.1;
+    gains->Gamma_inv[233] = 1.0327772516351446;
     gains->Gamma_inv[234] = 0.0;
     gains->Gamma_inv[235] = 0.0;
     gains->Gamma_inv[236] = 0.0;
@@ -2747,7 +2747,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[241] = 0.0;
     gains->Gamma_inv[242] = 0.0;
     gains->Gamma_inv[243] = 0.0;
-    gains->Gamma_inv[244] = 0.1;
+    gains->Gamma_inv[244] = 0.02041216238283419;
     gains->Gamma_inv[245] = 0.0;
     gains->Gamma_inv[246] = 0.0;
     gains->Gamma_inv[247] = 0.0;
@@ -2758,7 +2758,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[252] = 0.0;
     gains->Gamma_inv[253] = 0.0;
     gains->Gamma_inv[254] = 0.0;
-    gains->Gamma_inv[255] = 0.1;
+    gains->Gamma_inv[255] = 0.02041216238283419;
     gains->Gamma_inv[256] = 0.0;
     gains->Gamma_inv[257] = 0.0;
     gains->Gamma_inv[258] = 0.0;
@@ -2769,7 +2769,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[263] = 0.0;
     gains->Gamma_inv[264] = 0.0;
     gains->Gamma_inv[265] = 0.0;
-    gains->Gamma_inv[266] = 0.1;
+    gains->Gamma_inv[266] = 0.02041216238283419;
     gains->Gamma_inv[267] = 0.0;
     gains->Gamma_inv[268] = 0.0;
     gains->Gamma_inv[269] = 0.0;
@@ -2780,7 +2780,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[274] = 0.0;
     gains->Gamma_inv[275] = 0.0;
     gains->Gamma_inv[276] = 0.0;
-    gains->Gamma_inv[277] = 0.1;
+    gains->Gamma_inv[277] = 0.02041216238283419;
     gains->Gamma_inv[278] = 0.0;
     gains->Gamma_inv[279] = 0.0;
     gains->Gamma_inv[280] = 0.0;
@@ -2791,7 +2791,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[285] = 0.0;
     gains->Gamma_inv[286] = 0.0;
     gains->Gamma_inv[287] = 0.0;
-    gains->Gamma_inv[288] = 0.1;
+    gains->Gamma_inv[288] = 0.02041216238283419;
     gains->Gamma_inv[289] = 0.0;
     gains->Gamma_inv[290] = 0.0;
     gains->Gamma_inv[291] = 0.0;
@@ -2802,8 +2802,8 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[296] = 0.0;
     gains->Gamma_inv[297] = 0.0;
     gains->Gamma_inv[298] = 0.0;
-    gains->Gamma_inv[299] = 0.1;
-    gains->Gamma_inv[300] = 0.1;
+    gains->Gamma_inv[299] = 0.02041216238283419;
+    gains->Gamma_inv[300] = 64.5319497683303;
     gains->Gamma_inv[301] = 0.0;
     gains->Gamma_inv[302] = 0.0;
     gains->Gamma_inv[303] = 0.0;
@@ -2814,7 +2814,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[308] = 0.0;
     gains->Gamma_inv[309] = 0.0;
     gains->Gamma_inv[310] = 0.0;
-    gains->Gamma_inv[311] = 0.1;
+    gains->Gamma_inv[311] = 1.5977197343950713;
     gains->Gamma_inv[312] = 0.0;
     gains->Gamma_inv[313] = 0.0;
     gains->Gamma_inv[314] = 0.0;
@@ -2825,7 +2825,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[319] = 0.0;
     gains->Gamma_inv[320] = 0.0;
     gains->Gamma_inv[321] = 0.0;
-    gains->Gamma_inv[322] = 0.1;
+    gains->Gamma_inv[322] = 1.5977197343950713;
     gains->Gamma_inv[323] = 0.0;
     gains->Gamma_inv[324] = 0.0;
     gains->Gamma_inv[325] = 0.0;
@@ -2836,7 +2836,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[330] = 0.0;
     gains->Gamma_inv[331] = 0.0;
     gains->Gamma_inv[332] = 0.0;
-    gains->Gamma_inv[333] = 0.1;
+    gains->Gamma_inv[333] = 1.5977197343950713;
     gains->Gamma_inv[334] = 0.0;
     gains->Gamma_inv[335] = 0.0;
     gains->Gamma_inv[336] = 0.0;
@@ -2847,7 +2847,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[341] = 0.0;
     gains->Gamma_inv[342] = 0.0;
     gains->Gamma_inv[343] = 0.0;
-    gains->Gamma_inv[344] = 0.1;
+    gains->Gamma_inv[344] = 0.039557431456860644;
     gains->Gamma_inv[345] = 0.0;
     gains->Gamma_inv[346] = 0.0;
     gains->Gamma_inv[347] = 0.0;
@@ -2858,7 +2858,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[352] = 0.0;
     gains->Gamma_inv[353] = 0.0;
     gains->Gamma_inv[354] = 0.0;
-    gains->Gamma_inv[355] = 0.1;
+    gains->Gamma_inv[355] = 0.039557431456860644;
     gains->Gamma_inv[356] = 0.0;
     gains->Gamma_inv[357] = 0.0;
     gains->Gamma_inv[358] = 0.0;
@@ -2869,7 +2869,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[363] = 0.0;
     gains->Gamma_inv[364] = 0.0;
     gains->Gamma_inv[365] = 0.0;
-    gains->Gamma_inv[366] = 0.1;
+    gains->Gamma_inv[366] = 0.039557431456860644;
     gains->Gamma_inv[367] = 0.0;
     gains->Gamma_inv[368] = 0.0;
     gains->Gamma_inv[369] = 0.0;
@@ -2880,7 +2880,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[374] = 0.0;
     gains->Gamma_inv[375] = 0.0;
     gains->Gamma_inv[376] = 0.0;
-    gains->Gamma_inv[377] = 0.1;
+    gains->Gamma_inv[377] = 0.039557431456860644;
     gains->Gamma_inv[378] = 0.0;
     gains->Gamma_inv[379] = 0.0;
     gains->Gamma_inv[380] = 0.0;
@@ -2891,7 +2891,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[385] = 0.0;
     gains->Gamma_inv[386] = 0.0;
     gains->Gamma_inv[387] = 0.0;
-    gains->Gamma_inv[388] = 0.1;
+    gains->Gamma_inv[388] = 0.039557431456860644;
     gains->Gamma_inv[389] = 0.0;
     gains->Gamma_inv[390] = 0.0;
     gains->Gamma_inv[391] = 0.0;
@@ -2902,8 +2902,8 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[396] = 0.0;
     gains->Gamma_inv[397] = 0.0;
     gains->Gamma_inv[398] = 0.0;
-    gains->Gamma_inv[399] = 0.1;
-    gains->Gamma_inv[400] = 0.1;
+    gains->Gamma_inv[399] = 0.039557431456860644;
+    gains->Gamma_inv[400] = 7.5342052920257965;
     gains->Gamma_inv[401] = 0.0;
     gains->Gamma_inv[402] = 0.0;
     gains->Gamma_inv[403] = 0.0;
@@ -2914,7 +2914,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[408] = 0.0;
     gains->Gamma_inv[409] = 0.0;
     gains->Gamma_inv[410] = 0.0;
-    gains->Gamma_inv[411] = 0.1;
+    gains->Gamma_inv[411] = 0.25122535165268595;
     gains->Gamma_inv[412] = 0.0;
     gains->Gamma_inv[413] = 0.0;
     gains->Gamma_inv[414] = 0.0;
@@ -2925,7 +2925,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[419] = 0.0;
     gains->Gamma_inv[420] = 0.0;
     gains->Gamma_inv[421] = 0.0;
-    gains->Gamma_inv[422] = 0.1;
+    gains->Gamma_inv[422] = 0.25122535165268595;
     gains->Gamma_inv[423] = 0.0;
     gains->Gamma_inv[424] = 0.0;
     gains->Gamma_inv[425] = 0.0;
@@ -2936,7 +2936,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[430] = 0.0;
     gains->Gamma_inv[431] = 0.0;
     gains->Gamma_inv[432] = 0.0;
-    gains->Gamma_inv[433] = 0.1;
+    gains->Gamma_inv[433] = 0.25122535165268595;
     gains->Gamma_inv[434] = 0.0;
     gains->Gamma_inv[435] = 0.0;
     gains->Gamma_inv[436] = 0.0;
@@ -2947,7 +2947,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[441] = 0.0;
     gains->Gamma_inv[442] = 0.0;
     gains->Gamma_inv[443] = 0.0;
-    gains->Gamma_inv[444] = 0.1;
+    gains->Gamma_inv[444] = 0.008377033524888167;
     gains->Gamma_inv[445] = 0.0;
     gains->Gamma_inv[446] = 0.0;
     gains->Gamma_inv[447] = 0.0;
@@ -2958,7 +2958,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[452] = 0.0;
     gains->Gamma_inv[453] = 0.0;
     gains->Gamma_inv[454] = 0.0;
-    gains->Gamma_inv[455] = 0.1;
+    gains->Gamma_inv[455] = 0.008377033524888167;
     gains->Gamma_inv[456] = 0.0;
     gains->Gamma_inv[457] = 0.0;
     gains->Gamma_inv[458] = 0.0;
@@ -2969,7 +2969,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[463] = 0.0;
     gains->Gamma_inv[464] = 0.0;
     gains->Gamma_inv[465] = 0.0;
-    gains->Gamma_inv[466] = 0.1;
+    gains->Gamma_inv[466] = 0.008377033524888167;
     gains->Gamma_inv[467] = 0.0;
     gains->Gamma_inv[468] = 0.0;
     gains->Gamma_inv[469] = 0.0;
@@ -2980,7 +2980,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[474] = 0.0;
     gains->Gamma_inv[475] = 0.0;
     gains->Gamma_inv[476] = 0.0;
-    gains->Gamma_inv[477] = 0.1;
+    gains->Gamma_inv[477] = 0.008377033524888167;
     gains->Gamma_inv[478] = 0.0;
     gains->Gamma_inv[479] = 0.0;
     gains->Gamma_inv[480] = 0.0;
@@ -2991,7 +2991,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[485] = 0.0;
     gains->Gamma_inv[486] = 0.0;
     gains->Gamma_inv[487] = 0.0;
-    gains->Gamma_inv[488] = 0.1;
+    gains->Gamma_inv[488] = 0.008377033524888167;
     gains->Gamma_inv[489] = 0.0;
     gains->Gamma_inv[490] = 0.0;
     gains->Gamma_inv[491] = 0.0;
@@ -3002,8 +3002,8 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[496] = 0.0;
     gains->Gamma_inv[497] = 0.0;
     gains->Gamma_inv[498] = 0.0;
-    gains->Gamma_inv[499] = 0.1;
-    gains->Gamma_inv[500] = 0.1;
+    gains->Gamma_inv[499] = 0.008377033524888167;
+    gains->Gamma_inv[500] = 13.923039009570697;
     gains->Gamma_inv[501] = 0.0;
     gains->Gamma_inv[502] = 0.0;
     gains->Gamma_inv[503] = 0.0;
@@ -3014,7 +3014,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[508] = 0.0;
     gains->Gamma_inv[509] = 0.0;
     gains->Gamma_inv[510] = 0.0;
-    gains->Gamma_inv[511] = 0.1;
+    gains->Gamma_inv[511] = 0.10377297793163852;
     gains->Gamma_inv[512] = 0.0;
     gains->Gamma_inv[513] = 0.0;
     gains->Gamma_inv[514] = 0.0;
@@ -3025,7 +3025,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[519] = 0.0;
     gains->Gamma_inv[520] = 0.0;
     gains->Gamma_inv[521] = 0.0;
-    gains->Gamma_inv[522] = 0.1;
+    gains->Gamma_inv[522] = 0.10377297793163852;
     gains->Gamma_inv[523] = 0.0;
     gains->Gamma_inv[524] = 0.0;
     gains->Gamma_inv[525] = 0.0;
@@ -3036,7 +3036,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[530] = 0.0;
     gains->Gamma_inv[531] = 0.0;
     gains->Gamma_inv[532] = 0.0;
-    gains->Gamma_inv[533] = 0.1;
+    gains->Gamma_inv[533] = 0.10377297793163852;
     gains->Gamma_inv[534] = 0.0;
     gains->Gamma_inv[535] = 0.0;
     gains->Gamma_inv[536] = 0.0;
@@ -3047,7 +3047,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[541] = 0.0;
     gains->Gamma_inv[542] = 0.0;
     gains->Gamma_inv[543] = 0.0;
-    gains->Gamma_inv[544] = 0.1;
+    gains->Gamma_inv[544] = 0.0007734550235903782;
     gains->Gamma_inv[545] = 0.0;
     gains->Gamma_inv[546] = 0.0;
     gains->Gamma_inv[547] = 0.0;
@@ -3058,7 +3058,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[552] = 0.0;
     gains->Gamma_inv[553] = 0.0;
     gains->Gamma_inv[554] = 0.0;
-    gains->Gamma_inv[555] = 0.1;
+    gains->Gamma_inv[555] = 0.0007734550235903782;
     gains->Gamma_inv[556] = 0.0;
     gains->Gamma_inv[557] = 0.0;
     gains->Gamma_inv[558] = 0.0;
@@ -3069,7 +3069,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[563] = 0.0;
     gains->Gamma_inv[564] = 0.0;
     gains->Gamma_inv[565] = 0.0;
-    gains->Gamma_inv[566] = 0.1;
+    gains->Gamma_inv[566] = 0.0007734550235903782;
     gains->Gamma_inv[567] = 0.0;
     gains->Gamma_inv[568] = 0.0;
     gains->Gamma_inv[569] = 0.0;
@@ -3080,7 +3080,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[574] = 0.0;
     gains->Gamma_inv[575] = 0.0;
     gains->Gamma_inv[576] = 0.0;
-    gains->Gamma_inv[577] = 0.1;
+    gains->Gamma_inv[577] = 0.0007734550235903782;
     gains->Gamma_inv[578] = 0.0;
     gains->Gamma_inv[579] = 0.0;
     gains->Gamma_inv[580] = 0.0;
@@ -3091,7 +3091,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[585] = 0.0;
     gains->Gamma_inv[586] = 0.0;
     gains->Gamma_inv[587] = 0.0;
-    gains->Gamma_inv[588] = 0.1;
+    gains->Gamma_inv[588] = 0.0007734550235903782;
     gains->Gamma_inv[589] = 0.0;
     gains->Gamma_inv[590] = 0.0;
     gains->Gamma_inv[591] = 0.0;
@@ -3102,8 +3102,8 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[596] = 0.0;
     gains->Gamma_inv[597] = 0.0;
     gains->Gamma_inv[598] = 0.0;
-    gains->Gamma_inv[599] = 0.1;
-    gains->Gamma_inv[600] = 0.1;
+    gains->Gamma_inv[599] = 0.0007734550235903782;
+    gains->Gamma_inv[600] = 11.255443413821009;
     gains->Gamma_inv[601] = 0.0;
     gains->Gamma_inv[602] = 0.0;
     gains->Gamma_inv[603] = 0.0;
@@ -3114,7 +3114,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[608] = 0.0;
     gains->Gamma_inv[609] = 0.0;
     gains->Gamma_inv[610] = 0.0;
-    gains->Gamma_inv[611] = 0.1;
+    gains->Gamma_inv[611] = 0.25735984826063346;
     gains->Gamma_inv[612] = 0.0;
     gains->Gamma_inv[613] = 0.0;
     gains->Gamma_inv[614] = 0.0;
@@ -3125,7 +3125,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[619] = 0.0;
     gains->Gamma_inv[620] = 0.0;
     gains->Gamma_inv[621] = 0.0;
-    gains->Gamma_inv[622] = 0.1;
+    gains->Gamma_inv[622] = 0.25735984826063346;
     gains->Gamma_inv[623] = 0.0;
     gains->Gamma_inv[624] = 0.0;
     gains->Gamma_inv[625] = 0.0;
@@ -3136,7 +3136,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[630] = 0.0;
     gains->Gamma_inv[631] = 0.0;
     gains->Gamma_inv[632] = 0.0;
-    gains->Gamma_inv[633] = 0.1;
+    gains->Gamma_inv[633] = 0.25735984826063346;
     gains->Gamma_inv[634] = 0.0;
     gains->Gamma_inv[635] = 0.0;
     gains->Gamma_inv[636] = 0.0;
@@ -3147,7 +3147,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[641] = 0.0;
     gains->Gamma_inv[642] = 0.0;
     gains->Gamma_inv[643] = 0.0;
-    gains->Gamma_inv[644] = 0.1;
+    gains->Gamma_inv[644] = 0.005884637565172361;
     gains->Gamma_inv[645] = 0.0;
     gains->Gamma_inv[646] = 0.0;
     gains->Gamma_inv[647] = 0.0;
@@ -3158,7 +3158,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[652] = 0.0;
     gains->Gamma_inv[653] = 0.0;
     gains->Gamma_inv[654] = 0.0;
-    gains->Gamma_inv[655] = 0.1;
+    gains->Gamma_inv[655] = 0.005884637565172361;
     gains->Gamma_inv[656] = 0.0;
     gains->Gamma_inv[657] = 0.0;
     gains->Gamma_inv[658] = 0.0;
@@ -3169,7 +3169,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[663] = 0.0;
     gains->Gamma_inv[664] = 0.0;
     gains->Gamma_inv[665] = 0.0;
-    gains->Gamma_inv[666] = 0.1;
+    gains->Gamma_inv[666] = 0.005884637565172361;
     gains->Gamma_inv[667] = 0.0;
     gains->Gamma_inv[668] = 0.0;
     gains->Gamma_inv[669] = 0.0;
@@ -3180,7 +3180,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[674] = 0.0;
     gains->Gamma_inv[675] = 0.0;
     gains->Gamma_inv[676] = 0.0;
-    gains->Gamma_inv[677] = 0.1;
+    gains->Gamma_inv[677] = 0.005884637565172361;
     gains->Gamma_inv[678] = 0.0;
     gains->Gamma_inv[679] = 0.0;
     gains->Gamma_inv[680] = 0.0;
@@ -3191,7 +3191,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[685] = 0.0;
     gains->Gamma_inv[686] = 0.0;
     gains->Gamma_inv[687] = 0.0;
-    gains->Gamma_inv[688] = 0.1;
+    gains->Gamma_inv[688] = 0.005884637565172361;
     gains->Gamma_inv[689] = 0.0;
     gains->Gamma_inv[690] = 0.0;
     gains->Gamma_inv[691] = 0.0;
@@ -3202,7 +3202,7 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_inv[696] = 0.0;
     gains->Gamma_inv[697] = 0.0;
     gains->Gamma_inv[698] = 0.0;
-    gains->Gamma_inv[699] = 0.1;
+    gains->Gamma_inv[699] = 0.005884637565172361;
     gains->Gamma_diagonal = 1;
 }
 
