@@ -356,3 +356,25 @@ def test_panda_auto_gains_converge_at_1khz(panda_auto, controller):
                  progress=False, identifiable=False).summary
     assert s["complete"]
     assert s["q2_err"]["final"] < 0.02 * s["q2_err"]["initial"], s["q2_err"]
+
+
+@pytest.mark.slow
+def test_panda_one_kv_diverges_at_joint_7(panda_auto):
+    """The issue's run: one Kv = 20 for every Panda joint at 1 kHz (passed at run time, past
+    the build's check) diverges within a few ticks; the failure names joint 7's loop and
+    its ratio, and the Kv it suggests for joint 7 (with auto's Kv elsewhere) runs stably."""
+    from ahcgen.simulate.run import Options, SimulationFailure, simulate
+
+    spec, pkg, _ = panda_auto
+    with pytest.raises(SimulationFailure) as exc:
+        simulate(spec, pkg, Options(controller="lagrange", duration=0.1, gains={"Kv": 20.0}),
+                 progress=False, identifiable=False)
+    msg = str(exc.value)
+    assert "joint panda_joint7's loop diverged first" in msg, msg
+    assert "likely cause: its sampled velocity loop Kv h / Mbar_jj = " in msg, msg
+    kv7 = float(msg.split("Kv <= ")[1].split()[0])
+    kv = list(pkg.model.CONTROLLER_GAINS["lagrange"]["Kv"])
+    kv[-1] = 0.9 * kv7
+    s = simulate(spec, pkg, Options(controller="lagrange", duration=0.1, gains={"Kv": kv}),
+                 progress=False, identifiable=False).summary
+    assert s["complete"] and s["dq2_err"]["max"] < 10.0

@@ -18,7 +18,7 @@ from ..errors import InputError
 SAMPLING_LIMIT = 2.0
 
 
-def _below(x: float, digits: int = 3) -> str:
+def round_down(x: float, digits: int = 3) -> str:
     """x rounded down to ``digits`` significant digits (a bound that passes as printed)."""
     if not x > 0 or not math.isfinite(x):
         return f"{x:.3g}"
@@ -76,7 +76,7 @@ def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
                 raise InputError(spec.source, key,
                                  f"{d.name}: joint {names[j]}'s velocity loop Kv h / Mbar_jj = "
                                  f"{r:.3g} at t = {along.t[k]:.6g} s exceeds the sampling limit 2 "
-                                 f"(h = trajectory.dt = {h:g} s); Kv <= {_below(bound)} for this joint passes")
+                                 f"(h = trajectory.dt = {h:g} s); Kv <= {round_down(bound)} for this joint passes")
             kc = int(np.argmax(coupled))
             c = float(coupled[kc])
             if not c < SAMPLING_LIMIT:
@@ -88,7 +88,7 @@ def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
                                  f"{d.name}: the coupled velocity loop h Mbar^-1 Kv has the eigenvalue {c:.3g} "
                                  f"at t = {along.t[kc]:.6g} s, mostly joint {names[jc]}, beyond the sampling "
                                  f"limit 2 (every h Kv_jj / Mbar_jj < 2, but Mbar couples the joints); "
-                                 f"Kv scaled by {_below(SAMPLING_LIMIT / c)} passes")
+                                 f"Kv scaled by {round_down(SAMPLING_LIMIT / c)} passes")
             notes.append(f"{d.name}: sampled velocity loop max h Kv_jj / Mbar_jj = {r:.3g} (joint {names[j]}), "
                          f"coupled max eig(h Mbar^-1 Kv) = {c:.3g}, limit 2")
         if "rho" in d.constructor_gains:
@@ -105,4 +105,4 @@ def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
     return notes
 
 
-__all__ = ["SAMPLING_LIMIT", "check_sampled_loops", "loop_ratios"]
+__all__ = ["SAMPLING_LIMIT", "check_sampled_loops", "loop_ratios", "passing_gain", "round_down"]

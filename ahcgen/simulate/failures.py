@@ -165,16 +165,22 @@ def _loop_ratio(md, ctrl, q, j: int) -> tuple[str, float, float | None] | None:
     return None
 
 
+def round_down(x: float) -> str:
+    from ahcgen.gains.sampled import round_down as r
+
+    return r(x)
+
+
 def divergence_note(series: dict, md, ctrl, independent: list[str]) -> str:
     """``; joint J's loop diverged first (...); likely cause: ...`` for a run that stopped,
-    from its recorded series (dq2t, q, t) and the controller's gains; '' when the series
-    are too short to tell.  Never raises."""
+    from its recorded series (dq2t, q, t) and the controller's gains; '' before a second
+    tick.  Never raises."""
     try:
         dq2t, qs, t = series["dq2t"], series["q"], series["t"]
-        if len(t) < OSCILLATION_TICKS + 3:
+        if len(t) < 2:
             return ""
         dq2t = np.asarray(dq2t, dtype=float).reshape(len(t), -1)
-        onsets = oscillation_onsets(dq2t)
+        onsets = oscillation_onsets(dq2t) if len(t) >= OSCILLATION_TICKS + 3 else [None] * dq2t.shape[1]
         started = [(k, j) for j, k in enumerate(onsets) if k is not None]
         if started:
             # coupled joints oscillate together: of those starting within a few ticks of the
@@ -192,7 +198,9 @@ def divergence_note(series: dict, md, ctrl, independent: list[str]) -> str:
         else:  # no oscillation: the joint with the largest velocity error, relative to its peers
             last = np.where(np.isfinite(dq2t[-1]), np.abs(dq2t[-1]), np.inf)
             j, k = int(np.argmax(last)), len(t) - 1
-            how = f"the largest velocity error at t = {t[k]:.6g} s, without a sampling oscillation"
+            how = (f"the largest velocity error at t = {t[k]:.6g} s, "
+                   + ("without a sampling oscillation" if len(t) >= OSCILLATION_TICKS + 3
+                      else "too few ticks to see an oscillation"))
         note = f"; joint {independent[j]}'s loop diverged first ({how})"
         ratio = _loop_ratio(md, ctrl, qs[k], j)
         if ratio is not None:
@@ -200,7 +208,7 @@ def divergence_note(series: dict, md, ctrl, independent: list[str]) -> str:
             expr = "Kv h / Mbar_jj" if name == "Kv" else "rho h (its gain rho Mbar_jj over Mbar_jj)"
             if r >= SAMPLING_LIMIT:
                 return note + (f"; likely cause: its sampled velocity loop {expr} = {r:.3g} at t = {t[k]:.6g} s "
-                               f"exceeds the sampling limit 2 ({name} < {passes:.3g} for this joint passes; "
+                               f"exceeds the sampling limit 2 ({name} <= {round_down(passes)} for this joint passes; "
                                f"docs/gains.md, or gains: auto)")
             if started:
                 return note + (f"; likely cause: the sampled loop beyond its limit through the coupling of the "
