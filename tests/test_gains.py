@@ -280,7 +280,7 @@ def test_oscillation_onsets():
 
 def test_auto_rules_against_pinocchio(tmp_path, built):
     """kr = omega/2, Kv_jj = 3/2 omega min_t Mbar_jj, Kp_jj = omega^2/4 min_t Mbar_jj with Mbar
-    from Pinocchio along the sampled trajectory; Newton-Euler kr = rho = omega; Gamma_i
+    from Pinocchio along the sampled trajectory; Newton-Euler rho = omega, kr = omega/4; Gamma_i
     r_i^2 the same for every parameter; and the build's own check passes."""
     from ahcgen.gains.along import sample_ticks
     from ahcgen.gains.auto import base_reference
@@ -306,7 +306,7 @@ def test_auto_rules_against_pinocchio(tmp_path, built):
     np.testing.assert_allclose(g.Kp, 0.25 * omega ** 2 * m_min, rtol=1e-5)
     assert d.spec.gains.for_controller("table").Kv == g.Kv
     ne = d.spec.gains.for_controller("newton_euler")
-    assert ne.kr == ne.rho == pytest.approx(omega)
+    assert ne.rho == pytest.approx(omega) and ne.kr == pytest.approx(omega / 4)
     assert d.spec.gains.for_controller("lagrange").Kf == 2.0
     ref = base_reference(np.vstack([d.regressors.base1.T, d.regressors.base2.T]), d.spec.pi_nominal())
     c = np.asarray(g.Gamma) * ref ** 2

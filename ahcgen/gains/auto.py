@@ -68,12 +68,18 @@ def lagrange_gains(along: AlongTrajectory, h: float, omega: float) -> dict:
     return {"omega": w, "kr": 0.5 * w, "Kv": w * Kv1, "Kp": 0.25 * w * w * m_min}
 
 
+#: Newton-Euler kr in units of omega (docs/gains.md: the reference acceleration -kr dq2~ of
+#: C1) reaches the dependent joints and the contact force; kr = omega pulls the Panda's tool
+#: off its table)
+NE_KR = 0.25
+
+
 def newton_euler_gains(h: float, omega: float) -> dict:
     """kr, rho of C1)-C3): the velocity feedback of (3.16) is -rho Mbar_hat s (docs/gains.md),
-    a per-joint rate rho whatever the inertia, and q2~ follows s at the rate kr: the double
-    pole -omega is kr = rho = omega, with rho h <= SAMPLING_TARGET."""
+    a per-joint rate rho whatever the inertia, and q2~ follows s at the rate kr:
+    rho = omega (rho h <= SAMPLING_TARGET) and kr = NE_KR omega, an overdamped pair."""
     w = min(omega, SAMPLING_TARGET / h)
-    return {"omega": w, "kr": w, "rho": w}
+    return {"omega": w, "kr": NE_KR * w, "rho": w}
 
 
 def gamma_diagonal(W: np.ndarray, Mbar: np.ndarray, ref: np.ndarray, kr: float, stiffness,
