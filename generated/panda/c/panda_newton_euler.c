@@ -2500,7 +2500,7 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
 
 void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
 {
-    gains->kr = 40.0;
+    gains->kr = 10.0;
     gains->rho = 40.0;
     gains->Kf[0] = 2.0;
     gains->Gamma_inv[0] = 123.85879601818743;
