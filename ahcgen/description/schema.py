@@ -142,8 +142,9 @@ class Gains:
     sigma: float = 1.0
     rho: float = 5.0
     #: the keys written at the top level of robot.yaml's gains (the others are defaults,
-    #: or computed by ``auto``); docs/gains.md
-    given: tuple[str, ...] = ()
+    #: or computed by ``auto``); docs/gains.md.  Bookkeeping: not compared (the same values
+    #: are the same gains however they were written)
+    given: tuple[str, ...] = field(default=(), compare=False)
     #: ``gains: auto`` / ``gains: {auto: {bandwidth: ..}}``: computed at build (ahcgen/gains)
     auto: "AutoGains | None" = None
     #: per-controller sections as written: ((controller name, ((gain, value), ...)), ...)
