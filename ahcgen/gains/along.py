@@ -26,6 +26,18 @@ class AlongTrajectory:
     #: (S, m, 10n): the same in the standard parameters (the Newton-Euler estimate's)
     W_std: np.ndarray | None = None
 
+    def finite(self) -> "AlongTrajectory":
+        """Only the samples where every quantity is finite (a trajectory that leaves the
+        constraint's region is refused by the table, which names the first tick)."""
+        ok = np.isfinite(self.Mbar).all(axis=(1, 2))
+        for a in (self.W, self.W_std):
+            if a is not None:
+                ok &= np.isfinite(a).all(axis=(1, 2))
+        if ok.all():
+            return self
+        pick = (lambda a: None if a is None else a[ok])
+        return AlongTrajectory(self.t[ok], self.config[ok], self.Mbar[ok], pick(self.W), pick(self.W_std))
+
     @property
     def diagonal(self) -> np.ndarray:
         """(S, m): Mbar_jj(t)."""
@@ -69,4 +81,4 @@ def along_trajectory(spec, cm, reg=None, regressors: bool = False) -> AlongTraje
                 ca.mtimes(E.T, cm.w1_std) + cm.w2_std]
         f = ca.Function("W", [cm.config, cm.dq2, cm.v, cm.u], outs)
         W, W_std = _mapped(f, [config, dq2d, dq2d, ddq2d])
-    return AlongTrajectory(t, config, Mbar, W, W_std)
+    return AlongTrajectory(t, config, Mbar, W, W_std).finite()

@@ -52,6 +52,9 @@ def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None) -> RobotSp
         progress(f"{spec.name}: automatic gains at the bandwidth "
                  f"{g.auto.bandwidth or DEFAULT_BANDWIDTH:g} rad/s (Mbar along the trajectory)")
         along = along_trajectory(spec, cm, reg, regressors=True)
+        if len(along.t) == 0:
+            raise InputError(spec.source, "gains.auto", "Mbar is not finite anywhere along the desired "
+                             "trajectory (trajectory.q2d): nothing to compute the gains from")
         auto = auto_gains(spec, along, reg, CONTROLLERS, g.auto.bandwidth)
     per = {name: dict(values) for name, values in g.per_controller}
     resolved = []

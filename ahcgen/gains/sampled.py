@@ -59,6 +59,8 @@ def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
     """InputError for the first controller (registry order) whose gains break the sampled
     loop somewhere along the trajectory; else one progress line per checked gain."""
     h = float(spec.trajectory.dt)
+    if len(along.t) == 0:  # nowhere finite: the table refuses the trajectory, naming the tick
+        return []
     names = [spec.joint_names[j] for j in spec.constraint.independent]
     m = spec.m
     notes = []
