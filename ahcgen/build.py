@@ -30,6 +30,7 @@ from .controllers import CONTROLLERS
 from .controllers.base import Controller
 from .controllers.model import Regressors
 from .derivation import Derivation, derive, quiet
+from .gains.resolve import controller_defaults, shared_defaults
 from .description.load import load_robot
 from .controllers.force_law import ForceGains
 from .description.schema import INTEGRAL, RobotSpec
@@ -111,7 +112,8 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force
         "T1": _pylist(reg.base1.T),
         "T2": _pylist(reg.base2.T),
         **friction_context(spec),
-        "gains": repr(default_gains(spec, force)),
+        "gains": repr(with_force_law_gains(shared_defaults(g), force)),
+        "controller_gains": repr({c: with_force_law_gains(v, force) for c, v in controller_defaults(g).items()}),
         "force_law": repr(spec.force_law.law),
         "dt": repr(float(spec.trajectory.dt)),
         "duration": repr(float(spec.trajectory.duration)),
@@ -122,11 +124,10 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force
     }
 
 
-def default_gains(spec: RobotSpec, force: ForceGains) -> dict:
-    """model.DEFAULT_GAINS: robot.yaml's gains, and the force law's (whose Kf replaces
-    gains.Kf under the integral law, docs/theory.md section 9.4)."""
-    g = spec.gains
-    out = {k: getattr(g, k) for k in ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")}
+def with_force_law_gains(gains: dict, force: ForceGains) -> dict:
+    """Default gains with the force law's: under the integral law its Kf replaces gains.Kf
+    and Ki, f_max (and lift_off) join (docs/theory.md section 9.4)."""
+    out = dict(gains)
     if force.law == INTEGRAL:
         out["Kf"] = force.Kf
         out |= {"Ki": force.Ki, "f_max": force.f_max}
@@ -154,6 +155,16 @@ def friction_context(spec: RobotSpec) -> dict:
     return {"n_friction": len(spec.friction_columns()), "friction_nominal": _pylist(spec.friction_nominal()),
             "friction_columns": repr(spec.friction_columns()),
             "coulomb_smoothing": repr(float(spec.friction.coulomb_smoothing))}
+
+
+def check_gains(d: Derivation, progress: Progress = _quiet) -> None:
+    """The sampled-loop condition along the trajectory for the gains generated
+    (docs/gains.md); InputError naming the joint, the time and a gain that passes."""
+    from .gains import along_trajectory, check_sampled_loops, origin
+
+    along = along_trajectory(d.spec, d.model)
+    for note in check_sampled_loops(d.spec, along, CONTROLLERS, origin):
+        progress(f"{d.spec.name}: {note}")
 
 
 def constraint_context(spec: RobotSpec) -> dict:
@@ -194,6 +205,8 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     ``table_dir`` (default: the system's temporary directory), removed with the Build
     unless write_build moves it into place."""
     d = derive(spec, progress)
+    spec = d.spec  # with every controller's own gains (ahcgen/gains/resolve.py)
+    check_gains(d, progress)
     progress(f"{spec.name}: rendering")
     files = {
         "__init__.py": render("__init__.py.jinja", name=spec.name,

@@ -60,7 +60,7 @@ UNCHECKED_GAINS = ("lift_off",)  # any sign (a force threshold); the others must
 def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], int]:
     """Gamma^-1 of robot.yaml's Gamma in the controller's block layout, and whether it is
     diagonal.  A scalar fits every controller; a list must match the controller's size."""
-    gamma = spec.gains.Gamma
+    gamma = spec.gains.for_controller(c.name).Gamma
     total = sum(c.gamma_blocks)
     diag = np.asarray(gamma, dtype=float).ravel()
     if diag.size == 1:
@@ -77,12 +77,12 @@ def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], 
     return [literal(x) for x in np.concatenate(blocks)], 1
 
 
-def gain_default(spec: RobotSpec, force: ForceGains, g: str):
+def gain_default(spec: RobotSpec, force: ForceGains, controller: str, g: str):
     """robot.yaml's value of gain g, or the force law's (which owns Kf under the integral
     law, and Ki, f_max, lift_off)."""
     if force.law == INTEGRAL and g in ("Kf", "Ki", "f_max", "lift_off"):
         return getattr(force, g)
-    return getattr(spec.gains, g)
+    return getattr(spec.gains.for_controller(controller), g)
 
 
 def _gain_entries(spec: RobotSpec, c: Controller, force: ForceGains) -> list[dict]:
@@ -90,7 +90,7 @@ def _gain_entries(spec: RobotSpec, c: Controller, force: ForceGains) -> list[dic
     out = []
     for g in c.gains:
         rows = ports[g].shape[0]
-        value = gain_default(spec, force, g)
+        value = gain_default(spec, force, c.name, g)
         if g in SCALAR_GAINS or g in VECTOR_GAINS:
             default = np.asarray(value, dtype=float).ravel()
         else:

@@ -19,7 +19,7 @@ import zlib
 import numpy as _np
 
 ROBOT = "panda"
-INPUT_SHA256 = "eaaac277ff862b75d7732219df334f995e1248127837fcddde26736ca8b770cf"
+INPUT_SHA256 = "c497ab46cd51fed340e88bfadac61fe0a6dd2e740b8005ed17df140bc043ea94"
 N_JOINTS = 7
 N_INDEPENDENT = 6
 N_THETA1 = 28

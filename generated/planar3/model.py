@@ -39,11 +39,15 @@ FRICTION_NOMINAL = _np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).resh
 FRICTION_COLUMNS = ()
 #: eps of the Coulomb law tanh(dq / eps); 0: the exact sign
 COULOMB_SMOOTHING = 0.0
-#: default gains from robot.yaml (with the force law's: docs/theory.md section 9)
+#: default gains from robot.yaml (each gain as the first controller taking it has it; with
+#: the force law's: docs/theory.md section 9)
 DEFAULT_GAINS = {'kr': 5.0, 'Kv': 20.0, 'Kp': 100.0, 'Kf': 2.0, 'Gamma': 10.0, 'sigma': 1.0, 'rho': 5.0}
 #: the force law of robot.yaml: "paper" (3.5), or "integral" (the controllers' step takes the
 #: integral force state z after the estimate and also returns its rate dz)
 FORCE_LAW = 'paper'
+#: every controller's default gains (robot.yaml's per-controller, shared or automatic
+#: values, docs/gains.md): what its constructor uses for a gain not passed
+CONTROLLER_GAINS = {'lagrange': {'kr': 5.0, 'Kv': 20.0, 'Kp': 100.0, 'Kf': 2.0, 'Gamma': 10.0}, 'table': {'kr': 5.0, 'Kv': 20.0, 'Kp': 100.0, 'Kf': 2.0, 'sigma': 1.0, 'Gamma': 10.0}, 'newton_euler': {'kr': 5.0, 'rho': 5.0, 'Kf': 2.0, 'Gamma': 10.0}, 'computed_torque': {'kr': 5.0, 'Kv': 20.0, 'Kp': 100.0, 'Kf': 2.0}}
 #: trajectory timing from robot.yaml (tick k is at t = k * DT)
 DT = 0.001
 DURATION = 10.0

@@ -12,7 +12,7 @@
 #define PANDA_N_LINK_PARAMS 10
 #define PANDA_N_PARAMS 70
 /* sha256 of robot.yaml and the files it references: tables must carry the same */
-#define PANDA_INPUT_HASH "eaaac277ff862b75d7732219df334f995e1248127837fcddde26736ca8b770cf"
+#define PANDA_INPUT_HASH "c497ab46cd51fed340e88bfadac61fe0a6dd2e740b8005ed17df140bc043ea94"
 
 /* Status codes returned by every function (0 = success). */
 enum {
