@@ -544,3 +544,18 @@ def test_param_scale_scales_the_friction_estimate(robots):
     m = ne.initial.reshape(md.N_JOINTS, 13)
     assert rel_err(m[:, :10].ravel(), 0.5 * md.PI_NOMINAL) == 0.0
     assert rel_err(m[:, 10:], 0.5 * md.FRICTION_NOMINAL) == 0.0
+
+
+def test_rigid_models_still_take_a_friction_argument(built):
+    """interface.md: every model has FRICTION_NOMINAL (n, 3) and theta_from_pi(pi, friction);
+    a model built without friction columns has zeros there, accepts zero friction, and
+    refuses a nonzero one (it has no column to put it in) instead of dropping it."""
+    _, pkg = built("planar3")
+    md = pkg.model
+    assert md.FRICTION_NOMINAL.shape == (md.N_JOINTS, 3) and not md.FRICTION_NOMINAL.any()
+    assert md.FRICTION_COLUMNS == ()
+    pi = np.asarray(md.PI_NOMINAL)
+    for a, b in zip(md.theta_from_pi(pi), md.theta_from_pi(pi, np.zeros((md.N_JOINTS, 3)))):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="without friction columns"):
+        md.theta_from_pi(pi, np.ones((md.N_JOINTS, 3)))
