@@ -108,7 +108,8 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
     """CSE the outputs and copy casadi's instruction list.  Inputs are SX symbol vectors or
     matrices (row-major element order in the generated code); outputs any SX matrices;
     outputs named in ``matrices`` are matrices even with one column (e.g. a (1, 1) E)."""
-    in_sx = [ca.vec(x.T) for _, x in inputs]  # row-major flattening
+    # row-major flattening; a sparse input (a diagonal gain) is the vector of its nonzeros
+    in_sx = [ca.vec(x.T) if x.is_dense() else ca.vertcat(*x.nonzeros()) for _, x in inputs]
     out_sx = [ca.vec(ca.densify(x).T) for _, x in outputs]
     out_sx = ca.cse(out_sx)  # one CSE over all outputs: tau and y share their work
     # SSA: one work slot per value (no register reuse), so outputs can be read at the end
@@ -141,7 +142,8 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
         else:
             raise NotImplementedError(f"{name}: casadi operation {op} has no printer")
     body = _drop_dead(body, results)
-    return Kernel(name, doc, tuple(Port(n, _shape(x)) for n, x in inputs),
+    body, results = _fold_negations(body, results)
+    return Kernel(name, doc, tuple(Port(n, _shape(x) if x.is_dense() else (x.nnz(), 1)) for n, x in inputs),
                   tuple(Port(n, _shape(x), n in matrices or _shape(x)[1] > 1) for n, x in outputs), tuple(body),
                   tuple(tuple(r) for r in results))
 
@@ -156,3 +158,113 @@ def _drop_dead(body: list[Instr], results) -> list[Instr]:
             live.discard(ins.out)
             live.update(ins.args)
     return kept[::-1]
+
+
+def _fold_negations(body: list[Instr], results):
+    """Remove negations by operand swaps, exactly (docs/performance.md, "Negations"):
+
+    * at a use: ``x + (-z)`` -> ``x - z``, ``(-z) + x`` -> ``x - z``, ``x - (-z)`` -> ``x + z``;
+    * a negation whose operand has no other use is pushed into it: ``-(a - b)`` -> ``b - a``,
+      ``-(-a)`` -> ``a``, ``-c`` -> the constant ``-c``, ``-(a * b)``, ``-(a / b)`` and
+      ``-(2 a)`` -> the factor's negation pushed down, ``-(a + b)`` -> ``(-a) - b`` when ``-a``
+      is free.
+
+    Every rewrite gives the same IEEE double (negation is exact and fl(b - a) = -fl(a - b)),
+    up to the sign of an exact zero.  The body is SSA (one slot per value), so a negation
+    that disappears is replaced by an alias of the slot holding its value."""
+    defs = {ins.out: ins for ins in body}
+    uses = Counter(a for ins in body for a in ins.args)
+    uses.update(w for r in results for w in r if w is not None)
+    alias: dict[int, int] = {}
+    fresh = [max(defs, default=-1) + 1]
+    consts: list[Instr] = []
+
+    def real(w):
+        while w in alias:
+            w = alias[w]
+        return w
+
+    def replace(ins, **kw):
+        new = _instr(**{**ins.__dict__, **kw})
+        defs[ins.out] = new
+        return new
+
+    def negated(w):
+        """A slot holding -w without a new operation (w's definition rewritten in place when
+        w has no other use), or None."""
+        ins = defs[w]
+        single = uses[w] == 1
+        if ins.op == "neg":
+            return real(ins.args[0])
+        if ins.op == "const":
+            if single:
+                replace(ins, value=-ins.value)
+                return w
+            c = _instr("const", fresh[0], value=-ins.value)
+            fresh[0] += 1
+            defs[c.out] = c
+            consts.append(c)
+            return c.out
+        if not single:
+            return None
+        if ins.op == "binop" and ins.symbol == "-":
+            replace(ins, args=ins.args[::-1])
+            return w
+        if (ins.op == "binop" and ins.symbol in ("*", "/")) or ins.op == "twice":
+            for k, a in enumerate(ins.args):
+                na = negated(a)
+                if na is not None:
+                    args = list(ins.args)
+                    args[k] = na
+                    moved(a, na)
+                    replace(ins, args=tuple(args))
+                    return w
+            return None
+        if ins.op == "binop" and ins.symbol == "+":
+            x, y = ins.args
+            nx = negated(x)
+            if nx is not None:  # -(x + y) = (-x) - y
+                moved(x, nx)
+                replace(ins, symbol="-", args=(nx, y))
+                return w
+            ny = negated(y)
+            if ny is not None:  # -(x + y) = (-y) - x
+                moved(y, ny)
+                replace(ins, symbol="-", args=(ny, x))
+                return w
+        return None
+
+    def moved(old, new, count=1):
+        """COUNT uses of slot OLD now read slot NEW."""
+        if old != new:
+            uses[old] -= count
+            uses[new] += count
+
+    order = [ins.out for ins in body]
+    for w in order:
+        ins = defs[w]
+        args = tuple(real(a) for a in ins.args)
+        if args != ins.args:
+            ins = replace(ins, args=args)
+        if ins.op == "binop" and ins.symbol in ("+", "-"):
+            x, y = ins.args
+            if defs[y].op == "neg" and x != y:  # x + (-z) = x - z, x - (-z) = x + z
+                z = real(defs[y].args[0])
+                moved(y, z)
+                replace(ins, symbol="+" if ins.symbol == "-" else "-", args=(x, z))
+                continue
+            if ins.symbol == "+" and defs[x].op == "neg" and x != y:  # (-z) + y = y - z
+                z = real(defs[x].args[0])
+                moved(x, z)
+                replace(ins, symbol="-", args=(y, z))
+                continue
+        if ins.op == "neg":
+            a = ins.args[0]
+            target = negated(a)
+            if target is not None:
+                alias[w] = target
+                uses[a] -= 1  # the negation's own read
+                uses[target] += uses[w]
+    results = tuple(tuple(None if r is None else real(r) for r in res) for res in results)
+    new_body = consts + [defs[w] for w in order if w not in alias]
+    return _drop_dead(new_body, results), results

@@ -23,6 +23,21 @@ SURFACES = {
 SHIPPED = ("planar3", "ur6", "scara4")  # explicit-Omega examples with checked-in generated/ output
 SHIPPED_SURFACES = ("planar3_wall", "panda")  # surface examples with checked-in generated/ output
 ALL_EXAMPLES = {**EXAMPLES, **SURFACES}
+#: examples rebuilt with robot.yaml's gains.structure: full under another name (the shipped
+#: ones are diagonal: the kernels take the diagonals of Kv, Kp, Kf; docs/performance.md)
+FULL_GAINS = {"planar3_full": "planar3"}
+
+
+def full_gains_yaml(name: str, directory: Path) -> Path:
+    """FULL_GAINS[name]'s robot.yaml with gains.structure: full and the name ``name``."""
+    import yaml
+
+    doc = yaml.safe_load(ALL_EXAMPLES[FULL_GAINS[name]].read_text())
+    doc["name"] = name
+    doc.setdefault("gains", {})["structure"] = "full"
+    path = directory / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
 
 
 @pytest.fixture(scope="session")
@@ -38,7 +53,8 @@ def built(tmp_path_factory):
 
     def get(name):
         if name not in cache:
-            b = build(load_robot(ALL_EXAMPLES[name]))
+            path = full_gains_yaml(name, out) if name in FULL_GAINS else ALL_EXAMPLES[name]
+            b = build(load_robot(path))
             write_atomically(b.files, out / b.spec.name)
             cache[name] = (b, load(out / b.spec.name))
         return cache[name]

@@ -20,9 +20,10 @@ HAVE_GCC = shutil.which("gcc") is not None
 pytestmark = pytest.mark.skipif(not HAVE_GCC, reason="gcc not installed")
 
 
-def examples(slow=("ur6",)):
-    """The shipped examples; the big one's compile-heavy checks are marked slow."""
-    return [pytest.param(n, marks=pytest.mark.slow) if n in slow else n for n in SHIPPED]
+def examples(slow=("ur6",), full=()):
+    """The shipped examples (and a gains.structure: full build, conftest.FULL_GAINS); the big
+    one's compile-heavy checks are marked slow."""
+    return [pytest.param(n, marks=pytest.mark.slow) if n in slow else n for n in SHIPPED + tuple(full)]
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -65,8 +66,12 @@ def random_gains(rng, cls, b, ctrl):
     n, m = b.spec.n, b.spec.m
     p = len(b.regressors.base1.columns) + len(b.regressors.base2.columns)
     skew = rng.normal(size=(n - m, n - m))
+    if b.spec.gains.structure == "full":
+        Kv, Kp, Kf = spd(rng, m), spd(rng, m), spd(rng, n - m) + 0.3 * (skew - skew.T)
+    else:  # a diagonal build takes diagonal Kv, Kp, Kf only
+        Kv, Kp, Kf = (rng.uniform(0.5, 5, k) for k in (m, m, n - m))
     g = {"kr": rng.uniform(0.5, 5), "sigma": rng.uniform(0.5, 5), "rho": rng.uniform(0.5, 5),
-         "Kv": spd(rng, m), "Kp": spd(rng, m), "Kf": spd(rng, n - m) + 0.3 * (skew - skew.T),
+         "Kv": Kv, "Kp": Kp, "Kf": Kf,
          "Gamma": np.array([spd(rng, 10) for _ in range(n)]) if ctrl == "NewtonEulerController" else spd(rng, p)}
     names = inspect.signature(cls).parameters
     return {k: v for k, v in g.items() if k in names}
@@ -101,7 +106,7 @@ def assert_same(a, b, what):
 
 
 @pytest.mark.parametrize("gains", ["default", "random"])
-@pytest.mark.parametrize("name", examples())
+@pytest.mark.parametrize("name", examples(full=("planar3_full",)))
 def test_c_equals_python(cbuilt, name, gains):
     b, pkg, _ = cbuilt(name)
     model = pkg.model

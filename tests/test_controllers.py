@@ -9,7 +9,7 @@ import pytest
 from conftest import SHIPPED, rel_err
 from test_model import christoffel_regressor, pin_dynamics, truth_model
 
-CASES = list(SHIPPED) + ["chain7"]
+CASES = list(SHIPPED) + ["chain7", "planar3_full"]  # planar3_full: full-matrix gains (conftest.FULL_GAINS)
 
 
 def spd(rng, k, scale=1.0):
@@ -65,8 +65,13 @@ class Setup:
         return Y[self.dep], Y[self.ind]
 
     def gains(self):
-        return dict(kr=float(self.rng.uniform(1, 5)), Kv=spd(self.rng, self.m, 20), Kp=spd(self.rng, self.m, 50),
-                    Kf=spd(self.rng, self.nd, 2))
+        """Random gains: full SPD matrices for a gains.structure: full build, random positive
+        diagonals for a diagonal one (which refuses off-diagonal entries)."""
+        if self.b.spec.gains.structure == "full":
+            return dict(kr=float(self.rng.uniform(1, 5)), Kv=spd(self.rng, self.m, 20),
+                        Kp=spd(self.rng, self.m, 50), Kf=spd(self.rng, self.nd, 2))
+        return dict(kr=float(self.rng.uniform(1, 5)), Kv=np.diag(self.rng.uniform(5, 40, self.m)),
+                    Kp=np.diag(self.rng.uniform(20, 100, self.m)), Kf=np.diag(self.rng.uniform(1, 4, self.nd)))
 
 
 def reference_lagrange(S, g, Ginv, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, W=None):
@@ -363,11 +368,15 @@ def test_lyapunov_derivative_pointwise(built, name):
         assert abs(dV - claim) <= 1e-8 * max(1.0, abs(claim))
 
 
-def test_gains_are_validated(built):
-    _, pkg = built("planar3")
+@pytest.mark.parametrize("name", ["planar3", "planar3_full"])
+def test_gains_are_validated(built, name):
+    b, pkg = built(name)
+    # an indefinite full Kp: refused as not diagonal by a diagonal build (gains.structure)
+    full_kp = ("gain Kp must be positive definite" if b.spec.gains.structure == "full"
+               else r"gain Kp must be diagonal: this package was built with diagonal gains")
     for bad, why in ((dict(kr=-1.0), "gain kr must be a positive scalar, got -1.0"),
                      (dict(Kv=[1.0, -2.0]), "gain Kv must be positive definite"),
-                     (dict(Kp=[[1.0, 2.0], [2.0, 1.0]]), "gain Kp must be positive definite"),
+                     (dict(Kp=[[1.0, 2.0], [2.0, 1.0]]), full_kp),
                      (dict(Kf=0.0), "gain Kf must be positive definite"),
                      (dict(Gamma=[1.0, 2.0]), r"Gamma of shape \(2,\) does not fit"),
                      (dict(Kv=np.ones((3, 3))), r"gain Kv must be .* got shape \(3, 3\)")):

@@ -79,23 +79,23 @@ def test_json_format(two_link):
 
 
 def test_readable_table(two_link):
-    """The table printed for the 2R arm (p = 8; table: 17 + 5p, see the hand count)."""
+    """The table printed for the 2R arm (p = 8; table: 18 + 4p, see the hand count)."""
     res = CliRunner().invoke(main, ["flops", str(two_link)])
     assert res.exit_code == 0, res.output
     lines = [line.rstrip() for line in res.output.splitlines()]
     assert lines[0] == "twolink: n = 2, m = 1, p = 8 base parameters; operations per control tick"
     assert lines[2:7] == [
         "  formulation           add     mul   div   fun    total   loads",
-        "  lagrange               42      64     0     4      110   -",
-        "  table                  24      33     0     0       57   11",
-        "  newton_euler           54      83     0     4      141   -",
+        "  lagrange               37      64     0     4      105   -",
+        "  table                  17      33     0     0       50   11",
+        "  newton_euler           51      83     0     4      138   -",
         "  computed_torque        35      47     0     4       86   -",
     ]
     assert lines[8:13] == [
         "  stage split (totals; cumulative-prefix differences, Gamma^-1 y in adaptation):",
-        "  lagrange         kinematics 7  regressor 69  adaptation 24  feedback 2  force 8",
-        "  table            kinematics 4  regressor 14  adaptation 25  feedback 5  force 9",
-        "  newton_euler     kinematics 10  recursion 72  adaptation 53  force 6",
+        "  lagrange         kinematics 7  regressor 69  adaptation 19  feedback 2  force 8",
+        "  table            kinematics 4  regressor 14  adaptation 18  feedback 5  force 9",
+        "  newton_euler     kinematics 10  recursion 72  adaptation 50  force 6",
         "  computed_torque  kinematics 7  regressor 69  feedback 2  force 8",
     ]
     # the non-adaptive baseline costs the Lagrange law minus its adaptation stage
@@ -143,10 +143,10 @@ def test_table_controller_matches_hand_count(two_link):
                     - Kv s                             1 mul, 1 add
                     - Kp q2~                           1 mul, 1 add
                     - sigma (q2~ q2~) s                3 mul (square, sigma, s), 1 add
-      (3.13) y = -[W1' (E s); W2' s]                   1 mul (E s) + p1 + p2 mul, p1 + p2 negations (add)
+      (3.13) y = [W1' (E ns); W2' ns], ns = dq2r - dq2 = -s   1 add, 1 mul (E ns) + p1 + p2 mul
              d theta_hat/dt = Gamma^-1 y, diagonal     p1 + p2 mul
 
-      add = 1 + 1 + 1 + 2 + p1 + (p2 - 1) + 3 + 1 + p = 8 + 2p
+      add = 1 + 1 + 1 + 2 + p1 + (p2 - 1) + 3 + 1 + 1 = 9 + p
       mul = 1 + 1 + p1 + p2 + 1 + 1 + 1 + 3 + 1 + p + p = 9 + 3p
       loads = the row entries read: q2d, dq2d, lam_d (ddq2d is not used) and W1, W2 = 3 + p
     """
@@ -155,8 +155,8 @@ def test_table_controller_matches_hand_count(two_link):
     p = counts.p
     assert p >= 2
     t = counts.formulations["table"]
-    assert (t["add"], t["mul"], t["div"], t["fun"]) == (8 + 2 * p, 9 + 3 * p, 0, 0)
-    assert t["total"] == 17 + 5 * p
+    assert (t["add"], t["mul"], t["div"], t["fun"]) == (9 + p, 9 + 3 * p, 0, 0)
+    assert t["total"] == 18 + 4 * p
     assert t["loads"] == 3 + p
     # Gamma^-1 y: p mul for a diagonal Gamma (lagrange, table); 10 n for the n Gamma_i
     assert counts.formulations["lagrange"]["gamma"]["total"] == p
@@ -187,15 +187,15 @@ def test_deterministic_across_processes():
 #: docs/flops.md, "The shipped examples": (add, mul, div, fun, total, loads) and the stage
 #: totals per formulation
 DOCS_EXAMPLES = {
-    "planar3": {"lagrange": ((121, 166, 3, 10, 300, None), (34, 192, 50, 12, 12)),
-                "table": ((69, 81, 1, 5, 156, 26), (28, 39, 57, 18, 14)),
-                "newton_euler": ((125, 181, 3, 10, 319, None), (70, 150, 91, 8))},
-    "scara4": {"lagrange": ((120, 146, 0, 8, 274, None), (29, 159, 44, 30, 12)),
-               "table": ((79, 87, 0, 2, 168, 29), (20, 40, 54, 39, 15)),
-               "newton_euler": ((147, 202, 0, 8, 357, None), (54, 180, 124, -1))},
-    "ur6": {"lagrange": ((1059, 1383, 0, 10, 2452, None), (38, 1980, 330, 90, 14)),
-            "table": ((461, 508, 0, 1, 970, 205), (23, 382, 439, 105, 21)),
-            "newton_euler": ((793, 959, 0, 10, 1762, None), (45, 1048, 663, 6))},
+    "planar3": {"lagrange": ((109, 162, 3, 10, 284, None), (34, 192, 42, 4, 12)),
+                "table": ((55, 77, 1, 5, 138, 26), (28, 39, 47, 10, 14)),
+                "newton_euler": ((119, 181, 3, 10, 313, None), (70, 150, 85, 8))},
+    "scara4": {"lagrange": ((105, 134, 0, 8, 247, None), (28, 160, 41, 6, 12)),
+               "table": ((64, 75, 0, 2, 141, 29), (19, 40, 52, 15, 15)),
+               "newton_euler": ((140, 202, 0, 8, 350, None), (53, 181, 117, -1))},
+    "ur6": {"lagrange": ((980, 1343, 0, 10, 2333, None), (38, 1980, 291, 10, 14)),
+            "table": ((376, 468, 0, 1, 845, 205), (23, 382, 394, 25, 21)),
+            "newton_euler": ((751, 959, 0, 10, 1720, None), (45, 1048, 621, 6))},
 }
 #: docs/flops.md: the split is exact except for the three scara4 formulations and ur6 lagrange
 DOCS_INEXACT = {("scara4", "lagrange"), ("scara4", "table"), ("scara4", "newton_euler"), ("ur6", "lagrange")}
@@ -216,7 +216,7 @@ def test_ur6_newton_euler_stages_as_documented(example_counts):
     """docs/flops.md, the ur6 Newton-Euler table: (mul, add, total) per stage."""
     st = example_counts["ur6"].formulations["newton_euler"]["stages"]
     assert {k: (v["mul"], v["add"], v["total"]) for k, v in st.items()} == {
-        "kinematics": (19, 24, 45), "recursion": (559, 481, 1048), "adaptation": (379, 284, 663), "force": (2, 4, 6)}
+        "kinematics": (19, 24, 45), "recursion": (559, 481, 1048), "adaptation": (379, 242, 621), "force": (2, 4, 6)}
 
 
 @pytest.mark.parametrize("name", sorted(EXAMPLES))
@@ -275,10 +275,10 @@ def small_sweep():
 
 #: docs/flops.md, "Totals per tick", n = 2..6: (lagrange, table, newton_euler)
 DOCS_SWEEP = {
-    "spatial": {2: (285, 90, 358), 3: (712, 235, 737), 4: (1247, 444, 1116), 5: (1886, 717, 1495),
-                6: (2633, 1054, 1874)},
-    "planar": {2: (126, 65, 152), 3: (257, 150, 274), 4: (423, 267, 396), 5: (624, 416, 518),
-               6: (860, 597, 640)},
+    "spatial": {2: (274, 77, 349), 3: (686, 201, 719), 4: (1194, 381, 1088), 5: (1802, 617, 1458),
+                6: (2506, 909, 1827)},
+    "planar": {2: (120, 57, 149), 3: (238, 129, 268), 4: (383, 225, 387), 5: (555, 345, 506),
+               6: (754, 489, 625)},
 }
 
 
@@ -294,40 +294,42 @@ def test_sweep_totals_as_documented(small_sweep):
 
 
 def test_newton_euler_is_linear_in_n(small_sweep):
-    """docs/flops.md: 379 n - 400 (spatial) and 122 n - 92 (planar), exact at every n."""
-    for family, (a, b) in {"spatial": (379, -400), "planar": (122, -92)}.items():
-        for r in _family(small_sweep, family):
-            assert r.formulations["newton_euler"]["total"] == a * r.n + b, (family, r.n)
+    """docs/flops.md: 119 operations per joint (planar, exact) and 369 or 370 alternately
+    (spatial: which negations fold into a subtraction depends on the alternating twists)."""
+    for family, steps in {"spatial": {369, 370}, "planar": {119}}.items():
+        totals = [r.formulations["newton_euler"]["total"] for r in _family(small_sweep, family)]
+        assert {b - a for a, b in zip(totals, totals[1:])} == steps, family
 
 
 def test_sweep_fit(small_sweep):
     """The fits over the upper half (n = 4..6) of the small sweep, as computed; only
     Newton-Euler is fitted by a polynomial of degree <= 4 - 2 = 1 there (the quadratic
-    formulations need more points), and the crossover is at n = 4 in both families."""
+    formulations need more points), and the crossover is at n = 4 (spatial) and n = 5 (planar)."""
     fits = flops.fit(small_sweep)
-    assert fits["spatial"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [379.0, -400.0]}
-    assert fits["planar"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [122.0, -92.0]}
-    expected = {"spatial": {"lagrange": 1.844, "table": 2.133, "newton_euler": 1.28},
-                "planar": {"lagrange": 1.75, "table": 1.985, "newton_euler": 1.185}}
+    assert fits["spatial"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [369.5, -389.833]}
+    assert fits["planar"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [119.0, -89.0]}
+    expected = {"spatial": {"lagrange": 1.829, "table": 2.145, "newton_euler": 1.28},
+                "planar": {"lagrange": 1.67, "table": 1.915, "newton_euler": 1.183}}
     for family, exps in expected.items():
         fi = fits[family]
         assert {f: fi[f]["exponent"] for f in flops.SWEEP_FORMULATIONS} == exps, family
         assert fi["lagrange"]["polynomial"] is None and fi["table"]["polynomial"] is None
-        assert (fi["crossover_n"], fi["crossover_stays"], fi["n"]) == (4, True, [2, 3, 4, 5, 6])
+        crossover = {"spatial": 4, "planar": 5}[family]
+        assert (fi["crossover_n"], fi["crossover_stays"], fi["n"]) == (crossover, True, [2, 3, 4, 5, 6])
 
 
 def test_format_sweep(small_sweep):
     lines = flops.format_sweep(small_sweep, flops.fit(small_sweep)).splitlines()
     assert lines[1].split() == ["n"] + list(flops.SWEEP_FORMULATIONS) * 2
-    assert lines[2].split() == ["2", "285", "90", "358", "126", "65", "152"]
-    assert lines[6].split() == ["6", "2633", "1054", "1874", "860", "597", "640"]
+    assert lines[2].split() == ["2", "274", "77", "349", "120", "57", "149"]
+    assert lines[6].split() == ["6", "2506", "909", "1827", "754", "489", "625"]
     assert lines[8:] == [
-        "spatial: growth exponent (log-log slope, n >= 4): lagrange 1.84, table 2.13, newton_euler 1.28",
-        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +379 n^1 -400",
+        "spatial: growth exponent (log-log slope, n >= 4): lagrange 1.83, table 2.15, newton_euler 1.28",
+        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +369.5 n^1 -389.833",
         "  crossover: newton_euler < lagrange from n = 4",
-        "planar: growth exponent (log-log slope, n >= 4): lagrange 1.75, table 1.99, newton_euler 1.19",
-        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +122 n^1 -92",
-        "  crossover: newton_euler < lagrange from n = 4",
+        "planar: growth exponent (log-log slope, n >= 4): lagrange 1.67, table 1.92, newton_euler 1.18",
+        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +119 n^1 -89",
+        "  crossover: newton_euler < lagrange from n = 5",
     ]
 
 
@@ -350,7 +352,8 @@ def test_sweep_json_carries_the_family():
     doc = json.loads(res.stdout)  # the progress lines go to stderr
     assert [(r["family"], r["robot"]) for r in doc["sweep"]] == [(f, f"{f}{n}") for f in flops.FAMILIES
                                                                 for n in (2, 3, 4)]
-    assert doc["fit"]["spatial"]["crossover_n"] == doc["fit"]["planar"]["crossover_n"] == 4
+    # n = 2..4: the planar crossover (n = 5, test_sweep_fit) is past the sweep
+    assert (doc["fit"]["spatial"]["crossover_n"], doc["fit"]["planar"]["crossover_n"]) == (4, None)
 
 
 @pytest.mark.parametrize("family", flops.FAMILIES)

@@ -62,15 +62,26 @@ def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], 
     return [literal(x) for x in np.concatenate(blocks)], 1
 
 
+def diagonal_gain(spec: RobotSpec, g: str) -> bool:
+    """A matrix gain fixed diagonal at build time (robot.yaml gains.structure, docs/performance.md):
+    the kernel, the C gains struct and the Python kernel call take its diagonal only."""
+    return g not in SCALAR_GAINS and spec.gains.structure == "diagonal"
+
+
 def _gain_entries(spec: RobotSpec, c: Controller) -> list[dict]:
     ports = {p.name: p for p in c.kernel.inputs}
     out = []
     for g in c.gains:
-        rows = ports[g].shape[0]
+        rows = ports[g].shape[0]  # the diagonal of a diagonal gain is a (rows, 1) input
         value = getattr(spec.gains, g)
-        default = [value] if g in SCALAR_GAINS else gain_matrix(value, rows).ravel()
+        diagonal = diagonal_gain(spec, g)
+        if g in SCALAR_GAINS:
+            default = [value]
+        else:
+            full = gain_matrix(value, rows)
+            default = np.diag(full) if diagonal else full.ravel()
         out.append({"name": g, "size": ports[g].size, "dim": rows, "doc": GAIN_DOCS[g],
-                    "array": g not in SCALAR_GAINS,
+                    "array": g not in SCALAR_GAINS, "diagonal": diagonal,
                     "default": [literal(x) for x in np.asarray(default, dtype=float).ravel()]})
     return out
 
@@ -154,8 +165,8 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "kernel": function_context(c.kernel, name="_kernel"),
         "signals": [{"name": s, "size": ports[s].size, "doc": SIGNAL_DOCS.get(s, "")} for s in c.signals],
         "arg_docs": _python_arg_docs(spec, c, d),
-        "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS, "doc": GAIN_DOCS[g]}
-                  for g in c.gains],
+        "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS, "doc": GAIN_DOCS[g],
+                   "diagonal": diagonal_gain(spec, g)} for g in c.gains],
         "gamma_blocks": list(c.gamma_blocks),
         "ctor_args": constructor_arguments(c),
         "estimate_name": d.estimate_out, "uses_table": d.uses_table,

@@ -83,9 +83,19 @@ class Measured:
 
 
 def gain_symbols(cm: ConstrainedModel) -> dict[str, ca.SX]:
+    """The gains as SX symbols.  With robot.yaml's gains.structure "diagonal" (the default)
+    Kv, Kp, Kf are symbols on a diagonal sparsity: products with them multiply only the
+    diagonal, and the kernel's input is the diagonal (make_kernel reads the nonzeros of a
+    sparse input; docs/performance.md, "Gain structure")."""
     m, nd = cm.spec.m, cm.spec.n - cm.spec.m
-    return {"kr": ca.SX.sym("kr"), "Kv": ca.SX.sym("Kv", m, m), "Kp": ca.SX.sym("Kp", m, m),
-            "Kf": ca.SX.sym("Kf", nd, nd), "sigma": ca.SX.sym("sigma"), "rho": ca.SX.sym("rho")}
+
+    def matrix(name, k):
+        if cm.spec.gains.structure == "diagonal":
+            return ca.SX.sym(name, ca.Sparsity.diag(k))
+        return ca.SX.sym(name, k, k)
+
+    return {"kr": ca.SX.sym("kr"), "Kv": matrix("Kv", m), "Kp": matrix("Kp", m),
+            "Kf": matrix("Kf", nd), "sigma": ca.SX.sym("sigma"), "rho": ca.SX.sym("rho")}
 
 
 def measured(cm: ConstrainedModel, q2d: ca.SX, dq2d: ca.SX, ddq2d: ca.SX, lam_d: ca.SX,

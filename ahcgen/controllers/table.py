@@ -23,7 +23,9 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     (E,) = on_model(cm, [cm.E], x, x.dq2r, x.ddq2r)
     W1t, W2t = ca.mtimes(W1, theta[:p1]), ca.mtimes(W2, theta[p1:])
     # (3.13) with the measured E(q2) in the first block (docs/theory.md section 4: exact cancellation)
-    y = -ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, x.s)), ca.mtimes(W2.T, x.s))
+    # as w (-s) with -s = dq2r - dq2 (exactly -s, no negations)
+    ns = x.dq2r - x.dq2
+    y = ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, ns)), ca.mtimes(W2.T, ns))
     feedback = (ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err),
                 g["sigma"] * ca.sumsqr(x.q2_err) * x.s)
     tau1 = W1t + x.K  # (3.11)

@@ -559,7 +559,7 @@ class _Loader:
 
     # ---- gains ----------------------------------------------------------------------------
     def gains(self, value, m: int, n_dep: int) -> Gains:
-        names = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
+        names = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho", "structure")
         g = self.mapping(value, "gains", optional=names)
         out = {}
         for k in ("kr", "sigma", "rho"):
@@ -570,7 +570,22 @@ class _Loader:
                 out[k] = self.gain_matrix(g[k], _join("gains", k), size)
         if "Gamma" in g:
             out["Gamma"] = self.gamma(g["Gamma"], "gains.Gamma")
+        out["structure"] = self.gain_structure(g, out)
         return Gains(**out)
+
+    def gain_structure(self, g, out) -> str:
+        """gains.structure: "diagonal" (Kv, Kp, Kf fixed diagonal at build time) or "full";
+        when absent, "full" if robot.yaml writes one of them as a matrix (docs/performance.md)."""
+        written_full = [k for k in ("Kv", "Kp", "Kf") if isinstance(out.get(k), tuple) and out[k]
+                        and isinstance(out[k][0], tuple)]
+        if "structure" not in g:
+            return "full" if written_full else "diagonal"
+        value = g["structure"]
+        if value not in ("diagonal", "full"):
+            self.fail("gains.structure", f"expected 'diagonal' or 'full', got {value!r}")
+        if value == "diagonal" and written_full:
+            self.fail("gains.structure", f"'diagonal', but gains.{written_full[0]} is a full matrix")
+        return value
 
     def contact(self, value) -> Contact:
         """contact: {stiffness: N/m, damping_ratio, friction: mu}, each optional, bounded."""

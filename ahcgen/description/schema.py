@@ -141,6 +141,9 @@ class Gains:
     Gamma: GainValue = 10.0
     sigma: float = 1.0
     rho: float = 5.0
+    #: "diagonal": Kv, Kp, Kf are diagonal, fixed at build time (the kernels take only the
+    #: diagonals); "full": full matrices at run time (docs/performance.md, "Gain structure")
+    structure: str = "diagonal"
 
 
 def gain_matrix(value: GainValue, size: int) -> np.ndarray:
