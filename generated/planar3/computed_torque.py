@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation).
 
-    operations per call: 103 add, 134 mul, 3 div, 10 fun (250 total)
+    operations per call: 99 add, 130 mul, 3 div, 10 fun (242 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -32,8 +32,8 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     lam_d = _flat(lam_d, 1, "lam_d")
     theta = _flat(theta, 12, "theta")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 4, "Kv")
-    Kp = _flat(Kp, 4, "Kp")
+    Kv = _flat(Kv, 2, "Kv")
+    Kp = _flat(Kp, 2, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     w0 = 9.81
     w1 = q[0]
@@ -284,51 +284,39 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w246 = Kv[0]
     w247 = w13 - w41
     w248 = w246 * w247
-    w249 = Kv[1]
-    w250 = w44 - w36
-    w251 = w249 * w250
-    w252 = w248 + w251
-    w253 = w245 - w252
-    w254 = Kp[0]
-    w255 = w254 * w39
-    w256 = Kp[1]
-    w257 = w256 * w34
-    w258 = w255 + w257
-    w259 = w253 - w258
-    w260 = w55 * w67
-    w261 = w84 * w90
-    w262 = w260 + w261
-    w263 = w262 + w94
-    w264 = w192 * w201
-    w265 = w263 + w264
-    w266 = w225 * w232
-    w267 = w265 + w266
-    w268 = w267 + w236
-    w269 = w134 * w243
-    w270 = w268 - w269
-    w271 = Kv[2]
-    w272 = w271 * w247
-    w273 = Kv[3]
-    w274 = w273 * w250
+    w249 = w245 - w248
+    w250 = Kp[0]
+    w251 = w250 * w39
+    w252 = w249 - w251
+    w253 = w55 * w67
+    w254 = w84 * w90
+    w255 = w253 + w254
+    w256 = w255 + w94
+    w257 = w192 * w201
+    w258 = w256 + w257
+    w259 = w225 * w232
+    w260 = w258 + w259
+    w261 = w260 + w236
+    w262 = w134 * w243
+    w263 = w261 - w262
+    w264 = Kv[1]
+    w265 = w44 - w36
+    w266 = w264 * w265
+    w267 = w263 - w266
+    w268 = Kp[1]
+    w269 = w268 * w34
+    w270 = w267 - w269
+    w271 = theta[0]
+    w272 = w156 * w271
+    w273 = theta[1]
+    w274 = w222 * w273
     w275 = w272 + w274
-    w276 = w270 - w275
-    w277 = Kp[2]
-    w278 = w277 * w39
-    w279 = Kp[3]
-    w280 = w279 * w34
-    w281 = w278 + w280
-    w282 = w276 - w281
-    w283 = theta[0]
-    w284 = w156 * w283
-    w285 = theta[1]
-    w286 = w222 * w285
-    w287 = w284 + w286
-    w288 = theta[2]
-    w289 = w186 * w288
-    w290 = w287 + w289
-    w291 = w290 + w243
-    w292 = 0.0
-    return _np.array([w259, w282, w291]), _np.array([w292, w292, w292, w292, w292, w292, w292, w292, w292, w292, w292, w292])
+    w276 = theta[2]
+    w277 = w186 * w276
+    w278 = w275 + w277
+    w279 = w278 + w243
+    w280 = 0.0
+    return _np.array([w252, w270, w279]), _np.array([w280, w280, w280, w280, w280, w280, w280, w280, w280, w280, w280, w280])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "theta": (12,), }
@@ -338,8 +326,8 @@ class _Gains(_ct.Structure):
     """Mirror of planar3_computed_torque_gains in c/planar3_computed_torque.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 4),
-        ("Kp", _ct.c_double * 4),
+        ("Kv", _ct.c_double * 2),
+        ("Kp", _ct.c_double * 2),
         ("Kf", _ct.c_double * 1),
         ("Gamma_inv", _ct.c_double * 144),
         ("Gamma_diagonal", _ct.c_int),
@@ -359,13 +347,14 @@ class ComputedTorqueController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, backend="python"):
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(1.0, [12])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -410,9 +399,9 @@ class ComputedTorqueController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.planar3_computed_torque_step

@@ -109,7 +109,7 @@ def E(q2):
 def F(q2, dq2):
     """F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).
 
-    operations per call: 12 add, 21 mul, 3 div, 5 fun (41 total)
+    operations per call: 10 add, 21 mul, 3 div, 5 fun (39 total)
     """
     q2 = _flat(q2, 2, "q2")
     dq2 = _flat(dq2, 2, "dq2")
@@ -157,13 +157,11 @@ def F(q2, dq2):
     w41 = w39 / w40
     w42 = w32 * w41
     w43 = w31 * w42
-    w44 = w26 - w43
-    w45 = -w44
+    w44 = w43 - w26
     w46 = w17 * w22
     w47 = w28 * w42
-    w48 = w46 - w47
-    w49 = -w48
-    return _np.array([[w45, w49]])
+    w48 = w47 - w46
+    return _np.array([[w44, w48]])
 
 
 def X(q2):

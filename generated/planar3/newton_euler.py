@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 125 add, 151 mul, 3 div, 10 fun (289 total)
+    operations per call: 119 add, 151 mul, 3 div, 10 fun (283 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -314,20 +314,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w277 = w275 - w276
     w278 = w277 * w63
     w279 = w274 + w278
-    w280 = w270 - w279
-    w281 = -w280
+    w280 = w279 - w270
     w282 = w66 * w44
     w283 = w46 * w64
     w284 = w282 + w283
     w285 = w43 * w277
-    w286 = w284 - w285
-    w287 = -w286
+    w286 = w285 - w284
     w288 = w43 * w273
     w289 = w77 * w44
     w290 = w46 * w75
     w291 = w289 + w290
-    w292 = w288 - w291
-    w293 = -w292
+    w292 = w291 - w288
     w294 = w44 * w46
     w295 = -w294
     w296 = w197 * w199
@@ -342,23 +339,20 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w305 = w303 - w304
     w306 = w305 * w183
     w307 = w302 + w306
-    w308 = w298 - w307
-    w309 = -w308
+    w308 = w307 - w298
     w310 = w186 * w154
     w311 = w156 * w184
     w312 = w310 + w311
     w313 = w153 * w305
-    w314 = w312 - w313
-    w315 = -w314
+    w314 = w313 - w312
     w316 = w153 * w301
     w317 = w199 * w154
     w318 = w156 * w197
     w319 = w317 + w318
-    w320 = w316 - w319
-    w321 = -w320
+    w320 = w319 - w316
     w322 = w154 * w156
     w323 = -w322
-    return _np.array([w258, w260, w261]), _np.array([[w262, w264, w265, w262, w262, w262, w262, w262, w262, w267], [w281, w287, w293, w262, w262, w262, w262, w262, w262, w295], [w309, w315, w321, w262, w262, w262, w262, w262, w262, w323]])
+    return _np.array([w258, w260, w261]), _np.array([[w262, w264, w265, w262, w262, w262, w262, w262, w262, w267], [w280, w286, w292, w262, w262, w262, w262, w262, w262, w295], [w308, w314, w320, w262, w262, w262, w262, w262, w262, w323]])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "m_hat": (3, 10), }
@@ -388,11 +382,12 @@ class NewtonEulerController:
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [10, 10, 10])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.rho, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, self.rho, _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -438,7 +433,7 @@ class NewtonEulerController:
         g = _Gains()
         g.kr = self.kr
         g.rho = self.rho
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.planar3_newton_euler_step

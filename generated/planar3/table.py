@@ -22,7 +22,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, sigma):
     """Desired-compensation controller (3.11)-(3.13) on one table row: tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 69 add, 69 mul, 1 div, 5 fun (144 total)
+    operations per call: 55 add, 65 mul, 1 div, 5 fun (126 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -35,8 +35,8 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     W1 = _flat(W1, 3, "W1")
     W2 = _flat(W2, 18, "W2")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 4, "Kv")
-    Kp = _flat(Kp, 4, "Kp")
+    Kv = _flat(Kv, 2, "Kv")
+    Kp = _flat(Kp, 2, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     sigma = _flat(sigma, 1, "sigma")
     w0 = W2[0]
@@ -117,132 +117,110 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     w75 = w70 - w74
     w76 = w69 - w75
     w77 = w68 * w76
-    w78 = Kv[1]
-    w79 = dq[1]
-    w80 = dq2d[1]
-    w81 = q2d[1]
-    w82 = w40 - w81
-    w83 = w71 * w82
-    w84 = w80 - w83
-    w85 = w79 - w84
-    w86 = w78 * w85
-    w87 = w77 + w86
-    w88 = w67 - w87
-    w89 = Kp[0]
-    w90 = w89 * w73
-    w91 = Kp[1]
-    w92 = w91 * w82
-    w93 = w90 + w92
-    w94 = w88 - w93
-    w95 = sigma[0]
-    w96 = w73*w73
-    w97 = w82*w82
-    w98 = w96 + w97
-    w99 = w95 * w98
-    w100 = w99 * w76
-    w101 = w94 - w100
-    w102 = W2[9]
-    w103 = w102 * w1
-    w104 = W2[10]
-    w105 = w104 * w4
-    w106 = w103 + w105
-    w107 = W2[11]
-    w108 = w107 * w8
-    w109 = w106 + w108
-    w110 = W2[12]
-    w111 = w110 * w12
-    w112 = w109 + w111
-    w113 = W2[13]
-    w114 = w113 * w16
-    w115 = w112 + w114
-    w116 = W2[14]
-    w117 = w116 * w20
-    w118 = w115 + w117
-    w119 = W2[15]
-    w120 = w119 * w24
-    w121 = w118 + w120
-    w122 = W2[16]
-    w123 = w122 * w28
-    w124 = w121 + w123
-    w125 = W2[17]
-    w126 = w125 * w32
-    w127 = w124 + w126
-    w128 = w52 * w54
-    w129 = w35 - w128
-    w130 = w129 * w65
-    w131 = w127 - w130
-    w132 = Kv[2]
-    w133 = w132 * w76
-    w134 = Kv[3]
-    w135 = w134 * w85
-    w136 = w133 + w135
-    w137 = w131 - w136
-    w138 = Kp[2]
-    w139 = w138 * w73
-    w140 = Kp[3]
-    w141 = w140 * w82
-    w142 = w139 + w141
-    w143 = w137 - w142
-    w144 = w99 * w85
-    w145 = w143 - w144
-    w146 = W1[0]
-    w147 = theta[0]
-    w148 = w146 * w147
-    w149 = W1[1]
-    w150 = theta[1]
-    w151 = w149 * w150
-    w152 = w148 + w151
-    w153 = W1[2]
-    w154 = theta[2]
-    w155 = w153 * w154
-    w156 = w152 + w155
-    w157 = w156 + w65
-    w158 = w59 * w76
-    w159 = w129 * w85
-    w160 = w158 + w159
-    w161 = w146 * w160
-    w162 = -w161
-    w163 = w149 * w160
-    w164 = -w163
-    w165 = w153 * w160
-    w166 = -w165
-    w167 = w0 * w76
-    w168 = w102 * w85
-    w169 = w167 + w168
-    w170 = -w169
-    w171 = w3 * w76
-    w172 = w104 * w85
-    w173 = w171 + w172
-    w174 = -w173
-    w175 = w7 * w76
-    w176 = w107 * w85
+    w78 = w67 - w77
+    w79 = Kp[0]
+    w80 = w79 * w73
+    w81 = w78 - w80
+    w82 = sigma[0]
+    w83 = w73*w73
+    w84 = q2d[1]
+    w85 = w40 - w84
+    w86 = w85*w85
+    w87 = w83 + w86
+    w88 = w82 * w87
+    w89 = w88 * w76
+    w90 = w81 - w89
+    w91 = W2[9]
+    w92 = w91 * w1
+    w93 = W2[10]
+    w94 = w93 * w4
+    w95 = w92 + w94
+    w96 = W2[11]
+    w97 = w96 * w8
+    w98 = w95 + w97
+    w99 = W2[12]
+    w100 = w99 * w12
+    w101 = w98 + w100
+    w102 = W2[13]
+    w103 = w102 * w16
+    w104 = w101 + w103
+    w105 = W2[14]
+    w106 = w105 * w20
+    w107 = w104 + w106
+    w108 = W2[15]
+    w109 = w108 * w24
+    w110 = w107 + w109
+    w111 = W2[16]
+    w112 = w111 * w28
+    w113 = w110 + w112
+    w114 = W2[17]
+    w115 = w114 * w32
+    w116 = w113 + w115
+    w117 = w52 * w54
+    w118 = w35 - w117
+    w119 = w118 * w65
+    w120 = w116 - w119
+    w121 = Kv[1]
+    w122 = dq[1]
+    w123 = dq2d[1]
+    w124 = w71 * w85
+    w125 = w123 - w124
+    w126 = w122 - w125
+    w127 = w121 * w126
+    w128 = w120 - w127
+    w129 = Kp[1]
+    w130 = w129 * w85
+    w131 = w128 - w130
+    w132 = w88 * w126
+    w133 = w131 - w132
+    w134 = W1[0]
+    w135 = theta[0]
+    w136 = w134 * w135
+    w137 = W1[1]
+    w138 = theta[1]
+    w139 = w137 * w138
+    w140 = w136 + w139
+    w141 = W1[2]
+    w142 = theta[2]
+    w143 = w141 * w142
+    w144 = w140 + w143
+    w145 = w144 + w65
+    w146 = w75 - w69
+    w147 = w59 * w146
+    w148 = w125 - w122
+    w149 = w118 * w148
+    w150 = w147 + w149
+    w151 = w134 * w150
+    w152 = w137 * w150
+    w153 = w141 * w150
+    w154 = w0 * w146
+    w155 = w91 * w148
+    w156 = w154 + w155
+    w157 = w3 * w146
+    w158 = w93 * w148
+    w159 = w157 + w158
+    w160 = w7 * w146
+    w161 = w96 * w148
+    w162 = w160 + w161
+    w163 = w11 * w146
+    w164 = w99 * w148
+    w165 = w163 + w164
+    w166 = w15 * w146
+    w167 = w102 * w148
+    w168 = w166 + w167
+    w169 = w19 * w146
+    w170 = w105 * w148
+    w171 = w169 + w170
+    w172 = w23 * w146
+    w173 = w108 * w148
+    w174 = w172 + w173
+    w175 = w27 * w146
+    w176 = w111 * w148
     w177 = w175 + w176
-    w178 = -w177
-    w179 = w11 * w76
-    w180 = w110 * w85
-    w181 = w179 + w180
-    w182 = -w181
-    w183 = w15 * w76
-    w184 = w113 * w85
-    w185 = w183 + w184
-    w186 = -w185
-    w187 = w19 * w76
-    w188 = w116 * w85
-    w189 = w187 + w188
-    w190 = -w189
-    w191 = w23 * w76
-    w192 = w119 * w85
-    w193 = w191 + w192
-    w194 = -w193
-    w195 = w27 * w76
-    w196 = w122 * w85
-    w197 = w195 + w196
-    w198 = -w197
-    w199 = w31 * w76
-    w200 = w125 * w85
-    w201 = w199 + w200
-    w202 = -w201
-    return _np.array([w101, w145, w157]), _np.array([w162, w164, w166, w170, w174, w178, w182, w186, w190, w194, w198, w202])
+    w178 = w31 * w146
+    w179 = w114 * w148
+    w180 = w178 + w179
+    return _np.array([w90, w133, w145]), _np.array([w151, w152, w153, w156, w159, w162, w165, w168, w171, w174, w177, w180])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "theta": (12,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "W1": (3,), "W2": (18,), }
@@ -252,8 +230,8 @@ class _Gains(_ct.Structure):
     """Mirror of planar3_table_controller_gains in c/planar3_table_controller.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 4),
-        ("Kp", _ct.c_double * 4),
+        ("Kv", _ct.c_double * 2),
+        ("Kp", _ct.c_double * 2),
         ("Kf", _ct.c_double * 1),
         ("sigma", _ct.c_double),
         ("Gamma_inv", _ct.c_double * 144),
@@ -281,14 +259,15 @@ class TableController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, Gamma=None, sigma=None, table=None, backend="python"):
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         self.sigma = scalar_gain("sigma", d["sigma"] if sigma is None else sigma)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [12])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, self.sigma, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), self.sigma, ]
         self.table = table if isinstance(table, _Table) else _load_table(table)
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
@@ -334,9 +313,9 @@ class TableController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.sigma = self.sigma
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)

@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation).
 
-    operations per call: 131 add, 182 mul, 4 div, 6 fun (323 total)
+    operations per call: 127 add, 178 mul, 4 div, 6 fun (315 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -32,8 +32,8 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     lam_d = _flat(lam_d, 1, "lam_d")
     theta = _flat(theta, 12, "theta")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 4, "Kv")
-    Kp = _flat(Kp, 4, "Kp")
+    Kv = _flat(Kv, 2, "Kv")
+    Kp = _flat(Kp, 2, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     w0 = 9.81
     w1 = q[0]
@@ -357,51 +357,39 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w319 = Kv[0]
     w320 = w13 - w41
     w321 = w319 * w320
-    w322 = Kv[1]
-    w323 = w44 - w36
-    w324 = w322 * w323
-    w325 = w321 + w324
-    w326 = w318 - w325
-    w327 = Kp[0]
-    w328 = w327 * w39
-    w329 = Kp[1]
-    w330 = w329 * w34
-    w331 = w328 + w330
-    w332 = w326 - w331
-    w333 = w55 * w67
-    w334 = w84 * w90
-    w335 = w333 + w334
-    w336 = w335 + w94
-    w337 = w264 * w273
-    w338 = w336 + w337
-    w339 = w297 * w304
-    w340 = w338 + w339
-    w341 = w340 + w308
-    w342 = w149 * w316
-    w343 = w341 + w342
-    w344 = Kv[2]
-    w345 = w344 * w320
-    w346 = Kv[3]
-    w347 = w346 * w323
+    w322 = w318 - w321
+    w323 = Kp[0]
+    w324 = w323 * w39
+    w325 = w322 - w324
+    w326 = w55 * w67
+    w327 = w84 * w90
+    w328 = w326 + w327
+    w329 = w328 + w94
+    w330 = w264 * w273
+    w331 = w329 + w330
+    w332 = w297 * w304
+    w333 = w331 + w332
+    w334 = w333 + w308
+    w335 = w149 * w316
+    w336 = w334 + w335
+    w337 = Kv[1]
+    w338 = w44 - w36
+    w339 = w337 * w338
+    w340 = w336 - w339
+    w341 = Kp[1]
+    w342 = w341 * w34
+    w343 = w340 - w342
+    w344 = theta[0]
+    w345 = w171 * w344
+    w346 = theta[1]
+    w347 = w294 * w346
     w348 = w345 + w347
-    w349 = w343 - w348
-    w350 = Kp[2]
-    w351 = w350 * w39
-    w352 = Kp[3]
-    w353 = w352 * w34
-    w354 = w351 + w353
-    w355 = w349 - w354
-    w356 = theta[0]
-    w357 = w171 * w356
-    w358 = theta[1]
-    w359 = w294 * w358
-    w360 = w357 + w359
-    w361 = theta[2]
-    w362 = w258 * w361
-    w363 = w360 + w362
-    w364 = w363 + w316
-    w365 = 0.0
-    return _np.array([w332, w355, w364]), _np.array([w365, w365, w365, w365, w365, w365, w365, w365, w365, w365, w365, w365])
+    w349 = theta[2]
+    w350 = w258 * w349
+    w351 = w348 + w350
+    w352 = w351 + w316
+    w353 = 0.0
+    return _np.array([w325, w343, w352]), _np.array([w353, w353, w353, w353, w353, w353, w353, w353, w353, w353, w353, w353])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "theta": (12,), }
@@ -411,8 +399,8 @@ class _Gains(_ct.Structure):
     """Mirror of planar3_wall_computed_torque_gains in c/planar3_wall_computed_torque.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 4),
-        ("Kp", _ct.c_double * 4),
+        ("Kv", _ct.c_double * 2),
+        ("Kp", _ct.c_double * 2),
         ("Kf", _ct.c_double * 1),
         ("Gamma_inv", _ct.c_double * 144),
         ("Gamma_diagonal", _ct.c_int),
@@ -432,13 +420,14 @@ class ComputedTorqueController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, backend="python"):
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(1.0, [12])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -483,9 +472,9 @@ class ComputedTorqueController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.planar3_wall_computed_torque_step

@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Lagrange adaptive hybrid controller (3.4)-(3.7): tau and y = -w(q2, dq2, dq2r, ddq2r) s, so that d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 146 add, 202 mul, 4 div, 6 fun (358 total)
+    operations per call: 140 add, 198 mul, 4 div, 6 fun (348 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -32,8 +32,8 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     lam_d = _flat(lam_d, 1, "lam_d")
     theta = _flat(theta, 12, "theta")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 4, "Kv")
-    Kp = _flat(Kp, 4, "Kp")
+    Kv = _flat(Kv, 2, "Kv")
+    Kp = _flat(Kp, 2, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     w0 = 9.81
     w1 = q[0]
@@ -357,85 +357,71 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w319 = Kv[0]
     w320 = w13 - w41
     w321 = w319 * w320
-    w322 = Kv[1]
-    w323 = w44 - w36
-    w324 = w322 * w323
-    w325 = w321 + w324
-    w326 = w318 - w325
-    w327 = Kp[0]
-    w328 = w327 * w39
-    w329 = Kp[1]
-    w330 = w329 * w34
-    w331 = w328 + w330
-    w332 = w326 - w331
-    w333 = w55 * w67
-    w334 = w84 * w90
-    w335 = w333 + w334
-    w336 = w335 + w94
-    w337 = w264 * w273
-    w338 = w336 + w337
-    w339 = w297 * w304
-    w340 = w338 + w339
-    w341 = w340 + w308
-    w342 = w149 * w316
-    w343 = w341 + w342
-    w344 = Kv[2]
-    w345 = w344 * w320
-    w346 = Kv[3]
-    w347 = w346 * w323
+    w322 = w318 - w321
+    w323 = Kp[0]
+    w324 = w323 * w39
+    w325 = w322 - w324
+    w326 = w55 * w67
+    w327 = w84 * w90
+    w328 = w326 + w327
+    w329 = w328 + w94
+    w330 = w264 * w273
+    w331 = w329 + w330
+    w332 = w297 * w304
+    w333 = w331 + w332
+    w334 = w333 + w308
+    w335 = w149 * w316
+    w336 = w334 + w335
+    w337 = Kv[1]
+    w338 = w44 - w36
+    w339 = w337 * w338
+    w340 = w336 - w339
+    w341 = Kp[1]
+    w342 = w341 * w34
+    w343 = w340 - w342
+    w344 = theta[0]
+    w345 = w171 * w344
+    w346 = theta[1]
+    w347 = w294 * w346
     w348 = w345 + w347
-    w349 = w343 - w348
-    w350 = Kp[2]
-    w351 = w350 * w39
-    w352 = Kp[3]
-    w353 = w352 * w34
-    w354 = w351 + w353
-    w355 = w349 - w354
-    w356 = theta[0]
-    w357 = w171 * w356
-    w358 = theta[1]
-    w359 = w294 * w358
-    w360 = w357 + w359
-    w361 = theta[2]
-    w362 = w258 * w361
-    w363 = w360 + w362
-    w364 = w363 + w316
-    w365 = w138 * w320
-    w366 = w149 * w323
-    w367 = w365 + w366
-    w368 = w171 * w367
-    w369 = w294 * w367
-    w370 = w258 * w367
-    w371 = w3 * w320
-    w372 = -w371
-    w373 = w7 * w320
-    w374 = w17 * w320
-    w375 = -w374
-    w376 = w66 * w320
-    w377 = w55 * w323
-    w378 = w376 + w377
-    w379 = -w378
-    w380 = w89 * w320
-    w381 = w84 * w323
+    w349 = theta[2]
+    w350 = w258 * w349
+    w351 = w348 + w350
+    w352 = w351 + w316
+    w353 = w41 - w13
+    w354 = w138 * w353
+    w355 = w36 - w44
+    w356 = w149 * w355
+    w357 = w354 + w356
+    w358 = w171 * w357
+    w359 = -w358
+    w360 = w294 * w357
+    w361 = -w360
+    w362 = w258 * w357
+    w363 = -w362
+    w364 = w3 * w353
+    w365 = w7 * w353
+    w366 = -w365
+    w367 = w17 * w353
+    w368 = w66 * w353
+    w369 = w55 * w355
+    w370 = w368 + w369
+    w371 = w89 * w353
+    w372 = w84 * w355
+    w373 = w371 + w372
+    w374 = w60 * w353
+    w375 = w60 * w355
+    w376 = w374 + w375
+    w377 = w272 * w353
+    w378 = w264 * w355
+    w379 = w377 + w378
+    w380 = w303 * w353
+    w381 = w297 * w355
     w382 = w380 + w381
-    w383 = -w382
-    w384 = w60 * w320
-    w385 = w60 * w323
-    w386 = w384 + w385
-    w387 = -w386
-    w388 = w272 * w320
-    w389 = w264 * w323
-    w390 = w388 + w389
-    w391 = -w390
-    w392 = w303 * w320
-    w393 = w297 * w323
-    w394 = w392 + w393
-    w395 = -w394
-    w396 = w258 * w320
-    w397 = w258 * w323
-    w398 = w396 + w397
-    w399 = -w398
-    return _np.array([w332, w355, w364]), _np.array([w368, w369, w370, w372, w373, w375, w379, w383, w387, w391, w395, w399])
+    w383 = w258 * w353
+    w384 = w258 * w355
+    w385 = w383 + w384
+    return _np.array([w325, w343, w352]), _np.array([w359, w361, w363, w364, w366, w367, w370, w373, w376, w379, w382, w385])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "theta": (12,), }
@@ -445,8 +431,8 @@ class _Gains(_ct.Structure):
     """Mirror of planar3_wall_lagrange_gains in c/planar3_wall_lagrange.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 4),
-        ("Kp", _ct.c_double * 4),
+        ("Kv", _ct.c_double * 2),
+        ("Kp", _ct.c_double * 2),
         ("Kf", _ct.c_double * 1),
         ("Gamma_inv", _ct.c_double * 144),
         ("Gamma_diagonal", _ct.c_int),
@@ -466,13 +452,14 @@ class LagrangeController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, Gamma=None, backend="python"):
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [12])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -517,9 +504,9 @@ class LagrangeController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.planar3_wall_lagrange_step

@@ -132,13 +132,16 @@ def contact_point(q):
 def contact_jacobian(q):
     """dp/dq (3 x n): the contact point's base-aligned linear Jacobian.
 
-    operations per call: 20 add, 32 mul, 0 div, 6 fun (58 total)
+    operations per call: 17 add, 32 mul, 0 div, 6 fun (55 total)
     """
     q = _flat(q, 3, "q")
+    w65 = -0.5
+    w66 = -0.4
+    w67 = -0.3
     w0 = 0.5
     w1 = q[0]
     w2 = sin(w1)
-    w3 = w0 * w2
+    w3 = w65 * w2
     w4 = 0.4
     w5 = q[1]
     w6 = cos(w5)
@@ -148,7 +151,7 @@ def contact_jacobian(q):
     w10 = w8 * w9
     w11 = w7 + w10
     w12 = w4 * w11
-    w13 = w3 + w12
+    w13 = w3 - w12
     w14 = 0.3
     w15 = q[2]
     w16 = cos(w15)
@@ -160,12 +163,11 @@ def contact_jacobian(q):
     w22 = w18 * w21
     w23 = w17 + w22
     w24 = w14 * w23
-    w25 = w13 + w24
-    w26 = -w25
+    w25 = w13 - w24
     w27 = w9 * w8
     w28 = w2 * w6
     w29 = w27 + w28
-    w30 = w4 * w29
+    w30 = w66 * w29
     w31 = w16 * w29
     w32 = w9 * w6
     w33 = w2 * w8
@@ -173,13 +175,11 @@ def contact_jacobian(q):
     w35 = w18 * w34
     w36 = w31 + w35
     w37 = w14 * w36
-    w38 = w30 + w37
-    w39 = -w38
+    w38 = w30 - w37
     w40 = w34 * w18
     w41 = w29 * w16
     w42 = w40 + w41
-    w43 = w14 * w42
-    w44 = -w43
+    w43 = w67 * w42
     w45 = w0 * w9
     w46 = w4 * w21
     w47 = w45 + w46
@@ -200,7 +200,7 @@ def contact_jacobian(q):
     w62 = w59 - w61
     w63 = w14 * w62
     w64 = 0.0
-    return _np.array([[w26, w39, w44], [w52, w58, w63], [w64, w64, w64]])
+    return _np.array([[w25, w38, w43], [w52, w58, w63], [w64, w64, w64]])
 
 
 def J1(q):
@@ -388,7 +388,7 @@ def surface_frames(q):
 def E(q):
     """E = -J1^-1 J2 at q on the surface (implicit function theorem), (n-m) x m.
 
-    operations per call: 13 add, 22 mul, 2 div, 6 fun (43 total)
+    operations per call: 11 add, 22 mul, 2 div, 6 fun (41 total)
     """
     q = _flat(q, 3, "q")
     w0 = q[0]
@@ -416,7 +416,7 @@ def E(q):
     w22 = -0.5
     w23 = w21 + w22
     w24 = w18 * w23
-    w25 = w17 - w24
+    w25 = w24 - w17
     w26 = w1 * w9
     w27 = w18 * w3
     w28 = w26 + w27
@@ -429,7 +429,6 @@ def E(q):
     w35 = w6 * w34
     w36 = w30 - w35
     w37 = w25 / w36
-    w38 = -w37
     w39 = w1 * w7
     w40 = w18 * w14
     w41 = w39 - w40
@@ -438,10 +437,9 @@ def E(q):
     w44 = w1 * w14
     w45 = w43 + w44
     w46 = w9 * w45
-    w47 = w42 - w46
+    w47 = w46 - w42
     w48 = w47 / w36
-    w49 = -w48
-    return _np.array([[w38, w49]])
+    return _np.array([[w37, w48]])
 
 
 def F(q, dq2):
@@ -589,7 +587,7 @@ def F(q, dq2):
 def X(q):
     """X = [E; I] (n x m), rows in [q1; q2] order.
 
-    operations per call: 13 add, 22 mul, 2 div, 6 fun (43 total)
+    operations per call: 11 add, 22 mul, 2 div, 6 fun (41 total)
     """
     q = _flat(q, 3, "q")
     w0 = q[0]
@@ -617,7 +615,7 @@ def X(q):
     w22 = -0.5
     w23 = w21 + w22
     w24 = w18 * w23
-    w25 = w17 - w24
+    w25 = w24 - w17
     w26 = w1 * w9
     w27 = w18 * w3
     w28 = w26 + w27
@@ -630,7 +628,6 @@ def X(q):
     w35 = w6 * w34
     w36 = w30 - w35
     w37 = w25 / w36
-    w38 = -w37
     w39 = w1 * w7
     w40 = w18 * w14
     w41 = w39 - w40
@@ -639,12 +636,11 @@ def X(q):
     w44 = w1 * w14
     w45 = w43 + w44
     w46 = w9 * w45
-    w47 = w42 - w46
+    w47 = w46 - w42
     w48 = w47 / w36
-    w49 = -w48
     w50 = 1.0
     w51 = 0.0
-    return _np.array([[w38, w49], [w50, w51], [w51, w50]])
+    return _np.array([[w37, w48], [w50, w51], [w51, w50]])
 
 
 def Mbar(q):

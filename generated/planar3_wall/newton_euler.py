@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 153 add, 199 mul, 4 div, 6 fun (362 total)
+    operations per call: 147 add, 199 mul, 4 div, 6 fun (356 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -387,20 +387,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w350 = w348 - w349
     w351 = w350 * w63
     w352 = w347 + w351
-    w353 = w343 - w352
-    w354 = -w353
+    w353 = w352 - w343
     w355 = w66 * w44
     w356 = w46 * w64
     w357 = w355 + w356
     w358 = w43 * w350
-    w359 = w357 - w358
-    w360 = -w359
+    w359 = w358 - w357
     w361 = w43 * w346
     w362 = w77 * w44
     w363 = w46 * w75
     w364 = w362 + w363
-    w365 = w361 - w364
-    w366 = -w365
+    w365 = w364 - w361
     w367 = w44 * w46
     w368 = -w367
     w369 = w269 * w271
@@ -415,23 +412,20 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w378 = w376 - w377
     w379 = w378 * w255
     w380 = w375 + w379
-    w381 = w371 - w380
-    w382 = -w381
+    w381 = w380 - w371
     w383 = w258 * w230
     w384 = w232 * w256
     w385 = w383 + w384
     w386 = w229 * w378
-    w387 = w385 - w386
-    w388 = -w387
+    w387 = w386 - w385
     w389 = w229 * w374
     w390 = w271 * w230
     w391 = w232 * w269
     w392 = w390 + w391
-    w393 = w389 - w392
-    w394 = -w393
+    w393 = w392 - w389
     w395 = w230 * w232
     w396 = -w395
-    return _np.array([w331, w333, w334]), _np.array([[w335, w337, w338, w335, w335, w335, w335, w335, w335, w340], [w354, w360, w366, w335, w335, w335, w335, w335, w335, w368], [w382, w388, w394, w335, w335, w335, w335, w335, w335, w396]])
+    return _np.array([w331, w333, w334]), _np.array([[w335, w337, w338, w335, w335, w335, w335, w335, w335, w340], [w353, w359, w365, w335, w335, w335, w335, w335, w335, w368], [w381, w387, w393, w335, w335, w335, w335, w335, w335, w396]])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "m_hat": (3, 10), }
@@ -461,11 +455,12 @@ class NewtonEulerController:
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [10, 10, 10])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.rho, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, self.rho, _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -511,7 +506,7 @@ class NewtonEulerController:
         g = _Gains()
         g.kr = self.kr
         g.rho = self.rho
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.planar3_wall_newton_euler_step

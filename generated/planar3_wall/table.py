@@ -22,7 +22,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, sigma):
     """Desired-compensation controller (3.11)-(3.13) on one table row: tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 70 add, 85 mul, 2 div, 6 fun (163 total)
+    operations per call: 62 add, 81 mul, 2 div, 6 fun (151 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -35,8 +35,8 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     W1 = _flat(W1, 3, "W1")
     W2 = _flat(W2, 18, "W2")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 4, "Kv")
-    Kp = _flat(Kp, 4, "Kp")
+    Kv = _flat(Kv, 2, "Kv")
+    Kp = _flat(Kp, 2, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     sigma = _flat(sigma, 1, "sigma")
     w0 = W2[0]
@@ -131,137 +131,121 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     w89 = w84 - w88
     w90 = w83 - w89
     w91 = w82 * w90
-    w92 = Kv[1]
-    w93 = dq[1]
-    w94 = dq2d[1]
-    w95 = q2d[1]
-    w96 = w37 - w95
-    w97 = w85 * w96
-    w98 = w94 - w97
-    w99 = w93 - w98
-    w100 = w92 * w99
-    w101 = w91 + w100
-    w102 = w81 - w101
-    w103 = Kp[0]
-    w104 = w103 * w87
-    w105 = Kp[1]
-    w106 = w105 * w96
-    w107 = w104 + w106
-    w108 = w102 - w107
-    w109 = sigma[0]
-    w110 = w87*w87
-    w111 = w96*w96
-    w112 = w110 + w111
-    w113 = w109 * w112
-    w114 = w113 * w90
-    w115 = w108 - w114
-    w116 = W2[9]
-    w117 = w116 * w1
-    w118 = W2[10]
-    w119 = w118 * w4
-    w120 = w117 + w119
-    w121 = W2[11]
-    w122 = w121 * w8
-    w123 = w120 + w122
-    w124 = W2[12]
-    w125 = w124 * w12
-    w126 = w123 + w125
-    w127 = W2[13]
-    w128 = w127 * w16
-    w129 = w126 + w128
-    w130 = W2[14]
-    w131 = w130 * w20
-    w132 = w129 + w131
-    w133 = W2[15]
-    w134 = w133 * w24
-    w135 = w132 + w134
-    w136 = W2[16]
-    w137 = w136 * w28
-    w138 = w135 + w137
-    w139 = W2[17]
-    w140 = w139 * w32
-    w141 = w138 + w140
-    w142 = w36 * w42
-    w143 = w53 * w49
-    w144 = w142 - w143
-    w145 = w38 * w144
-    w146 = w53 * w42
-    w147 = w36 * w49
-    w148 = w146 + w147
-    w149 = w44 * w148
-    w150 = w145 - w149
-    w151 = w150 / w71
-    w152 = w151 * w79
-    w153 = w141 + w152
-    w154 = Kv[2]
-    w155 = w154 * w90
-    w156 = Kv[3]
-    w157 = w156 * w99
-    w158 = w155 + w157
-    w159 = w153 - w158
-    w160 = Kp[2]
-    w161 = w160 * w87
-    w162 = Kp[3]
-    w163 = w162 * w96
-    w164 = w161 + w163
-    w165 = w159 - w164
-    w166 = w113 * w99
-    w167 = w165 - w166
-    w168 = W1[0]
-    w169 = theta[0]
-    w170 = w168 * w169
-    w171 = W1[1]
-    w172 = theta[1]
-    w173 = w171 * w172
-    w174 = w170 + w173
-    w175 = W1[2]
-    w176 = theta[2]
-    w177 = w175 * w176
-    w178 = w174 + w177
-    w179 = w178 + w79
-    w180 = w72 * w90
-    w181 = w151 * w99
-    w182 = w180 + w181
-    w183 = w168 * w182
-    w184 = w171 * w182
-    w185 = w175 * w182
-    w186 = w0 * w90
-    w187 = w116 * w99
-    w188 = w186 + w187
-    w189 = -w188
-    w190 = w3 * w90
-    w191 = w118 * w99
-    w192 = w190 + w191
-    w193 = -w192
-    w194 = w7 * w90
-    w195 = w121 * w99
+    w92 = w81 - w91
+    w93 = Kp[0]
+    w94 = w93 * w87
+    w95 = w92 - w94
+    w96 = sigma[0]
+    w97 = w87*w87
+    w98 = q2d[1]
+    w99 = w37 - w98
+    w100 = w99*w99
+    w101 = w97 + w100
+    w102 = w96 * w101
+    w103 = w102 * w90
+    w104 = w95 - w103
+    w105 = W2[9]
+    w106 = w105 * w1
+    w107 = W2[10]
+    w108 = w107 * w4
+    w109 = w106 + w108
+    w110 = W2[11]
+    w111 = w110 * w8
+    w112 = w109 + w111
+    w113 = W2[12]
+    w114 = w113 * w12
+    w115 = w112 + w114
+    w116 = W2[13]
+    w117 = w116 * w16
+    w118 = w115 + w117
+    w119 = W2[14]
+    w120 = w119 * w20
+    w121 = w118 + w120
+    w122 = W2[15]
+    w123 = w122 * w24
+    w124 = w121 + w123
+    w125 = W2[16]
+    w126 = w125 * w28
+    w127 = w124 + w126
+    w128 = W2[17]
+    w129 = w128 * w32
+    w130 = w127 + w129
+    w131 = w36 * w42
+    w132 = w53 * w49
+    w133 = w131 - w132
+    w134 = w38 * w133
+    w135 = w53 * w42
+    w136 = w36 * w49
+    w137 = w135 + w136
+    w138 = w44 * w137
+    w139 = w134 - w138
+    w140 = w139 / w71
+    w141 = w140 * w79
+    w142 = w130 + w141
+    w143 = Kv[1]
+    w144 = dq[1]
+    w145 = dq2d[1]
+    w146 = w85 * w99
+    w147 = w145 - w146
+    w148 = w144 - w147
+    w149 = w143 * w148
+    w150 = w142 - w149
+    w151 = Kp[1]
+    w152 = w151 * w99
+    w153 = w150 - w152
+    w154 = w102 * w148
+    w155 = w153 - w154
+    w156 = W1[0]
+    w157 = theta[0]
+    w158 = w156 * w157
+    w159 = W1[1]
+    w160 = theta[1]
+    w161 = w159 * w160
+    w162 = w158 + w161
+    w163 = W1[2]
+    w164 = theta[2]
+    w165 = w163 * w164
+    w166 = w162 + w165
+    w167 = w166 + w79
+    w168 = w89 - w83
+    w169 = w72 * w168
+    w170 = w147 - w144
+    w171 = w140 * w170
+    w172 = w169 + w171
+    w173 = w156 * w172
+    w174 = -w173
+    w175 = w159 * w172
+    w176 = -w175
+    w177 = w163 * w172
+    w178 = -w177
+    w179 = w0 * w168
+    w180 = w105 * w170
+    w181 = w179 + w180
+    w182 = w3 * w168
+    w183 = w107 * w170
+    w184 = w182 + w183
+    w185 = w7 * w168
+    w186 = w110 * w170
+    w187 = w185 + w186
+    w188 = w11 * w168
+    w189 = w113 * w170
+    w190 = w188 + w189
+    w191 = w15 * w168
+    w192 = w116 * w170
+    w193 = w191 + w192
+    w194 = w19 * w168
+    w195 = w119 * w170
     w196 = w194 + w195
-    w197 = -w196
-    w198 = w11 * w90
-    w199 = w124 * w99
-    w200 = w198 + w199
-    w201 = -w200
-    w202 = w15 * w90
-    w203 = w127 * w99
-    w204 = w202 + w203
-    w205 = -w204
-    w206 = w19 * w90
-    w207 = w130 * w99
-    w208 = w206 + w207
-    w209 = -w208
-    w210 = w23 * w90
-    w211 = w133 * w99
-    w212 = w210 + w211
-    w213 = -w212
-    w214 = w27 * w90
-    w215 = w136 * w99
-    w216 = w214 + w215
-    w217 = -w216
-    w218 = w31 * w90
-    w219 = w139 * w99
-    w220 = w218 + w219
-    w221 = -w220
-    return _np.array([w115, w167, w179]), _np.array([w183, w184, w185, w189, w193, w197, w201, w205, w209, w213, w217, w221])
+    w197 = w23 * w168
+    w198 = w122 * w170
+    w199 = w197 + w198
+    w200 = w27 * w168
+    w201 = w125 * w170
+    w202 = w200 + w201
+    w203 = w31 * w168
+    w204 = w128 * w170
+    w205 = w203 + w204
+    return _np.array([w104, w155, w167]), _np.array([w174, w176, w178, w181, w184, w187, w190, w193, w196, w199, w202, w205])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "theta": (12,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "W1": (3,), "W2": (18,), }
@@ -271,8 +255,8 @@ class _Gains(_ct.Structure):
     """Mirror of planar3_wall_table_controller_gains in c/planar3_wall_table_controller.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 4),
-        ("Kp", _ct.c_double * 4),
+        ("Kv", _ct.c_double * 2),
+        ("Kp", _ct.c_double * 2),
         ("Kf", _ct.c_double * 1),
         ("sigma", _ct.c_double),
         ("Gamma_inv", _ct.c_double * 144),
@@ -300,14 +284,15 @@ class TableController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, Gamma=None, sigma=None, table=None, backend="python"):
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         self.sigma = scalar_gain("sigma", d["sigma"] if sigma is None else sigma)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [12])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, self.sigma, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), self.sigma, ]
         self.table = table if isinstance(table, _Table) else _load_table(table)
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
@@ -353,9 +338,9 @@ class TableController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.sigma = self.sigma
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)

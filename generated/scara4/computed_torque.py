@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation).
 
-    operations per call: 103 add, 119 mul, 0 div, 8 fun (230 total)
+    operations per call: 91 add, 107 mul, 0 div, 8 fun (206 total)
     """
     q = _flat(q, 4, "q")
     dq = _flat(dq, 4, "dq")
@@ -32,8 +32,8 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     lam_d = _flat(lam_d, 1, "lam_d")
     theta = _flat(theta, 8, "theta")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 9, "Kv")
-    Kp = _flat(Kp, 9, "Kp")
+    Kv = _flat(Kv, 3, "Kv")
+    Kp = _flat(Kp, 3, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     w0 = ddq2d[0]
     w1 = kr[0]
@@ -228,96 +228,60 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w190 = Kv[0]
     w191 = w2 - w28
     w192 = w190 * w191
-    w193 = Kv[1]
-    w194 = w31 - w22
-    w195 = w193 * w194
-    w196 = w192 + w195
-    w197 = Kv[2]
-    w198 = w102 - w94
-    w199 = w197 * w198
-    w200 = w196 + w199
-    w201 = w189 - w200
-    w202 = Kp[0]
-    w203 = w202 * w26
-    w204 = Kp[1]
-    w205 = w204 * w20
-    w206 = w203 + w205
-    w207 = Kp[2]
-    w208 = w207 * w92
-    w209 = w206 + w208
-    w210 = w201 - w209
-    w211 = w42 * w54
-    w212 = w69 * w75
-    w213 = w211 + w212
-    w214 = w213 + w79
-    w215 = w128 * w137
-    w216 = w214 - w215
-    w217 = w161 * w168
+    w193 = w189 - w192
+    w194 = Kp[0]
+    w195 = w194 * w26
+    w196 = w193 - w195
+    w197 = w42 * w54
+    w198 = w69 * w75
+    w199 = w197 + w198
+    w200 = w199 + w79
+    w201 = w128 * w137
+    w202 = w200 - w201
+    w203 = w161 * w168
+    w204 = w202 + w203
+    w205 = w204 - w172
+    w206 = w180 * w187
+    w207 = w205 + w206
+    w208 = Kv[1]
+    w209 = w31 - w22
+    w210 = w208 * w209
+    w211 = w207 - w210
+    w212 = Kp[1]
+    w213 = w212 * w20
+    w214 = w211 - w213
+    w215 = -9.81
+    w216 = w181 * w6
+    w217 = w180 * w46
     w218 = w216 + w217
-    w219 = w218 - w172
-    w220 = w180 * w187
-    w221 = w219 + w220
-    w222 = Kv[3]
-    w223 = w222 * w191
-    w224 = Kv[4]
-    w225 = w224 * w194
-    w226 = w223 + w225
-    w227 = Kv[5]
-    w228 = w227 * w198
-    w229 = w226 + w228
-    w230 = w221 - w229
-    w231 = Kp[3]
-    w232 = w231 * w26
-    w233 = Kp[4]
-    w234 = w233 * w20
-    w235 = w232 + w234
-    w236 = Kp[5]
-    w237 = w236 * w92
-    w238 = w235 + w237
-    w239 = w230 - w238
-    w240 = -9.81
-    w241 = w181 * w6
-    w242 = w180 * w46
-    w243 = w241 + w242
-    w244 = cos(w24)
-    w245 = w244 * w2
-    w246 = w174 * w245
-    w247 = cos(w178)
-    w248 = w247 * w38
-    w249 = w177 * w248
-    w250 = w246 + w249
-    w251 = w250 * w28
-    w252 = w249 * w22
-    w253 = w251 + w252
-    w254 = w243 + w253
-    w255 = w240 - w254
-    w256 = theta[0]
-    w257 = w255 * w256
-    w258 = w257 + w187
-    w259 = w117 * w137
-    w260 = w158 * w168
-    w261 = w259 - w260
-    w262 = w261 + w172
-    w263 = Kv[6]
-    w264 = w263 * w191
-    w265 = Kv[7]
-    w266 = w265 * w194
-    w267 = w264 + w266
-    w268 = Kv[8]
-    w269 = w268 * w198
-    w270 = w267 + w269
-    w271 = w262 - w270
-    w272 = Kp[6]
-    w273 = w272 * w26
-    w274 = Kp[7]
-    w275 = w274 * w20
-    w276 = w273 + w275
-    w277 = Kp[8]
-    w278 = w277 * w92
-    w279 = w276 + w278
-    w280 = w271 - w279
-    w281 = 0.0
-    return _np.array([w210, w239, w258, w280]), _np.array([w281, w281, w281, w281, w281, w281, w281, w281])
+    w219 = cos(w24)
+    w220 = w219 * w2
+    w221 = w174 * w220
+    w222 = cos(w178)
+    w223 = w222 * w38
+    w224 = w177 * w223
+    w225 = w221 + w224
+    w226 = w225 * w28
+    w227 = w224 * w22
+    w228 = w226 + w227
+    w229 = w218 + w228
+    w230 = w215 - w229
+    w231 = theta[0]
+    w232 = w230 * w231
+    w233 = w232 + w187
+    w234 = w117 * w137
+    w235 = w158 * w168
+    w236 = w234 - w235
+    w237 = w236 + w172
+    w238 = Kv[2]
+    w239 = w102 - w94
+    w240 = w238 * w239
+    w241 = w237 - w240
+    w242 = Kp[2]
+    w243 = w242 * w92
+    w244 = w241 - w243
+    w245 = 0.0
+    return _np.array([w196, w214, w233, w244]), _np.array([w245, w245, w245, w245, w245, w245, w245, w245])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (4,), "dq": (4,), "lam": (1,), "q2d": (3,), "dq2d": (3,), "ddq2d": (3,), "lam_d": (1,), "theta": (8,), }
@@ -327,8 +291,8 @@ class _Gains(_ct.Structure):
     """Mirror of scara4_computed_torque_gains in c/scara4_computed_torque.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 9),
-        ("Kp", _ct.c_double * 9),
+        ("Kv", _ct.c_double * 3),
+        ("Kp", _ct.c_double * 3),
         ("Kf", _ct.c_double * 1),
         ("Gamma_inv", _ct.c_double * 64),
         ("Gamma_diagonal", _ct.c_int),
@@ -348,13 +312,14 @@ class ComputedTorqueController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, backend="python"):
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 3, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 3, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 3, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 3, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(1.0, [8])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -399,9 +364,9 @@ class ComputedTorqueController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = self.Kv.reshape(-1).tolist()
-        g.Kp[:] = self.Kp.reshape(-1).tolist()
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.scara4_computed_torque_step

@@ -71,10 +71,10 @@ def omega(q2):
 def E(q2):
     """E = dOmega/dq2, (n-m) x m (2.2).
 
-    operations per call: 4 add, 2 mul, 0 div, 2 fun (8 total)
+    operations per call: 3 add, 2 mul, 0 div, 2 fun (7 total)
     """
     q2 = _flat(q2, 3, "q2")
-    w0 = -0.035
+    w0 = 0.035
     w1 = q2[0]
     w2 = sin(w1)
     w3 = w0 * w2
@@ -83,21 +83,20 @@ def E(q2):
     w6 = w1 + w5
     w7 = sin(w6)
     w8 = w4 * w7
-    w9 = w3 + w8
-    w10 = -w9
+    w9 = w3 - w8
     w11 = -w8
     w12 = 0.0
-    return _np.array([[w10, w11, w12]])
+    return _np.array([[w9, w11, w12]])
 
 
 def F(q2, dq2):
     """F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).
 
-    operations per call: 5 add, 4 mul, 0 div, 2 fun (11 total)
+    operations per call: 4 add, 4 mul, 0 div, 2 fun (10 total)
     """
     q2 = _flat(q2, 3, "q2")
     dq2 = _flat(dq2, 3, "dq2")
-    w0 = -0.035
+    w0 = 0.035
     w1 = q2[0]
     w2 = cos(w1)
     w3 = dq2[0]
@@ -111,20 +110,19 @@ def F(q2, dq2):
     w11 = w3 + w10
     w12 = w9 * w11
     w13 = w6 * w12
-    w14 = w5 + w13
-    w15 = -w14
+    w14 = w5 - w13
     w16 = -w13
     w17 = 0.0
-    return _np.array([[w15, w16, w17]])
+    return _np.array([[w14, w16, w17]])
 
 
 def X(q2):
     """X = [E; I] (n x m), rows in [q1; q2] order.
 
-    operations per call: 4 add, 2 mul, 0 div, 2 fun (8 total)
+    operations per call: 3 add, 2 mul, 0 div, 2 fun (7 total)
     """
     q2 = _flat(q2, 3, "q2")
-    w0 = -0.035
+    w0 = 0.035
     w1 = q2[0]
     w2 = sin(w1)
     w3 = w0 * w2
@@ -133,12 +131,11 @@ def X(q2):
     w6 = w1 + w5
     w7 = sin(w6)
     w8 = w4 * w7
-    w9 = w3 + w8
-    w10 = -w9
+    w9 = w3 - w8
     w11 = -w8
     w12 = 0.0
     w13 = 1.0
-    return _np.array([[w10, w11, w12], [w13, w12, w12], [w12, w13, w12], [w12, w12, w13]])
+    return _np.array([[w9, w11, w12], [w13, w12, w12], [w12, w13, w12], [w12, w12, w13]])
 
 
 def Mbar(q2):
@@ -614,10 +611,10 @@ def Cbar_ne(q2, dq2):
 def Gbar(q2):
     """Reduced gravity X' G (2.6), nominal parameters.
 
-    operations per call: 4 add, 4 mul, 0 div, 2 fun (10 total)
+    operations per call: 2 add, 4 mul, 0 div, 2 fun (8 total)
     """
     q2 = _flat(q2, 3, "q2")
-    w0 = -19.62
+    w0 = 19.62
     w1 = -0.035
     w2 = q2[0]
     w3 = sin(w2)
@@ -629,12 +626,10 @@ def Gbar(q2):
     w9 = w5 * w8
     w10 = w4 + w9
     w11 = w0 * w10
-    w12 = -w11
-    w13 = 0.49050000000000005
+    w13 = -0.49050000000000005
     w14 = w13 * w8
-    w15 = -w14
     w16 = 0.0
-    return _np.array([w12, w15, w16])
+    return _np.array([w11, w14, w16])
 
 
 def w1(q2, dq2, v, u):
@@ -685,12 +680,13 @@ def w1(q2, dq2, v, u):
 def w2(q2, dq2, v, u):
     """Regressor of the motion rows (3.2): w2 @ theta2 = (M21 E + M22) u + (M21 F + C2 X) v + G2, Christoffel C, base parameters.
 
-    operations per call: 49 add, 68 mul, 0 div, 4 fun (121 total)
+    operations per call: 48 add, 68 mul, 0 div, 4 fun (120 total)
     """
     q2 = _flat(q2, 3, "q2")
     dq2 = _flat(dq2, 3, "dq2")
     v = _flat(v, 3, "v")
     u = _flat(u, 3, "u")
+    w136 = -0.35
     w0 = u[0]
     w1 = q2[1]
     w2 = cos(w1)
@@ -792,9 +788,8 @@ def w2(q2, dq2, v, u):
     w98 = w7 * w97
     w99 = w2 * w92
     w100 = w98 + w99
-    w101 = w3 * w100
-    w102 = w94 + w101
-    w103 = -w102
+    w101 = w136 * w100
+    w102 = w101 - w94
     w104 = w55 * w47
     w105 = w57 * w78
     w106 = w104 - w105
@@ -827,7 +822,7 @@ def w2(q2, dq2, v, u):
     w133 = 0.0
     w134 = -w94
     w135 = -w122
-    return _np.array([[w0, w35, w53, w29, w103, w131, w132], [w133, w27, w48, w29, w134, w125, w132], [w133, w133, w133, w133, w86, w135, w88]])
+    return _np.array([[w0, w35, w53, w29, w102, w131, w132], [w133, w27, w48, w29, w134, w125, w132], [w133, w133, w133, w133, w86, w135, w88]])
 
 
 def M(q):

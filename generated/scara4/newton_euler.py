@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 147 add, 162 mul, 0 div, 8 fun (317 total)
+    operations per call: 140 add, 162 mul, 0 div, 8 fun (310 total)
     """
     q = _flat(q, 4, "q")
     dq = _flat(dq, 4, "dq")
@@ -320,20 +320,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w283 = w281 - w282
     w284 = w283 * w49
     w285 = w280 + w284
-    w286 = w276 - w285
-    w287 = -w286
+    w286 = w285 - w276
     w288 = w52 * w33
     w289 = w35 * w50
     w290 = w288 + w289
     w291 = w32 * w283
-    w292 = w290 - w291
-    w293 = -w292
+    w292 = w291 - w290
     w294 = w32 * w279
     w295 = w61 * w33
     w296 = w35 * w59
     w297 = w295 + w296
-    w298 = w294 - w297
-    w299 = -w298
+    w298 = w297 - w294
     w300 = w33 * w35
     w301 = -w300
     w302 = w100 * w102
@@ -348,8 +345,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w311 = w281 + w310
     w312 = w311 * w86
     w313 = w309 + w312
-    w314 = w305 - w313
-    w315 = -w314
+    w314 = w313 - w305
     w316 = w102 * w94
     w317 = w96 * w100
     w318 = w316 + w317
@@ -359,13 +355,12 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w322 = w61 * w94
     w323 = w321 - w322
     w324 = w32 * w308
-    w325 = w323 - w324
-    w326 = -w325
+    w325 = w324 - w323
     w327 = w94 * w96
     w328 = w157 * w159
     w329 = w144 * w146
-    w330 = w328 - w329
-    w331 = w330 + w304
+    w330 = w329 - w328
+    w331 = w330 - w304
     w332 = w116 * w144
     w333 = w143 * w123
     w334 = w332 + w333
@@ -375,14 +370,12 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w338 = w336 - w337
     w339 = w338 * w140
     w340 = w335 + w339
-    w341 = w331 + w340
-    w342 = -w341
+    w341 = w331 - w340
     w343 = w125 * w144
     w344 = w146 * w123
     w345 = w343 - w344
     w346 = w122 * w338
-    w347 = w345 - w346
-    w348 = -w347
+    w347 = w346 - w345
     w349 = w159 * w123
     w350 = w125 * w157
     w351 = w349 + w350
@@ -390,7 +383,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w353 = w351 + w352
     w354 = w123 * w125
     w355 = -w354
-    return _np.array([w239, w241, w270, w173]), _np.array([[w271, w271, w271, w271, w271, w271, w271, w271, w271, w273], [w287, w293, w299, w271, w271, w271, w271, w271, w271, w301], [w315, w320, w326, w271, w271, w271, w271, w271, w271, w327], [w342, w348, w353, w271, w271, w271, w271, w271, w271, w355]])
+    return _np.array([w239, w241, w270, w173]), _np.array([[w271, w271, w271, w271, w271, w271, w271, w271, w271, w273], [w286, w292, w298, w271, w271, w271, w271, w271, w271, w301], [w314, w320, w325, w271, w271, w271, w271, w271, w271, w327], [w341, w347, w353, w271, w271, w271, w271, w271, w271, w355]])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (4,), "dq": (4,), "lam": (1,), "q2d": (3,), "dq2d": (3,), "ddq2d": (3,), "lam_d": (1,), "m_hat": (4, 10), }
@@ -420,11 +413,12 @@ class NewtonEulerController:
         d = _model.DEFAULT_GAINS
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [10, 10, 10, 10])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.rho, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, self.rho, _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -470,7 +464,7 @@ class NewtonEulerController:
         g = _Gains()
         g.kr = self.kr
         g.rho = self.rho
-        g.Kf[:] = self.Kf.reshape(-1).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
         fn = lib.scara4_newton_euler_step

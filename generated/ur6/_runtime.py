@@ -70,9 +70,11 @@ def scalar_gain(name, value):
     return float(v.reshape(-1)[0])
 
 
-def matrix_gain(name, value, size, symmetric=True):
+def matrix_gain(name, value, size, symmetric=True, diagonal=False):
     """size x size matrix from a scalar, a diagonal or a full matrix; SPD (symmetric=True) or
-    positive definite in the sense x' K x > 0 (symmetric=False, e.g. Kf)."""
+    positive definite in the sense x' K x > 0 (symmetric=False, e.g. Kf).  diagonal=True: the
+    build fixed the gain diagonal (robot.yaml gains.structure: diagonal), so an off-diagonal
+    entry is refused."""
     a = _np.asarray(value, dtype=float)
     if a.ndim == 0:
         a = float(a) * _np.eye(size)
@@ -83,6 +85,10 @@ def matrix_gain(name, value, size, symmetric=True):
                          % (name, size, size, size, a.shape))
     if not _np.isfinite(a).all():
         raise ValueError("gain %s is not finite" % name)
+    if diagonal and _np.count_nonzero(a - _np.diag(_np.diag(a))):
+        raise ValueError("gain %s must be diagonal: this package was built with diagonal gains "
+                         "(robot.yaml gains.structure: diagonal); build with gains.structure: full "
+                         "for full matrices" % name)
     if symmetric and not _np.allclose(a, a.T, rtol=1e-12, atol=0.0):
         raise ValueError("gain %s must be symmetric" % name)
     moments = _np.linalg.eigvalsh(a / 2.0 + a.T / 2.0)  # halves first: 1e308 + 1e308 overflows

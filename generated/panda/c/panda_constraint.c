@@ -221,7 +221,7 @@ int panda_contact_point(const double *q, double *p)
     return PANDA_OK;
 }
 
-/* operations per call: 124 add, 232 mul, 0 div, 12 fun (368 total) */
+/* operations per call: 123 add, 232 mul, 0 div, 12 fun (367 total) */
 int panda_contact_jacobian(const double *q, double *Jp)
 {
     int i;
@@ -238,27 +238,28 @@ int panda_contact_jacobian(const double *q, double *Jp)
     double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
     double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
     double w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-    double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
-    double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
-    double w156, w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167;
-    double w168, w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179;
-    double w180, w181, w182, w183, w184, w185, w186, w187, w188, w189, w190, w191;
-    double w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202, w203;
-    double w204, w205, w206, w207, w208, w209, w210, w211, w212, w213, w214, w215;
-    double w216, w217, w218, w219, w220, w221, w222, w223, w224, w225, w226, w227;
-    double w228, w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239;
-    double w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
-    double w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
-    double w264, w265, w266, w267, w268, w269, w270, w271, w272, w273, w274, w275;
-    double w276, w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w287;
-    double w288, w289, w290, w291, w292, w293, w294, w295, w296, w297, w298, w299;
-    double w300, w301, w302, w303, w304, w305, w306, w307, w308, w309, w310, w311;
-    double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
-    double w324, w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335;
-    double w336, w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347;
-    double w348, w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359;
-    double w360, w361, w362, w363, w364, w365, w366, w367, w368, w369, w370, w371;
-    double w372, w373, w374, w375, w376, w377, w378, w379, w380;
+    double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w144;
+    double w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155, w156;
+    double w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167, w168;
+    double w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179, w180;
+    double w181, w182, w183, w184, w185, w186, w187, w188, w189, w190, w191, w192;
+    double w193, w194, w195, w196, w197, w198, w199, w200, w201, w202, w203, w204;
+    double w205, w206, w207, w208, w209, w210, w211, w212, w213, w214, w215, w216;
+    double w217, w218, w219, w220, w221, w222, w223, w224, w225, w226, w227, w228;
+    double w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239, w240;
+    double w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251, w252;
+    double w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263, w264;
+    double w265, w266, w267, w268, w269, w270, w271, w272, w273, w274, w275, w276;
+    double w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w287, w288;
+    double w289, w290, w291, w292, w293, w294, w295, w296, w297, w298, w299, w300;
+    double w301, w302, w303, w304, w305, w306, w307, w308, w309, w310, w311, w312;
+    double w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323, w324;
+    double w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335, w336;
+    double w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347, w348;
+    double w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359, w360;
+    double w361, w362, w363, w364, w365, w366, w367, w368, w369, w370, w371, w372;
+    double w373, w374, w375, w376, w377, w378, w379, w380, w381;
+    w381 = -0.088;
     w0 = -0.316;
     w1 = q[1];
     w2 = sin(w1);
@@ -398,11 +399,10 @@ int panda_contact_jacobian(const double *q, double *Jp)
     w136 = w90 * w40;
     w137 = w135 + w136;
     w138 = w38 * w137;
-    w139 = w34 * w138;
+    w139 = w381 * w138;
     w140 = w36 * w137;
     w141 = w52 * w140;
-    w142 = w139 + w141;
-    w143 = -w142;
+    w142 = w139 - w141;
     w144 = w116 * w38;
     w145 = w134 * w40;
     w146 = w90 * w42;
@@ -644,7 +644,7 @@ int panda_contact_jacobian(const double *q, double *Jp)
     Jp[1] = w87;
     Jp[2] = w113;
     Jp[3] = w133;
-    Jp[4] = w143;
+    Jp[4] = w142;
     Jp[5] = w155;
     Jp[6] = w156;
     Jp[7] = w190;
@@ -924,7 +924,7 @@ int panda_force_from_lambda(const double *q, const double *lam, double *f)
     return PANDA_OK;
 }
 
-/* operations per call: 37 add, 74 mul, 0 div, 14 fun (125 total) */
+/* operations per call: 34 add, 74 mul, 0 div, 14 fun (122 total) */
 int panda_surface_frames(const double *q, double *N, double *R)
 {
     int i;
@@ -935,13 +935,13 @@ int panda_surface_frames(const double *q, double *N, double *R)
     double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
     double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
     double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-    double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-    double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-    double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
-    double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
-    double w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-    double w132, w133, w134, w135, w136;
+    double w60, w61, w62, w63, w65, w66, w67, w68, w69, w70, w71, w72;
+    double w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83, w84;
+    double w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95, w96;
+    double w97, w98, w99, w100, w101, w102, w104, w105, w106, w107, w108, w109;
+    double w110, w111, w112, w113, w114, w115, w116, w117, w118, w119, w120, w121;
+    double w122, w123, w124, w125, w126, w127, w128, w129, w130, w131, w132, w133;
+    double w134, w135;
     w0 = 0.0;
     w1 = 1.0;
     w2 = 0.7071067811865475;
@@ -1005,8 +1005,7 @@ int panda_surface_frames(const double *q, double *N, double *R)
     w60 = w58 + w59;
     w61 = w37 * w33;
     w62 = w31 * w38;
-    w63 = w61 - w62;
-    w64 = -w63;
+    w63 = w62 - w61;
     w65 = w11 * w6;
     w66 = w65 * w9;
     w67 = w4 * w12;
@@ -1044,8 +1043,7 @@ int panda_surface_frames(const double *q, double *N, double *R)
     w99 = w97 - w98;
     w100 = w82 * w33;
     w101 = w78 * w38;
-    w102 = w100 - w101;
-    w103 = -w102;
+    w102 = w101 - w100;
     w104 = w6 * w20;
     w105 = w18 * w9;
     w106 = w105 * w16;
@@ -1077,20 +1075,19 @@ int panda_surface_frames(const double *q, double *N, double *R)
     w132 = w130 - w131;
     w133 = w115 * w33;
     w134 = w111 * w38;
-    w135 = w133 - w134;
-    w136 = -w135;
+    w135 = w134 - w133;
     N[0] = w0;
     N[1] = w0;
     N[2] = w1;
     R[0] = w56;
     R[1] = w60;
-    R[2] = w64;
+    R[2] = w63;
     R[3] = w96;
     R[4] = w99;
-    R[5] = w103;
+    R[5] = w102;
     R[6] = w129;
     R[7] = w132;
-    R[8] = w136;
+    R[8] = w135;
     for (i = 0; i < 3; ++i)
         if (!isfinite(N[i])) return PANDA_ERR_NONFINITE;
     for (i = 0; i < 9; ++i)
@@ -1098,7 +1095,7 @@ int panda_surface_frames(const double *q, double *N, double *R)
     return PANDA_OK;
 }
 
-/* operations per call: 25 add, 42 mul, 4 div, 10 fun (81 total) */
+/* operations per call: 21 add, 42 mul, 4 div, 10 fun (77 total) */
 int panda_E(const double *q, double *E)
 {
     int i;
@@ -1108,10 +1105,10 @@ int panda_E(const double *q, double *E)
     double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
     double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
     double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-    double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-    double w84, w85, w86, w87, w88, w89, w90, w91, w92;
+    double w48, w49, w50, w51, w52, w53, w54, w55, w56, w58, w59, w60;
+    double w61, w62, w63, w65, w66, w67, w68, w69, w70, w71, w72, w73;
+    double w74, w76, w77, w78, w79, w80, w81, w82, w83, w84, w85, w86;
+    double w87, w88, w89, w90, w91;
     w0 = 0.0;
     w1 = q[1];
     w2 = cos(w1);
@@ -1157,7 +1154,7 @@ int panda_E(const double *q, double *E)
     w42 = 0.316;
     w43 = w41 + w42;
     w44 = w38 * w43;
-    w45 = w37 - w44;
+    w45 = w44 - w37;
     w46 = w38 * w17;
     w47 = w46 * w25;
     w48 = w2 * w31;
@@ -1169,14 +1166,12 @@ int panda_E(const double *q, double *E)
     w54 = w19 * w53;
     w55 = w50 - w54;
     w56 = w45 / w55;
-    w57 = -w56;
     w58 = w38 * w15;
     w59 = w17 * w58;
     w60 = w38 * w34;
     w61 = w4 * w60;
-    w62 = w59 - w61;
+    w62 = w61 - w59;
     w63 = w62 / w55;
-    w64 = -w63;
     w65 = w38 * w4;
     w66 = w65 * w14;
     w67 = w28 * w66;
@@ -1185,9 +1180,8 @@ int panda_E(const double *q, double *E)
     w70 = w68 - w69;
     w71 = w70 * w14;
     w72 = w6 * w71;
-    w73 = w67 - w72;
+    w73 = w72 - w67;
     w74 = w73 / w55;
-    w75 = -w74;
     w76 = w70 * w28;
     w77 = w65 * w6;
     w78 = w76 + w77;
@@ -1202,21 +1196,20 @@ int panda_E(const double *q, double *E)
     w87 = w11 * w78;
     w88 = w86 + w87;
     w89 = w9 * w88;
-    w90 = w85 - w89;
+    w90 = w89 - w85;
     w91 = w90 / w55;
-    w92 = -w91;
     E[0] = w0;
-    E[1] = w57;
-    E[2] = w64;
-    E[3] = w75;
-    E[4] = w92;
+    E[1] = w56;
+    E[2] = w63;
+    E[3] = w74;
+    E[4] = w91;
     E[5] = w0;
     for (i = 0; i < 6; ++i)
         if (!isfinite(E[i])) return PANDA_ERR_NONFINITE;
     return PANDA_OK;
 }
 
-/* operations per call: 83 add, 136 mul, 8 div, 10 fun (237 total) */
+/* operations per call: 79 add, 136 mul, 8 div, 10 fun (233 total) */
 int panda_F(const double *q, const double *dq2, double *F)
 {
     int i;
@@ -1236,14 +1229,13 @@ int panda_F(const double *q, const double *dq2, double *F)
     double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
     double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
     double w156, w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167;
-    double w168, w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179;
-    double w180, w181, w182, w183, w184, w185, w186, w187, w188, w189, w190, w191;
-    double w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202, w203;
-    double w204, w205, w206, w207, w208, w209, w210, w211, w212, w213, w214, w215;
-    double w216, w217, w218, w219, w220, w221, w222, w223, w224, w225, w226, w227;
-    double w228, w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239;
-    double w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
-    double w252;
+    double w168, w169, w170, w171, w172, w173, w174, w175, w176, w178, w179, w180;
+    double w181, w182, w183, w184, w185, w186, w187, w188, w189, w190, w191, w192;
+    double w193, w195, w196, w197, w198, w199, w200, w201, w202, w203, w204, w205;
+    double w206, w207, w208, w209, w210, w211, w212, w213, w214, w215, w216, w217;
+    double w218, w219, w220, w222, w223, w224, w225, w226, w227, w228, w229, w230;
+    double w231, w232, w233, w234, w235, w236, w237, w238, w239, w240, w241, w242;
+    double w243, w244, w245, w246, w247, w248, w249, w250, w251;
     w0 = 0.0;
     w1 = q[1];
     w2 = cos(w1);
@@ -1419,9 +1411,8 @@ int panda_F(const double *q, const double *dq2, double *F)
     w172 = w170 - w171;
     w173 = w162 - w172;
     w174 = w173 * w76;
-    w175 = w149 - w174;
+    w175 = w174 - w149;
     w176 = w175 / w75;
-    w177 = -w176;
     w178 = w13 * w138;
     w179 = w58 * w31;
     w180 = w178 + w179;
@@ -1436,9 +1427,8 @@ int panda_F(const double *q, const double *dq2, double *F)
     w189 = w184 + w188;
     w190 = w183 - w189;
     w191 = w173 * w84;
-    w192 = w190 - w191;
+    w192 = w191 - w190;
     w193 = w192 / w75;
-    w194 = -w193;
     w195 = w19 * w138;
     w196 = w58 * w17;
     w197 = w195 + w196;
@@ -1463,9 +1453,8 @@ int panda_F(const double *q, const double *dq2, double *F)
     w216 = w204 + w215;
     w217 = w203 - w216;
     w218 = w173 * w96;
-    w219 = w217 - w218;
+    w219 = w218 - w217;
     w220 = w219 / w75;
-    w221 = -w220;
     w222 = w4 * w197;
     w223 = w87 * w22;
     w224 = w222 + w223;
@@ -1494,14 +1483,13 @@ int panda_F(const double *q, const double *dq2, double *F)
     w247 = w242 + w246;
     w248 = w241 - w247;
     w249 = w173 * w114;
-    w250 = w248 - w249;
+    w250 = w249 - w248;
     w251 = w250 / w75;
-    w252 = -w251;
     F[0] = w0;
-    F[1] = w177;
-    F[2] = w194;
-    F[3] = w221;
-    F[4] = w252;
+    F[1] = w176;
+    F[2] = w193;
+    F[3] = w220;
+    F[4] = w251;
     F[5] = w0;
     for (i = 0; i < 6; ++i)
         if (!isfinite(F[i])) return PANDA_ERR_NONFINITE;

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PANDA_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see panda_common.h). No allocation: the caller owns all memory.
- * operations per call: 1372 add, 1854 mul, 8 div, 12 fun (3246 total)
+ * operations per call: 1293 add, 1794 mul, 8 div, 12 fun (3107 total)
  */
 #ifndef PANDA_LAGRANGE_H
 #define PANDA_LAGRANGE_H
@@ -15,12 +15,15 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 1 block(s) of size 71 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kv Kp Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
-    double Kv[36];  /* Kv (m x m, SPD) */
-    double Kp[36];  /* Kp (m x m, SPD) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kv[6];  /* Kv (m x m, SPD): its diagonal */
+    double Kp[6];  /* Kp (m x m, SPD): its diagonal */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double Gamma_inv[5041];
     int Gamma_diagonal;
 } panda_lagrange_gains;

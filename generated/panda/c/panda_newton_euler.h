@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PANDA_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see panda_common.h). No allocation: the caller owns all memory.
- * operations per call: 961 add, 1129 mul, 8 div, 12 fun (2110 total)
+ * operations per call: 907 add, 1129 mul, 8 div, 12 fun (2056 total)
  */
 #ifndef PANDA_NEWTON_EULER_H
 #define PANDA_NEWTON_EULER_H
@@ -15,11 +15,14 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 7 block(s) of size 10 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
     double rho;  /* rho > 0 of C2) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double Gamma_inv[700];
     int Gamma_diagonal;
 } panda_newton_euler_gains;

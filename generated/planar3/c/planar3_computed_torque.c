@@ -4,7 +4,7 @@
 
 #include "planar3_computed_torque.h"
 
-/* operations per call: 103 add, 134 mul, 3 div, 10 fun (250 total) */
+/* operations per call: 99 add, 130 mul, 3 div, 10 fun (242 total) */
 static void planar3_computed_torque_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -42,8 +42,7 @@ static void planar3_computed_torque_kernel(const double *q, const double *dq, co
     double w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
     double w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
     double w264, w265, w266, w267, w268, w269, w270, w271, w272, w273, w274, w275;
-    double w276, w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w287;
-    double w288, w289, w290, w291, w292;
+    double w276, w277, w278, w279, w280;
     w0 = 9.81;
     w1 = q[0];
     w2 = cos(w1);
@@ -293,78 +292,62 @@ static void planar3_computed_torque_kernel(const double *q, const double *dq, co
     w246 = Kv[0];
     w247 = w13 - w41;
     w248 = w246 * w247;
-    w249 = Kv[1];
-    w250 = w44 - w36;
-    w251 = w249 * w250;
-    w252 = w248 + w251;
-    w253 = w245 - w252;
-    w254 = Kp[0];
-    w255 = w254 * w39;
-    w256 = Kp[1];
-    w257 = w256 * w34;
-    w258 = w255 + w257;
-    w259 = w253 - w258;
-    w260 = w55 * w67;
-    w261 = w84 * w90;
-    w262 = w260 + w261;
-    w263 = w262 + w94;
-    w264 = w192 * w201;
-    w265 = w263 + w264;
-    w266 = w225 * w232;
-    w267 = w265 + w266;
-    w268 = w267 + w236;
-    w269 = w134 * w243;
-    w270 = w268 - w269;
-    w271 = Kv[2];
-    w272 = w271 * w247;
-    w273 = Kv[3];
-    w274 = w273 * w250;
+    w249 = w245 - w248;
+    w250 = Kp[0];
+    w251 = w250 * w39;
+    w252 = w249 - w251;
+    w253 = w55 * w67;
+    w254 = w84 * w90;
+    w255 = w253 + w254;
+    w256 = w255 + w94;
+    w257 = w192 * w201;
+    w258 = w256 + w257;
+    w259 = w225 * w232;
+    w260 = w258 + w259;
+    w261 = w260 + w236;
+    w262 = w134 * w243;
+    w263 = w261 - w262;
+    w264 = Kv[1];
+    w265 = w44 - w36;
+    w266 = w264 * w265;
+    w267 = w263 - w266;
+    w268 = Kp[1];
+    w269 = w268 * w34;
+    w270 = w267 - w269;
+    w271 = theta[0];
+    w272 = w156 * w271;
+    w273 = theta[1];
+    w274 = w222 * w273;
     w275 = w272 + w274;
-    w276 = w270 - w275;
-    w277 = Kp[2];
-    w278 = w277 * w39;
-    w279 = Kp[3];
-    w280 = w279 * w34;
-    w281 = w278 + w280;
-    w282 = w276 - w281;
-    w283 = theta[0];
-    w284 = w156 * w283;
-    w285 = theta[1];
-    w286 = w222 * w285;
-    w287 = w284 + w286;
-    w288 = theta[2];
-    w289 = w186 * w288;
-    w290 = w287 + w289;
-    w291 = w290 + w243;
-    w292 = 0.0;
-    tau[0] = w259;
-    tau[1] = w282;
-    tau[2] = w291;
-    y[0] = w292;
-    y[1] = w292;
-    y[2] = w292;
-    y[3] = w292;
-    y[4] = w292;
-    y[5] = w292;
-    y[6] = w292;
-    y[7] = w292;
-    y[8] = w292;
-    y[9] = w292;
-    y[10] = w292;
-    y[11] = w292;
+    w276 = theta[2];
+    w277 = w186 * w276;
+    w278 = w275 + w277;
+    w279 = w278 + w243;
+    w280 = 0.0;
+    tau[0] = w252;
+    tau[1] = w270;
+    tau[2] = w279;
+    y[0] = w280;
+    y[1] = w280;
+    y[2] = w280;
+    y[3] = w280;
+    y[4] = w280;
+    y[5] = w280;
+    y[6] = w280;
+    y[7] = w280;
+    y[8] = w280;
+    y[9] = w280;
+    y[10] = w280;
+    y[11] = w280;
 }
 
 void planar3_computed_torque_gains_default(planar3_computed_torque_gains *gains)
 {
     gains->kr = 5.0;
     gains->Kv[0] = 20.0;
-    gains->Kv[1] = 0.0;
-    gains->Kv[2] = 0.0;
-    gains->Kv[3] = 20.0;
+    gains->Kv[1] = 20.0;
     gains->Kp[0] = 100.0;
-    gains->Kp[1] = 0.0;
-    gains->Kp[2] = 0.0;
-    gains->Kp[3] = 100.0;
+    gains->Kp[1] = 100.0;
     gains->Kf[0] = 2.0;
     gains->Gamma_inv[0] = 0.1;
     gains->Gamma_inv[1] = 0.0;
@@ -519,11 +502,11 @@ int planar3_computed_torque_gains_check(const planar3_computed_torque_gains *gai
     if (gains == NULL) return PLANAR3_ERR_NULL;
     if (!(gains->kr > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kv[i * 2 + i] > 0.0)) return PLANAR3_ERR_GAINS;
+        if (!(gains->Kv[i] > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kp[i * 2 + i] > 0.0)) return PLANAR3_ERR_GAINS;
+        if (!(gains->Kp[i] > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return PLANAR3_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 12; ++i) {
         int b = i / 12, r = i % 12;
         if (!(gains->Gamma_inv[b * 144 + r * 12 + r] > 0.0)) return PLANAR3_ERR_GAINS;

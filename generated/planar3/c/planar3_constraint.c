@@ -75,7 +75,7 @@ int planar3_E(const double *q2, double *E)
     return PLANAR3_OK;
 }
 
-/* operations per call: 12 add, 21 mul, 3 div, 5 fun (41 total) */
+/* operations per call: 10 add, 21 mul, 3 div, 5 fun (39 total) */
 int planar3_F(const double *q2, const double *dq2, double *F)
 {
     int i;
@@ -84,8 +84,7 @@ int planar3_F(const double *q2, const double *dq2, double *F)
     double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
     double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
     double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49;
+    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w46, w47, w48;
     w0 = -1.0;
     w1 = 1.0;
     w2 = 3.1666666666666665;
@@ -130,14 +129,12 @@ int planar3_F(const double *q2, const double *dq2, double *F)
     w41 = w39 / w40;
     w42 = w32 * w41;
     w43 = w31 * w42;
-    w44 = w26 - w43;
-    w45 = -w44;
+    w44 = w43 - w26;
     w46 = w17 * w22;
     w47 = w28 * w42;
-    w48 = w46 - w47;
-    w49 = -w48;
-    F[0] = w45;
-    F[1] = w49;
+    w48 = w47 - w46;
+    F[0] = w44;
+    F[1] = w48;
     for (i = 0; i < 2; ++i)
         if (!isfinite(F[i])) return PLANAR3_ERR_NONFINITE;
     return PLANAR3_OK;

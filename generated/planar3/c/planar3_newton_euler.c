@@ -4,7 +4,7 @@
 
 #include "planar3_newton_euler.h"
 
-/* operations per call: 125 add, 151 mul, 3 div, 10 fun (289 total) */
+/* operations per call: 119 add, 151 mul, 3 div, 10 fun (283 total) */
 static void planar3_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -41,10 +41,10 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     double w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
     double w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
     double w264, w265, w266, w267, w268, w269, w270, w271, w272, w273, w274, w275;
-    double w276, w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w287;
-    double w288, w289, w290, w291, w292, w293, w294, w295, w296, w297, w298, w299;
-    double w300, w301, w302, w303, w304, w305, w306, w307, w308, w309, w310, w311;
-    double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
+    double w276, w277, w278, w279, w280, w282, w283, w284, w285, w286, w288, w289;
+    double w290, w291, w292, w294, w295, w296, w297, w298, w299, w300, w301, w302;
+    double w303, w304, w305, w306, w307, w308, w310, w311, w312, w313, w314, w316;
+    double w317, w318, w319, w320, w322, w323;
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -325,20 +325,17 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     w277 = w275 - w276;
     w278 = w277 * w63;
     w279 = w274 + w278;
-    w280 = w270 - w279;
-    w281 = -w280;
+    w280 = w279 - w270;
     w282 = w66 * w44;
     w283 = w46 * w64;
     w284 = w282 + w283;
     w285 = w43 * w277;
-    w286 = w284 - w285;
-    w287 = -w286;
+    w286 = w285 - w284;
     w288 = w43 * w273;
     w289 = w77 * w44;
     w290 = w46 * w75;
     w291 = w289 + w290;
-    w292 = w288 - w291;
-    w293 = -w292;
+    w292 = w291 - w288;
     w294 = w44 * w46;
     w295 = -w294;
     w296 = w197 * w199;
@@ -353,20 +350,17 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     w305 = w303 - w304;
     w306 = w305 * w183;
     w307 = w302 + w306;
-    w308 = w298 - w307;
-    w309 = -w308;
+    w308 = w307 - w298;
     w310 = w186 * w154;
     w311 = w156 * w184;
     w312 = w310 + w311;
     w313 = w153 * w305;
-    w314 = w312 - w313;
-    w315 = -w314;
+    w314 = w313 - w312;
     w316 = w153 * w301;
     w317 = w199 * w154;
     w318 = w156 * w197;
     w319 = w317 + w318;
-    w320 = w316 - w319;
-    w321 = -w320;
+    w320 = w319 - w316;
     w322 = w154 * w156;
     w323 = -w322;
     tau[0] = w258;
@@ -382,9 +376,9 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     y[7] = w262;
     y[8] = w262;
     y[9] = w267;
-    y[10] = w281;
-    y[11] = w287;
-    y[12] = w293;
+    y[10] = w280;
+    y[11] = w286;
+    y[12] = w292;
     y[13] = w262;
     y[14] = w262;
     y[15] = w262;
@@ -392,9 +386,9 @@ static void planar3_newton_euler_kernel(const double *q, const double *dq, const
     y[17] = w262;
     y[18] = w262;
     y[19] = w295;
-    y[20] = w309;
-    y[21] = w315;
-    y[22] = w321;
+    y[20] = w308;
+    y[21] = w314;
+    y[22] = w320;
     y[23] = w262;
     y[24] = w262;
     y[25] = w262;
@@ -719,7 +713,7 @@ int planar3_newton_euler_gains_check(const planar3_newton_euler_gains *gains)
     if (!(gains->kr > 0.0)) return PLANAR3_ERR_GAINS;
     if (!(gains->rho > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return PLANAR3_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 30; ++i) {
         int b = i / 10, r = i % 10;
         if (!(gains->Gamma_inv[b * 100 + r * 10 + r] > 0.0)) return PLANAR3_ERR_GAINS;

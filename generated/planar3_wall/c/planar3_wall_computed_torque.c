@@ -4,7 +4,7 @@
 
 #include "planar3_wall_computed_torque.h"
 
-/* operations per call: 131 add, 182 mul, 4 div, 6 fun (323 total) */
+/* operations per call: 127 add, 178 mul, 4 div, 6 fun (315 total) */
 static void planar3_wall_computed_torque_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -48,8 +48,7 @@ static void planar3_wall_computed_torque_kernel(const double *q, const double *d
     double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
     double w324, w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335;
     double w336, w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347;
-    double w348, w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359;
-    double w360, w361, w362, w363, w364, w365;
+    double w348, w349, w350, w351, w352, w353;
     w0 = 9.81;
     w1 = q[0];
     w2 = cos(w1);
@@ -372,78 +371,62 @@ static void planar3_wall_computed_torque_kernel(const double *q, const double *d
     w319 = Kv[0];
     w320 = w13 - w41;
     w321 = w319 * w320;
-    w322 = Kv[1];
-    w323 = w44 - w36;
-    w324 = w322 * w323;
-    w325 = w321 + w324;
-    w326 = w318 - w325;
-    w327 = Kp[0];
-    w328 = w327 * w39;
-    w329 = Kp[1];
-    w330 = w329 * w34;
-    w331 = w328 + w330;
-    w332 = w326 - w331;
-    w333 = w55 * w67;
-    w334 = w84 * w90;
-    w335 = w333 + w334;
-    w336 = w335 + w94;
-    w337 = w264 * w273;
-    w338 = w336 + w337;
-    w339 = w297 * w304;
-    w340 = w338 + w339;
-    w341 = w340 + w308;
-    w342 = w149 * w316;
-    w343 = w341 + w342;
-    w344 = Kv[2];
-    w345 = w344 * w320;
-    w346 = Kv[3];
-    w347 = w346 * w323;
+    w322 = w318 - w321;
+    w323 = Kp[0];
+    w324 = w323 * w39;
+    w325 = w322 - w324;
+    w326 = w55 * w67;
+    w327 = w84 * w90;
+    w328 = w326 + w327;
+    w329 = w328 + w94;
+    w330 = w264 * w273;
+    w331 = w329 + w330;
+    w332 = w297 * w304;
+    w333 = w331 + w332;
+    w334 = w333 + w308;
+    w335 = w149 * w316;
+    w336 = w334 + w335;
+    w337 = Kv[1];
+    w338 = w44 - w36;
+    w339 = w337 * w338;
+    w340 = w336 - w339;
+    w341 = Kp[1];
+    w342 = w341 * w34;
+    w343 = w340 - w342;
+    w344 = theta[0];
+    w345 = w171 * w344;
+    w346 = theta[1];
+    w347 = w294 * w346;
     w348 = w345 + w347;
-    w349 = w343 - w348;
-    w350 = Kp[2];
-    w351 = w350 * w39;
-    w352 = Kp[3];
-    w353 = w352 * w34;
-    w354 = w351 + w353;
-    w355 = w349 - w354;
-    w356 = theta[0];
-    w357 = w171 * w356;
-    w358 = theta[1];
-    w359 = w294 * w358;
-    w360 = w357 + w359;
-    w361 = theta[2];
-    w362 = w258 * w361;
-    w363 = w360 + w362;
-    w364 = w363 + w316;
-    w365 = 0.0;
-    tau[0] = w332;
-    tau[1] = w355;
-    tau[2] = w364;
-    y[0] = w365;
-    y[1] = w365;
-    y[2] = w365;
-    y[3] = w365;
-    y[4] = w365;
-    y[5] = w365;
-    y[6] = w365;
-    y[7] = w365;
-    y[8] = w365;
-    y[9] = w365;
-    y[10] = w365;
-    y[11] = w365;
+    w349 = theta[2];
+    w350 = w258 * w349;
+    w351 = w348 + w350;
+    w352 = w351 + w316;
+    w353 = 0.0;
+    tau[0] = w325;
+    tau[1] = w343;
+    tau[2] = w352;
+    y[0] = w353;
+    y[1] = w353;
+    y[2] = w353;
+    y[3] = w353;
+    y[4] = w353;
+    y[5] = w353;
+    y[6] = w353;
+    y[7] = w353;
+    y[8] = w353;
+    y[9] = w353;
+    y[10] = w353;
+    y[11] = w353;
 }
 
 void planar3_wall_computed_torque_gains_default(planar3_wall_computed_torque_gains *gains)
 {
     gains->kr = 5.0;
     gains->Kv[0] = 20.0;
-    gains->Kv[1] = 0.0;
-    gains->Kv[2] = 0.0;
-    gains->Kv[3] = 20.0;
+    gains->Kv[1] = 20.0;
     gains->Kp[0] = 100.0;
-    gains->Kp[1] = 0.0;
-    gains->Kp[2] = 0.0;
-    gains->Kp[3] = 100.0;
+    gains->Kp[1] = 100.0;
     gains->Kf[0] = 2.0;
     gains->Gamma_inv[0] = 0.1;
     gains->Gamma_inv[1] = 0.0;
@@ -598,11 +581,11 @@ int planar3_wall_computed_torque_gains_check(const planar3_wall_computed_torque_
     if (gains == NULL) return PLANAR3_WALL_ERR_NULL;
     if (!(gains->kr > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kv[i * 2 + i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
+        if (!(gains->Kv[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kp[i * 2 + i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
+        if (!(gains->Kp[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 12; ++i) {
         int b = i / 12, r = i % 12;
         if (!(gains->Gamma_inv[b * 144 + r * 12 + r] > 0.0)) return PLANAR3_WALL_ERR_GAINS;

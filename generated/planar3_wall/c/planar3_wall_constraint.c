@@ -100,7 +100,7 @@ int planar3_wall_contact_point(const double *q, double *p)
     return PLANAR3_WALL_OK;
 }
 
-/* operations per call: 20 add, 32 mul, 0 div, 6 fun (58 total) */
+/* operations per call: 17 add, 32 mul, 0 div, 6 fun (55 total) */
 int planar3_wall_contact_jacobian(const double *q, double *Jp)
 {
     int i;
@@ -108,14 +108,17 @@ int planar3_wall_contact_jacobian(const double *q, double *Jp)
         return PLANAR3_WALL_ERR_NULL;
     double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
     double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-    double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-    double w60, w61, w62, w63, w64;
+    double w24, w25, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36;
+    double w37, w38, w40, w41, w42, w43, w45, w46, w47, w48, w49, w50;
+    double w51, w52, w53, w54, w55, w56, w57, w58, w59, w60, w61, w62;
+    double w63, w64, w65, w66, w67;
+    w65 = -0.5;
+    w66 = -0.4;
+    w67 = -0.3;
     w0 = 0.5;
     w1 = q[0];
     w2 = sin(w1);
-    w3 = w0 * w2;
+    w3 = w65 * w2;
     w4 = 0.4;
     w5 = q[1];
     w6 = cos(w5);
@@ -125,7 +128,7 @@ int planar3_wall_contact_jacobian(const double *q, double *Jp)
     w10 = w8 * w9;
     w11 = w7 + w10;
     w12 = w4 * w11;
-    w13 = w3 + w12;
+    w13 = w3 - w12;
     w14 = 0.3;
     w15 = q[2];
     w16 = cos(w15);
@@ -137,12 +140,11 @@ int planar3_wall_contact_jacobian(const double *q, double *Jp)
     w22 = w18 * w21;
     w23 = w17 + w22;
     w24 = w14 * w23;
-    w25 = w13 + w24;
-    w26 = -w25;
+    w25 = w13 - w24;
     w27 = w9 * w8;
     w28 = w2 * w6;
     w29 = w27 + w28;
-    w30 = w4 * w29;
+    w30 = w66 * w29;
     w31 = w16 * w29;
     w32 = w9 * w6;
     w33 = w2 * w8;
@@ -150,13 +152,11 @@ int planar3_wall_contact_jacobian(const double *q, double *Jp)
     w35 = w18 * w34;
     w36 = w31 + w35;
     w37 = w14 * w36;
-    w38 = w30 + w37;
-    w39 = -w38;
+    w38 = w30 - w37;
     w40 = w34 * w18;
     w41 = w29 * w16;
     w42 = w40 + w41;
-    w43 = w14 * w42;
-    w44 = -w43;
+    w43 = w67 * w42;
     w45 = w0 * w9;
     w46 = w4 * w21;
     w47 = w45 + w46;
@@ -177,9 +177,9 @@ int planar3_wall_contact_jacobian(const double *q, double *Jp)
     w62 = w59 - w61;
     w63 = w14 * w62;
     w64 = 0.0;
-    Jp[0] = w26;
-    Jp[1] = w39;
-    Jp[2] = w44;
+    Jp[0] = w25;
+    Jp[1] = w38;
+    Jp[2] = w43;
     Jp[3] = w52;
     Jp[4] = w58;
     Jp[5] = w63;
@@ -414,7 +414,7 @@ int planar3_wall_surface_frames(const double *q, double *N, double *R)
     return PLANAR3_WALL_OK;
 }
 
-/* operations per call: 13 add, 22 mul, 2 div, 6 fun (43 total) */
+/* operations per call: 11 add, 22 mul, 2 div, 6 fun (41 total) */
 int planar3_wall_E(const double *q, double *E)
 {
     int i;
@@ -423,8 +423,7 @@ int planar3_wall_E(const double *q, double *E)
     double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
     double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
     double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49;
+    double w36, w37, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48;
     w0 = q[0];
     w1 = cos(w0);
     w2 = q[1];
@@ -450,7 +449,7 @@ int planar3_wall_E(const double *q, double *E)
     w22 = -0.5;
     w23 = w21 + w22;
     w24 = w18 * w23;
-    w25 = w17 - w24;
+    w25 = w24 - w17;
     w26 = w1 * w9;
     w27 = w18 * w3;
     w28 = w26 + w27;
@@ -463,7 +462,6 @@ int planar3_wall_E(const double *q, double *E)
     w35 = w6 * w34;
     w36 = w30 - w35;
     w37 = w25 / w36;
-    w38 = -w37;
     w39 = w1 * w7;
     w40 = w18 * w14;
     w41 = w39 - w40;
@@ -472,11 +470,10 @@ int planar3_wall_E(const double *q, double *E)
     w44 = w1 * w14;
     w45 = w43 + w44;
     w46 = w9 * w45;
-    w47 = w42 - w46;
+    w47 = w46 - w42;
     w48 = w47 / w36;
-    w49 = -w48;
-    E[0] = w38;
-    E[1] = w49;
+    E[0] = w37;
+    E[1] = w48;
     for (i = 0; i < 2; ++i)
         if (!isfinite(E[i])) return PLANAR3_WALL_ERR_NONFINITE;
     return PLANAR3_WALL_OK;

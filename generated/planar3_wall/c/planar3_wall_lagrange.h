@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_WALL_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_wall_common.h). No allocation: the caller owns all memory.
- * operations per call: 146 add, 202 mul, 4 div, 6 fun (358 total)
+ * operations per call: 140 add, 198 mul, 4 div, 6 fun (348 total)
  */
 #ifndef PLANAR3_WALL_LAGRANGE_H
 #define PLANAR3_WALL_LAGRANGE_H
@@ -15,12 +15,15 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 1 block(s) of size 12 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kv Kp Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
-    double Kv[4];  /* Kv (m x m, SPD) */
-    double Kp[4];  /* Kp (m x m, SPD) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kv[2];  /* Kv (m x m, SPD): its diagonal */
+    double Kp[2];  /* Kp (m x m, SPD): its diagonal */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double Gamma_inv[144];
     int Gamma_diagonal;
 } planar3_wall_lagrange_gains;

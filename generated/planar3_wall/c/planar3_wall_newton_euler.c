@@ -4,7 +4,7 @@
 
 #include "planar3_wall_newton_euler.h"
 
-/* operations per call: 153 add, 199 mul, 4 div, 6 fun (362 total) */
+/* operations per call: 147 add, 199 mul, 4 div, 6 fun (356 total) */
 static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -47,11 +47,10 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
     double w324, w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335;
     double w336, w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347;
-    double w348, w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359;
-    double w360, w361, w362, w363, w364, w365, w366, w367, w368, w369, w370, w371;
-    double w372, w373, w374, w375, w376, w377, w378, w379, w380, w381, w382, w383;
-    double w384, w385, w386, w387, w388, w389, w390, w391, w392, w393, w394, w395;
-    double w396;
+    double w348, w349, w350, w351, w352, w353, w355, w356, w357, w358, w359, w361;
+    double w362, w363, w364, w365, w367, w368, w369, w370, w371, w372, w373, w374;
+    double w375, w376, w377, w378, w379, w380, w381, w383, w384, w385, w386, w387;
+    double w389, w390, w391, w392, w393, w395, w396;
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -405,20 +404,17 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     w350 = w348 - w349;
     w351 = w350 * w63;
     w352 = w347 + w351;
-    w353 = w343 - w352;
-    w354 = -w353;
+    w353 = w352 - w343;
     w355 = w66 * w44;
     w356 = w46 * w64;
     w357 = w355 + w356;
     w358 = w43 * w350;
-    w359 = w357 - w358;
-    w360 = -w359;
+    w359 = w358 - w357;
     w361 = w43 * w346;
     w362 = w77 * w44;
     w363 = w46 * w75;
     w364 = w362 + w363;
-    w365 = w361 - w364;
-    w366 = -w365;
+    w365 = w364 - w361;
     w367 = w44 * w46;
     w368 = -w367;
     w369 = w269 * w271;
@@ -433,20 +429,17 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     w378 = w376 - w377;
     w379 = w378 * w255;
     w380 = w375 + w379;
-    w381 = w371 - w380;
-    w382 = -w381;
+    w381 = w380 - w371;
     w383 = w258 * w230;
     w384 = w232 * w256;
     w385 = w383 + w384;
     w386 = w229 * w378;
-    w387 = w385 - w386;
-    w388 = -w387;
+    w387 = w386 - w385;
     w389 = w229 * w374;
     w390 = w271 * w230;
     w391 = w232 * w269;
     w392 = w390 + w391;
-    w393 = w389 - w392;
-    w394 = -w393;
+    w393 = w392 - w389;
     w395 = w230 * w232;
     w396 = -w395;
     tau[0] = w331;
@@ -462,9 +455,9 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     y[7] = w335;
     y[8] = w335;
     y[9] = w340;
-    y[10] = w354;
-    y[11] = w360;
-    y[12] = w366;
+    y[10] = w353;
+    y[11] = w359;
+    y[12] = w365;
     y[13] = w335;
     y[14] = w335;
     y[15] = w335;
@@ -472,9 +465,9 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     y[17] = w335;
     y[18] = w335;
     y[19] = w368;
-    y[20] = w382;
-    y[21] = w388;
-    y[22] = w394;
+    y[20] = w381;
+    y[21] = w387;
+    y[22] = w393;
     y[23] = w335;
     y[24] = w335;
     y[25] = w335;
@@ -799,7 +792,7 @@ int planar3_wall_newton_euler_gains_check(const planar3_wall_newton_euler_gains 
     if (!(gains->kr > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     if (!(gains->rho > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 30; ++i) {
         int b = i / 10, r = i % 10;
         if (!(gains->Gamma_inv[b * 100 + r * 10 + r] > 0.0)) return PLANAR3_WALL_ERR_GAINS;

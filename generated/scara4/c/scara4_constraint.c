@@ -29,15 +29,14 @@ int scara4_omega(const double *q2, double *omega)
     return SCARA4_OK;
 }
 
-/* operations per call: 4 add, 2 mul, 0 div, 2 fun (8 total) */
+/* operations per call: 3 add, 2 mul, 0 div, 2 fun (7 total) */
 int scara4_E(const double *q2, double *E)
 {
     int i;
     if (q2 == NULL || E == NULL)
         return SCARA4_ERR_NULL;
-    double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-    double w12;
-    w0 = -0.035;
+    double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w11, w12;
+    w0 = 0.035;
     w1 = q2[0];
     w2 = sin(w1);
     w3 = w0 * w2;
@@ -46,11 +45,10 @@ int scara4_E(const double *q2, double *E)
     w6 = w1 + w5;
     w7 = sin(w6);
     w8 = w4 * w7;
-    w9 = w3 + w8;
-    w10 = -w9;
+    w9 = w3 - w8;
     w11 = -w8;
     w12 = 0.0;
-    E[0] = w10;
+    E[0] = w9;
     E[1] = w11;
     E[2] = w12;
     for (i = 0; i < 3; ++i)
@@ -58,15 +56,15 @@ int scara4_E(const double *q2, double *E)
     return SCARA4_OK;
 }
 
-/* operations per call: 5 add, 4 mul, 0 div, 2 fun (11 total) */
+/* operations per call: 4 add, 4 mul, 0 div, 2 fun (10 total) */
 int scara4_F(const double *q2, const double *dq2, double *F)
 {
     int i;
     if (q2 == NULL || dq2 == NULL || F == NULL)
         return SCARA4_ERR_NULL;
     double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-    double w12, w13, w14, w15, w16, w17;
-    w0 = -0.035;
+    double w12, w13, w14, w16, w17;
+    w0 = 0.035;
     w1 = q2[0];
     w2 = cos(w1);
     w3 = dq2[0];
@@ -80,11 +78,10 @@ int scara4_F(const double *q2, const double *dq2, double *F)
     w11 = w3 + w10;
     w12 = w9 * w11;
     w13 = w6 * w12;
-    w14 = w5 + w13;
-    w15 = -w14;
+    w14 = w5 - w13;
     w16 = -w13;
     w17 = 0.0;
-    F[0] = w15;
+    F[0] = w14;
     F[1] = w16;
     F[2] = w17;
     for (i = 0; i < 3; ++i)

@@ -4,7 +4,7 @@
 
 #include "scara4_newton_euler.h"
 
-/* operations per call: 147 add, 162 mul, 0 div, 8 fun (317 total) */
+/* operations per call: 140 add, 162 mul, 0 div, 8 fun (310 total) */
 static void scara4_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -41,13 +41,13 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     double w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
     double w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
     double w264, w265, w266, w267, w268, w269, w270, w271, w272, w273, w274, w275;
-    double w276, w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w287;
-    double w288, w289, w290, w291, w292, w293, w294, w295, w296, w297, w298, w299;
-    double w300, w301, w302, w303, w304, w305, w306, w307, w308, w309, w310, w311;
-    double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
-    double w324, w325, w326, w327, w328, w329, w330, w331, w332, w333, w334, w335;
-    double w336, w337, w338, w339, w340, w341, w342, w343, w344, w345, w346, w347;
-    double w348, w349, w350, w351, w352, w353, w354, w355;
+    double w276, w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w288;
+    double w289, w290, w291, w292, w294, w295, w296, w297, w298, w300, w301, w302;
+    double w303, w304, w305, w306, w307, w308, w309, w310, w311, w312, w313, w314;
+    double w316, w317, w318, w319, w320, w321, w322, w323, w324, w325, w327, w328;
+    double w329, w330, w331, w332, w333, w334, w335, w336, w337, w338, w339, w340;
+    double w341, w343, w344, w345, w346, w347, w349, w350, w351, w352, w353, w354;
+    double w355;
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -334,20 +334,17 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w283 = w281 - w282;
     w284 = w283 * w49;
     w285 = w280 + w284;
-    w286 = w276 - w285;
-    w287 = -w286;
+    w286 = w285 - w276;
     w288 = w52 * w33;
     w289 = w35 * w50;
     w290 = w288 + w289;
     w291 = w32 * w283;
-    w292 = w290 - w291;
-    w293 = -w292;
+    w292 = w291 - w290;
     w294 = w32 * w279;
     w295 = w61 * w33;
     w296 = w35 * w59;
     w297 = w295 + w296;
-    w298 = w294 - w297;
-    w299 = -w298;
+    w298 = w297 - w294;
     w300 = w33 * w35;
     w301 = -w300;
     w302 = w100 * w102;
@@ -362,8 +359,7 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w311 = w281 + w310;
     w312 = w311 * w86;
     w313 = w309 + w312;
-    w314 = w305 - w313;
-    w315 = -w314;
+    w314 = w313 - w305;
     w316 = w102 * w94;
     w317 = w96 * w100;
     w318 = w316 + w317;
@@ -373,13 +369,12 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w322 = w61 * w94;
     w323 = w321 - w322;
     w324 = w32 * w308;
-    w325 = w323 - w324;
-    w326 = -w325;
+    w325 = w324 - w323;
     w327 = w94 * w96;
     w328 = w157 * w159;
     w329 = w144 * w146;
-    w330 = w328 - w329;
-    w331 = w330 + w304;
+    w330 = w329 - w328;
+    w331 = w330 - w304;
     w332 = w116 * w144;
     w333 = w143 * w123;
     w334 = w332 + w333;
@@ -389,14 +384,12 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w338 = w336 - w337;
     w339 = w338 * w140;
     w340 = w335 + w339;
-    w341 = w331 + w340;
-    w342 = -w341;
+    w341 = w331 - w340;
     w343 = w125 * w144;
     w344 = w146 * w123;
     w345 = w343 - w344;
     w346 = w122 * w338;
-    w347 = w345 - w346;
-    w348 = -w347;
+    w347 = w346 - w345;
     w349 = w159 * w123;
     w350 = w125 * w157;
     w351 = w349 + w350;
@@ -418,9 +411,9 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     y[7] = w271;
     y[8] = w271;
     y[9] = w273;
-    y[10] = w287;
-    y[11] = w293;
-    y[12] = w299;
+    y[10] = w286;
+    y[11] = w292;
+    y[12] = w298;
     y[13] = w271;
     y[14] = w271;
     y[15] = w271;
@@ -428,9 +421,9 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     y[17] = w271;
     y[18] = w271;
     y[19] = w301;
-    y[20] = w315;
+    y[20] = w314;
     y[21] = w320;
-    y[22] = w326;
+    y[22] = w325;
     y[23] = w271;
     y[24] = w271;
     y[25] = w271;
@@ -438,8 +431,8 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     y[27] = w271;
     y[28] = w271;
     y[29] = w327;
-    y[30] = w342;
-    y[31] = w348;
+    y[30] = w341;
+    y[31] = w347;
     y[32] = w353;
     y[33] = w271;
     y[34] = w271;
@@ -865,7 +858,7 @@ int scara4_newton_euler_gains_check(const scara4_newton_euler_gains *gains)
     if (!(gains->kr > 0.0)) return SCARA4_ERR_GAINS;
     if (!(gains->rho > 0.0)) return SCARA4_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return SCARA4_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return SCARA4_ERR_GAINS;
     for (i = 0; i < 40; ++i) {
         int b = i / 10, r = i % 10;
         if (!(gains->Gamma_inv[b * 100 + r * 10 + r] > 0.0)) return SCARA4_ERR_GAINS;

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 147 add, 162 mul, 0 div, 8 fun (317 total)
+ * operations per call: 140 add, 162 mul, 0 div, 8 fun (310 total)
  */
 #ifndef SCARA4_NEWTON_EULER_H
 #define SCARA4_NEWTON_EULER_H
@@ -15,11 +15,14 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 4 block(s) of size 10 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
     double rho;  /* rho > 0 of C2) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double Gamma_inv[400];
     int Gamma_diagonal;
 } scara4_newton_euler_gains;

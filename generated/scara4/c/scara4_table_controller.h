@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 79 add, 79 mul, 0 div, 2 fun (160 total)
+ * operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total)
  */
 #ifndef SCARA4_TABLE_CONTROLLER_H
 #define SCARA4_TABLE_CONTROLLER_H
@@ -16,12 +16,15 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 1 block(s) of size 8 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kv Kp Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
-    double Kv[9];  /* Kv (m x m, SPD) */
-    double Kp[9];  /* Kp (m x m, SPD) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kv[3];  /* Kv (m x m, SPD): its diagonal */
+    double Kp[3];  /* Kp (m x m, SPD): its diagonal */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double sigma;  /* sigma > 0 of (3.12) */
     double Gamma_inv[64];
     int Gamma_diagonal;

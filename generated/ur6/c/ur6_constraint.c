@@ -50,25 +50,24 @@ int ur6_E(const double *q2, double *E)
     return UR6_OK;
 }
 
-/* operations per call: 1 add, 2 mul, 0 div, 1 fun (4 total) */
+/* operations per call: 0 add, 2 mul, 0 div, 1 fun (3 total) */
 int ur6_F(const double *q2, const double *dq2, double *F)
 {
     int i;
     if (q2 == NULL || dq2 == NULL || F == NULL)
         return UR6_ERR_NULL;
-    double w0, w1, w2, w3, w4, w5, w6, w7;
+    double w0, w1, w2, w3, w4, w5, w6;
     w0 = 0.0;
-    w1 = 0.2;
+    w1 = -0.2;
     w2 = q2[3];
     w3 = sin(w2);
     w4 = dq2[3];
     w5 = w3 * w4;
     w6 = w1 * w5;
-    w7 = -w6;
     F[0] = w0;
     F[1] = w0;
     F[2] = w0;
-    F[3] = w7;
+    F[3] = w6;
     F[4] = w0;
     for (i = 0; i < 5; ++i)
         if (!isfinite(F[i])) return UR6_ERR_NONFINITE;
