@@ -119,6 +119,18 @@ def c_context(spec: RobotSpec, c: Controller) -> dict:
         else:
             call.append(a)
     gamma_inv, diag = default_gamma_inverse(spec, c)
+    # <prefix>_step_batch: one row of the packed input is the step's array signals in order,
+    # one row of the packed output its outputs in order (generic over both lists)
+    sizes = {p.name: p.size for p in c.kernel.inputs}
+    row_inputs, offset = [], 0
+    for s in step_args:
+        if s["pointer"] and s["name"] != "table":
+            row_inputs.append({"name": s["name"], "offset": offset, "size": sizes[s["name"]]})
+            offset += sizes[s["name"]]
+    step_outputs, out_offset = [], 0
+    for o, size in (("tau", spec.n), (estimate_name, sum(c.gamma_blocks))):
+        step_outputs.append({"name": o, "offset": out_offset, "size": size})
+        out_offset += size
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
         "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops_comment(c.kernel),
@@ -128,6 +140,7 @@ def c_context(spec: RobotSpec, c: Controller) -> dict:
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
         "kernel_lines": c_statements(c.kernel, kernel_args, ["tau", "y"]),
+        "row_inputs": row_inputs, "row_size": offset, "step_outputs": step_outputs, "out_size": out_offset,
     }
 
 
@@ -172,9 +185,21 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "estimate_name": d.estimate_out, "uses_table": d.uses_table,
         "estimate_is_matrix": d.estimate_is_matrix, "estimate_arg": d.estimate, "adaptive": d.adaptive,
         "status_messages": status_context()["status_messages"],
-        "c_signals": [{"name": s, "size": ports[s].size} for s in c.signals
-                      if s not in d.table_inputs],
+        "c_signals": [{"name": s, "size": ports[s].size,
+                       "shape": [len(c.gamma_blocks), 10] if s == d.estimate and d.estimate_is_matrix else [ports[s].size]}
+                      for s in c.signals if s not in d.table_inputs],
+        "c_outputs": _c_outputs(spec, c, d),
+        "c_row_size": sum(ports[s].size for s in c.signals if s not in d.table_inputs),
+        "c_out_size": spec.n + sum(c.gamma_blocks),
     }
+
+
+def _c_outputs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[dict]:
+    """The step's outputs in the C output row (<prefix>_step_batch): tau, then d/dt estimate."""
+    p = sum(c.gamma_blocks)
+    est_shape = [len(c.gamma_blocks), 10] if d.estimate_is_matrix else [p]
+    return [{"name": "tau", "start": 0, "stop": spec.n, "shape": [spec.n]},
+            {"name": d.estimate_out, "start": spec.n, "stop": spec.n + p, "shape": est_shape}]
 
 
 def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller]) -> dict[str, bytes]:

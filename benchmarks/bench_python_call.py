@@ -1,0 +1,84 @@
+"""Cost of one generated-controller call from Python (not a test).
+
+    python benchmarks/bench_python_call.py [--examples ur6 planar3] [--runs 7] [--batch 1000]
+
+For each example: build it into a temp dir, load the package and time, with timeit
+(median of RUNS runs), one ``step`` of every controller through the C backend (ctypes)
+and through the Python backend, and -- if the package has it -- ``step_batch`` over BATCH
+states (reported per state).  The inputs are numpy float64 arrays of the declared shapes
+(the fast path); ``--lists`` passes Python lists instead (the general path)."""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+
+def median_us(fn, runs: int, budget: float = 0.2) -> float:
+    fn()
+    number = max(1, int(budget / max(timeit.timeit(fn, number=3) / 3, 1e-9)))
+    return statistics.median(timeit.repeat(fn, number=number, repeat=runs)) / number * 1e6
+
+
+def arguments(pkg, b, cls_name, lists: bool):
+    from ahcgen.codegen.c_files import initial_state
+
+    st = initial_state(b)
+    n = b.spec.n
+    if cls_name == "TableController":
+        args = [0, st["q"], st["dq"], st["lam"], st["theta"]]
+    else:
+        est = st["m_hat"].reshape(n, 10) if cls_name == "NewtonEulerController" else st["theta"]
+        args = [st["q"], st["dq"], st["lam"], st["q2d"], st["dq2d"], st["ddq2d"], st["lam_d"], est]
+    args = [a if isinstance(a, int) else np.array(a, dtype=float) for a in args]
+    return [a.tolist() if lists and isinstance(a, np.ndarray) else a for a in args]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--examples", nargs="*", default=["ur6", "planar3"])
+    ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--batch", type=int, default=1000)
+    ap.add_argument("--lists", action="store_true")
+    args = ap.parse_args()
+
+    from bench_ticks import CLASSES, EXAMPLES, write_package
+
+    from ahcgen import load
+    from ahcgen.build import build
+    from ahcgen.description.load import load_robot
+
+    print(f"{'example':<9} {'controller':<22} {'C step us':>10} {'C batch us/state':>17} {'Python step us':>15}")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        os.environ.setdefault("AHCGEN_CACHE", str(tmp / "cache"))
+        for name in args.examples:
+            b = build(load_robot(EXAMPLES[name]), table_dir=tmp)
+            pkg = load(write_package(b, tmp))
+            for cls_name in list(CLASSES.values()) + ["ComputedTorqueController"]:
+                cls = getattr(pkg, cls_name)
+                a = arguments(pkg, b, cls_name, args.lists)
+                c, py = cls(backend="c"), cls(backend="python")
+                t_c = median_us(lambda: c.step(*a), args.runs)
+                t_py = median_us(lambda: py.step(*a), args.runs)
+                t_b = float("nan")
+                if hasattr(c, "step_batch"):
+                    N = args.batch
+                    batch = [np.full(N, x) if isinstance(x, int) else np.broadcast_to(np.asarray(x, float), (N,) + np.shape(x)).copy()
+                             for x in a]
+                    t_b = median_us(lambda: c.step_batch(*batch), args.runs) / N
+                print(f"{name:<9} {cls_name:<22} {t_c:>10.2f} {t_b:>17.3f} {t_py:>15.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
