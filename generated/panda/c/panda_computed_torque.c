@@ -8339,3 +8339,20 @@ int panda_computed_torque_step(const panda_computed_torque_gains *gains,
         if (!isfinite(dtheta[i])) return PANDA_ERR_NONFINITE;
     return PANDA_OK;
 }
+
+int panda_computed_torque_step_batch(const panda_computed_torque_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return PANDA_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PANDA_COMPUTED_TORQUE_BATCH_IN;
+        double *o = out + r * PANDA_COMPUTED_TORQUE_BATCH_OUT;
+        int status = panda_computed_torque_step(gains, x + 0, x + 7, x + 14, x + 15, x + 21, x + 27, x + 33, x + 34, o + 0, o + 7);
+        if (status != PANDA_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return PANDA_OK;
+}

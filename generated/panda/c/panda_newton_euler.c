@@ -3200,3 +3200,20 @@ int panda_newton_euler_step(const panda_newton_euler_gains *gains,
         if (!isfinite(dm_hat[i])) return PANDA_ERR_NONFINITE;
     return PANDA_OK;
 }
+
+int panda_newton_euler_step_batch(const panda_newton_euler_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return PANDA_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PANDA_NEWTON_EULER_BATCH_IN;
+        double *o = out + r * PANDA_NEWTON_EULER_BATCH_OUT;
+        int status = panda_newton_euler_step(gains, x + 0, x + 7, x + 14, x + 15, x + 21, x + 27, x + 33, x + 34, o + 0, o + 7);
+        if (status != PANDA_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return PANDA_OK;
+}

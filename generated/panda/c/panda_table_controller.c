@@ -7035,3 +7035,20 @@ int panda_table_controller_step(const panda_table_controller_gains *gains,
         if (!isfinite(dtheta[i])) return PANDA_ERR_NONFINITE;
     return PANDA_OK;
 }
+
+int panda_table_controller_step_batch(const panda_table_controller_gains *gains, const panda_table *table, const long *k,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL || k == NULL) return PANDA_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PANDA_TABLE_CONTROLLER_BATCH_IN;
+        double *o = out + r * PANDA_TABLE_CONTROLLER_BATCH_OUT;
+        int status = panda_table_controller_step(gains, table, k[r], x + 0, x + 7, x + 14, x + 15, o + 0, o + 7);
+        if (status != PANDA_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return PANDA_OK;
+}

@@ -51,4 +51,14 @@ int planar3_newton_euler_step(const planar3_newton_euler_gains *gains,
                     const double *m_hat,  /* estimate m_hat, n x 10 row-major (Pinocchio order per link) */
                     double *tau, double *dm_hat);
 
+/* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
+ * IN (PLANAR3_NEWTON_EULER_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d m_hat one after
+ * the other, row r of OUT (PLANAR3_NEWTON_EULER_BATCH_OUT entries) receives tau dm_hat.
+ * Returns PLANAR3_OK, or the status of the first row that fails (its index in *FAILED
+ * if FAILED is not NULL; the rows before it are written). */
+#define PLANAR3_NEWTON_EULER_BATCH_IN 44
+#define PLANAR3_NEWTON_EULER_BATCH_OUT 33
+int planar3_newton_euler_step_batch(const planar3_newton_euler_gains *gains,
+                          long count, const double *in, double *out, long *failed);
+
 #endif /* PLANAR3_NEWTON_EULER_H */

@@ -52,4 +52,14 @@ int planar3_wall_computed_torque_step(const planar3_wall_computed_torque_gains *
                     const double *theta,  /* estimate theta_hat = [theta1; theta2] (p1+p2) */
                     double *tau, double *dtheta);
 
+/* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
+ * IN (PLANAR3_WALL_COMPUTED_TORQUE_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d theta one after
+ * the other, row r of OUT (PLANAR3_WALL_COMPUTED_TORQUE_BATCH_OUT entries) receives tau dtheta.
+ * Returns PLANAR3_WALL_OK, or the status of the first row that fails (its index in *FAILED
+ * if FAILED is not NULL; the rows before it are written). */
+#define PLANAR3_WALL_COMPUTED_TORQUE_BATCH_IN 26
+#define PLANAR3_WALL_COMPUTED_TORQUE_BATCH_OUT 15
+int planar3_wall_computed_torque_step_batch(const planar3_wall_computed_torque_gains *gains,
+                          long count, const double *in, double *out, long *failed);
+
 #endif /* PLANAR3_WALL_COMPUTED_TORQUE_H */

@@ -665,3 +665,20 @@ int planar3_wall_lagrange_step(const planar3_wall_lagrange_gains *gains,
         if (!isfinite(dtheta[i])) return PLANAR3_WALL_ERR_NONFINITE;
     return PLANAR3_WALL_OK;
 }
+
+int planar3_wall_lagrange_step_batch(const planar3_wall_lagrange_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return PLANAR3_WALL_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PLANAR3_WALL_LAGRANGE_BATCH_IN;
+        double *o = out + r * PLANAR3_WALL_LAGRANGE_BATCH_OUT;
+        int status = planar3_wall_lagrange_step(gains, x + 0, x + 3, x + 6, x + 7, x + 9, x + 11, x + 13, x + 14, o + 0, o + 3);
+        if (status != PLANAR3_WALL_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return PLANAR3_WALL_OK;
+}

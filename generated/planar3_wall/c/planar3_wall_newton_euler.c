@@ -837,3 +837,20 @@ int planar3_wall_newton_euler_step(const planar3_wall_newton_euler_gains *gains,
         if (!isfinite(dm_hat[i])) return PLANAR3_WALL_ERR_NONFINITE;
     return PLANAR3_WALL_OK;
 }
+
+int planar3_wall_newton_euler_step_batch(const planar3_wall_newton_euler_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return PLANAR3_WALL_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PLANAR3_WALL_NEWTON_EULER_BATCH_IN;
+        double *o = out + r * PLANAR3_WALL_NEWTON_EULER_BATCH_OUT;
+        int status = planar3_wall_newton_euler_step(gains, x + 0, x + 3, x + 6, x + 7, x + 9, x + 11, x + 13, x + 14, o + 0, o + 3);
+        if (status != PLANAR3_WALL_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return PLANAR3_WALL_OK;
+}

@@ -477,3 +477,20 @@ int planar3_wall_table_controller_step(const planar3_wall_table_controller_gains
         if (!isfinite(dtheta[i])) return PLANAR3_WALL_ERR_NONFINITE;
     return PLANAR3_WALL_OK;
 }
+
+int planar3_wall_table_controller_step_batch(const planar3_wall_table_controller_gains *gains, const planar3_wall_table *table, const long *k,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL || k == NULL) return PLANAR3_WALL_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PLANAR3_WALL_TABLE_CONTROLLER_BATCH_IN;
+        double *o = out + r * PLANAR3_WALL_TABLE_CONTROLLER_BATCH_OUT;
+        int status = planar3_wall_table_controller_step(gains, table, k[r], x + 0, x + 3, x + 6, x + 7, o + 0, o + 3);
+        if (status != PLANAR3_WALL_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return PLANAR3_WALL_OK;
+}

@@ -420,3 +420,20 @@ int scara4_computed_torque_step(const scara4_computed_torque_gains *gains,
         if (!isfinite(dtheta[i])) return SCARA4_ERR_NONFINITE;
     return SCARA4_OK;
 }
+
+int scara4_computed_torque_step_batch(const scara4_computed_torque_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return SCARA4_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * SCARA4_COMPUTED_TORQUE_BATCH_IN;
+        double *o = out + r * SCARA4_COMPUTED_TORQUE_BATCH_OUT;
+        int status = scara4_computed_torque_step(gains, x + 0, x + 4, x + 8, x + 9, x + 12, x + 15, x + 18, x + 19, o + 0, o + 4);
+        if (status != SCARA4_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return SCARA4_OK;
+}

@@ -376,3 +376,20 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
         if (!isfinite(dtheta[i])) return SCARA4_ERR_NONFINITE;
     return SCARA4_OK;
 }
+
+int scara4_table_controller_step_batch(const scara4_table_controller_gains *gains, const scara4_table *table, const long *k,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL || k == NULL) return SCARA4_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * SCARA4_TABLE_CONTROLLER_BATCH_IN;
+        double *o = out + r * SCARA4_TABLE_CONTROLLER_BATCH_OUT;
+        int status = scara4_table_controller_step(gains, table, k[r], x + 0, x + 4, x + 8, x + 9, o + 0, o + 4);
+        if (status != SCARA4_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return SCARA4_OK;
+}

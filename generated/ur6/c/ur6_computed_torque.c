@@ -4958,3 +4958,20 @@ int ur6_computed_torque_step(const ur6_computed_torque_gains *gains,
         if (!isfinite(dtheta[i])) return UR6_ERR_NONFINITE;
     return UR6_OK;
 }
+
+int ur6_computed_torque_step_batch(const ur6_computed_torque_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return UR6_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * UR6_COMPUTED_TORQUE_BATCH_IN;
+        double *o = out + r * UR6_COMPUTED_TORQUE_BATCH_OUT;
+        int status = ur6_computed_torque_step(gains, x + 0, x + 6, x + 12, x + 13, x + 18, x + 23, x + 28, x + 29, o + 0, o + 6);
+        if (status != UR6_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return UR6_OK;
+}

@@ -52,4 +52,14 @@ int ur6_lagrange_step(const ur6_lagrange_gains *gains,
                     const double *theta,  /* estimate theta_hat = [theta1; theta2] (p1+p2) */
                     double *tau, double *dtheta);
 
+/* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
+ * IN (UR6_LAGRANGE_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d theta one after
+ * the other, row r of OUT (UR6_LAGRANGE_BATCH_OUT entries) receives tau dtheta.
+ * Returns UR6_OK, or the status of the first row that fails (its index in *FAILED
+ * if FAILED is not NULL; the rows before it are written). */
+#define UR6_LAGRANGE_BATCH_IN 79
+#define UR6_LAGRANGE_BATCH_OUT 56
+int ur6_lagrange_step_batch(const ur6_lagrange_gains *gains,
+                          long count, const double *in, double *out, long *failed);
+
 #endif /* UR6_LAGRANGE_H */

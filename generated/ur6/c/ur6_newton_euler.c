@@ -2644,3 +2644,20 @@ int ur6_newton_euler_step(const ur6_newton_euler_gains *gains,
         if (!isfinite(dm_hat[i])) return UR6_ERR_NONFINITE;
     return UR6_OK;
 }
+
+int ur6_newton_euler_step_batch(const ur6_newton_euler_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return UR6_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * UR6_NEWTON_EULER_BATCH_IN;
+        double *o = out + r * UR6_NEWTON_EULER_BATCH_OUT;
+        int status = ur6_newton_euler_step(gains, x + 0, x + 6, x + 12, x + 13, x + 18, x + 23, x + 28, x + 29, o + 0, o + 6);
+        if (status != UR6_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return UR6_OK;
+}

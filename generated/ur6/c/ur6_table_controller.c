@@ -3822,3 +3822,20 @@ int ur6_table_controller_step(const ur6_table_controller_gains *gains,
         if (!isfinite(dtheta[i])) return UR6_ERR_NONFINITE;
     return UR6_OK;
 }
+
+int ur6_table_controller_step_batch(const ur6_table_controller_gains *gains, const ur6_table *table, const long *k,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL || k == NULL) return UR6_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * UR6_TABLE_CONTROLLER_BATCH_IN;
+        double *o = out + r * UR6_TABLE_CONTROLLER_BATCH_OUT;
+        int status = ur6_table_controller_step(gains, table, k[r], x + 0, x + 6, x + 12, x + 13, o + 0, o + 6);
+        if (status != UR6_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
+    return UR6_OK;
+}

@@ -52,4 +52,15 @@ int ur6_table_controller_step(const ur6_table_controller_gains *gains,
                     const double *theta,  /* estimate theta_hat = [theta1; theta2] (p1+p2) */
                     double *tau, double *dtheta);
 
+/* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
+ * IN (UR6_TABLE_CONTROLLER_BATCH_IN entries) packs the step's array inputs q dq lam theta one after
+ * the other, row r of OUT (UR6_TABLE_CONTROLLER_BATCH_OUT entries) receives tau dtheta.
+ * k[r] is row r's control tick.
+ * Returns UR6_OK, or the status of the first row that fails (its index in *FAILED
+ * if FAILED is not NULL; the rows before it are written). */
+#define UR6_TABLE_CONTROLLER_BATCH_IN 63
+#define UR6_TABLE_CONTROLLER_BATCH_OUT 56
+int ur6_table_controller_step_batch(const ur6_table_controller_gains *gains, const ur6_table *table, const long *k,
+                          long count, const double *in, double *out, long *failed);
+
 #endif /* UR6_TABLE_CONTROLLER_H */
