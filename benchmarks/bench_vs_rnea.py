@@ -93,7 +93,8 @@ def pinocchio_object(cxx: str) -> Path:
     src = HERE / "pinocchio_cases.cpp"
     inc = [f"-I{_prefix() / 'include'}", f"-I{_eigen_include()}"]
     cmd = [cxx, *FLAGS, "-std=c++17", "-w", *CXX_DEFINES, *inc, "-c", str(src)]  # -w: Eigen's warnings
-    key = hashlib.sha256(src.read_bytes() + "\0".join(cmd + [_version(cxx)]).encode()).hexdigest()[:16]
+    # keyed by the source's bytes (not its path), the flags, the includes and the compiler
+    key = hashlib.sha256(src.read_bytes() + "\0".join(cmd[:-1] + [_version(cxx)]).encode()).hexdigest()[:16]
     cache = Path(os.environ.get("AHCGEN_CACHE") or Path.home() / ".cache" / "ahcgen") / "bench"
     cache.mkdir(parents=True, exist_ok=True)
     obj = cache / f"pinocchio_cases_{key}.o"
