@@ -368,15 +368,12 @@ def test_lyapunov_derivative_pointwise(built, name):
         assert abs(dV - claim) <= 1e-8 * max(1.0, abs(claim))
 
 
-@pytest.mark.parametrize("name", ["planar3", "planar3_full"])
+@pytest.mark.parametrize("name", ["planar3", "planar3_full"])  # diagonal and full gains.structure
 def test_gains_are_validated(built, name):
-    b, pkg = built(name)
-    # an indefinite full Kp: refused as not diagonal by a diagonal build (gains.structure)
-    full_kp = ("gain Kp must be positive definite" if b.spec.gains.structure == "full"
-               else r"gain Kp must be diagonal: this package was built with diagonal gains")
+    _, pkg = built(name)
     for bad, why in ((dict(kr=-1.0), "gain kr must be a positive scalar, got -1.0"),
                      (dict(Kv=[1.0, -2.0]), "gain Kv must be positive definite"),
-                     (dict(Kp=[[1.0, 2.0], [2.0, 1.0]]), full_kp),
+                     (dict(Kp=[[1.0, 2.0], [2.0, 1.0]]), "gain Kp must be positive definite"),
                      (dict(Kf=0.0), "gain Kf must be positive definite"),
                      (dict(Gamma=[1.0, 2.0]), r"Gamma of shape \(2,\) does not fit"),
                      (dict(Kv=np.ones((3, 3))), r"gain Kv must be .* got shape \(3, 3\)")):

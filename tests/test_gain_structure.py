@@ -100,7 +100,10 @@ def test_diagonal_build_refuses_off_diagonal_gains(built):
     with pytest.raises(ValueError, match=r"gain Kv must be diagonal: .*gains.structure: full"):
         pkg.LagrangeController(Kv=[[20.0, 1.0], [1.0, 20.0]])
     with pytest.raises(ValueError, match="gain Kp must be diagonal"):
-        pkg.TableController(Kp=np.array([[100.0, 0.0], [1e-9, 100.0]]))
+        pkg.TableController(Kp=np.array([[100.0, 1e-9], [1e-9, 100.0]]))
+    # the value is validated first: an indefinite full matrix is refused as such
+    with pytest.raises(ValueError, match="gain Kv must be positive definite"):
+        pkg.LagrangeController(Kv=[[1.0, 2.0], [2.0, 1.0]])
     # scalars, diagonals and diagonal matrices are accepted; the public gain is the matrix
     c = pkg.LagrangeController(Kv=[10.0, 20.0], Kp=np.diag([30.0, 40.0]), Kf=2.0)
     assert np.array_equal(c.Kv, np.diag([10.0, 20.0])) and np.array_equal(c.Kp, np.diag([30.0, 40.0]))
