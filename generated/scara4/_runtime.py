@@ -85,15 +85,15 @@ def matrix_gain(name, value, size, symmetric=True, diagonal=False):
                          % (name, size, size, size, a.shape))
     if not _np.isfinite(a).all():
         raise ValueError("gain %s is not finite" % name)
-    if diagonal and _np.count_nonzero(a - _np.diag(_np.diag(a))):
-        raise ValueError("gain %s must be diagonal: this package was built with diagonal gains "
-                         "(robot.yaml gains.structure: diagonal); build with gains.structure: full "
-                         "for full matrices" % name)
     if symmetric and not _np.allclose(a, a.T, rtol=1e-12, atol=0.0):
         raise ValueError("gain %s must be symmetric" % name)
     moments = _np.linalg.eigvalsh(a / 2.0 + a.T / 2.0)  # halves first: 1e308 + 1e308 overflows
     if not _np.isfinite(moments).all() or moments.min() <= 0.0:
         raise ValueError("gain %s must be positive definite (and finite)" % name)
+    if diagonal and _np.count_nonzero(a - _np.diag(_np.diag(a))):
+        raise ValueError("gain %s must be diagonal: this package was built with diagonal gains "
+                         "(robot.yaml gains.structure: diagonal); build with gains.structure: full "
+                         "for full matrices" % name)
     return a
 
 
