@@ -318,7 +318,9 @@ def _driver(b, ticks: int) -> str:
         for gdef in ctx["gains"]:
             if gdef.get("array", gdef["size"] > 1):
                 body.append(f"                for (i = 0; i < {gdef['size']}; ++i) g.{gdef['name']}[i] = 0.1 * urand();")
-                body.append(f"                for (i = 0; i < {gdef['dim']}; ++i) g.{gdef['name']}[i * {gdef['dim']} + i] = 2.0 + urand();")
+                # a diagonal gain (gains.structure: diagonal) stores its diagonal only
+                stride = 1 if gdef.get("diagonal") else gdef["dim"] + 1
+                body.append(f"                for (i = 0; i < {gdef['dim']}; ++i) g.{gdef['name']}[i * {stride}] = 2.0 + urand();")
             else:
                 body.append(f"                g.{gdef['name']} = 2.0 + urand();")
         body += [f"                for (i = 0; i < {ctx['gamma_storage']}; ++i) g.Gamma_inv[i] = 0.05 * urand();",
