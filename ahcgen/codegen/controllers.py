@@ -85,18 +85,27 @@ def gain_default(spec: RobotSpec, force: ForceGains, controller: str, g: str):
     return getattr(spec.gains.for_controller(controller), g)
 
 
+def diagonal_gain(spec: RobotSpec, g: str) -> bool:
+    """A matrix gain fixed diagonal at build time (robot.yaml gains.structure, docs/performance.md):
+    the kernel, the C gains struct and the Python kernel call take its diagonal only.  (The
+    force law's Ki and f_max are vectors whatever the structure.)"""
+    return g not in SCALAR_GAINS and g not in VECTOR_GAINS and spec.gains.structure == "diagonal"
+
+
 def _gain_entries(spec: RobotSpec, c: Controller, force: ForceGains) -> list[dict]:
     ports = {p.name: p for p in c.kernel.inputs}
     out = []
     for g in c.gains:
-        rows = ports[g].shape[0]
+        rows = ports[g].shape[0]  # the diagonal of a diagonal gain is a (rows, 1) input
         value = gain_default(spec, force, c.name, g)
+        diagonal = diagonal_gain(spec, g)
         if g in SCALAR_GAINS or g in VECTOR_GAINS:
             default = np.asarray(value, dtype=float).ravel()
         else:
-            default = gain_matrix(value, rows).ravel()
+            full = gain_matrix(value, rows)
+            default = np.diag(full) if diagonal else full.ravel()
         out.append({"name": g, "size": ports[g].size, "dim": rows, "doc": GAIN_DOCS[g],
-                    "array": g not in SCALAR_GAINS, "vector": g in VECTOR_GAINS,
+                    "array": g not in SCALAR_GAINS, "vector": g in VECTOR_GAINS, "diagonal": diagonal,
                     "checked": g not in UNCHECKED_GAINS,
                     "default": [literal(x) for x in np.asarray(default, dtype=float).ravel()]})
     return out
@@ -140,6 +149,19 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         else:
             call.append(a)
     gamma_inv, diag = default_gamma_inverse(spec, c)
+    # <prefix>_step_batch: one row of the packed input is the step's array signals in order,
+    # one row of the packed output its outputs in order (generic over both lists)
+    sizes = {p.name: p.size for p in c.kernel.inputs}
+    row_inputs, offset = [], 0
+    for s in step_args:
+        if s["pointer"] and s["name"] != "table":
+            row_inputs.append({"name": s["name"], "offset": offset, "size": sizes[s["name"]]})
+            offset += sizes[s["name"]]
+    step_outputs, out_offset = [], 0
+    for o, size in (("tau", spec.n), (estimate_name, sum(c.gamma_blocks)),
+                    *((p.name, p.size) for p in c.kernel.outputs[2:])):
+        step_outputs.append({"name": o, "offset": out_offset, "size": size})
+        out_offset += size
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
         "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops_comment(c.kernel),
@@ -150,6 +172,7 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
         "kernel_lines": c_statements(c.kernel, kernel_args, [p.name for p in c.kernel.outputs]),
         "force_outputs": [{"name": p.name, "size": p.size} for p in c.kernel.outputs[2:]],
+        "row_inputs": row_inputs, "row_size": offset, "step_outputs": step_outputs, "out_size": out_offset,
     }
 
 
@@ -194,16 +217,34 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "signals": [{"name": s, "size": ports[s].size, "doc": SIGNAL_DOCS.get(s, "")} for s in c.signals],
         "arg_docs": _python_arg_docs(spec, c, d),
         "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS,
-                   "vector": g in VECTOR_GAINS, "doc": GAIN_DOCS[g]} for g in c.gains],
+                   "vector": g in VECTOR_GAINS, "doc": GAIN_DOCS[g], "diagonal": diagonal_gain(spec, g)}
+                  for g in c.gains],
         "force_outputs": [{"name": p.name, "size": p.size} for p in c.kernel.outputs[2:]],
         "gamma_blocks": list(c.gamma_blocks),
         "ctor_args": constructor_arguments(c),
         "estimate_name": d.estimate_out, "uses_table": d.uses_table,
         "estimate_is_matrix": d.estimate_is_matrix, "estimate_arg": d.estimate, "adaptive": d.adaptive,
         "status_messages": status_context()["status_messages"],
-        "c_signals": [{"name": s, "size": ports[s].size} for s in c.signals
-                      if s not in d.table_inputs],
+        "c_signals": [{"name": s, "size": ports[s].size,
+                       "shape": [len(c.gamma_blocks), c.gamma_blocks[0]] if s == d.estimate and d.estimate_is_matrix else [ports[s].size]}
+                      for s in c.signals if s not in d.table_inputs],
+        "c_outputs": _c_outputs(spec, c, d),
+        "c_row_size": sum(ports[s].size for s in c.signals if s not in d.table_inputs),
+        "c_out_size": spec.n + sum(c.gamma_blocks) + sum(p.size for p in c.kernel.outputs[2:]),
     }
+
+
+def _c_outputs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[dict]:
+    """The step's outputs in the C output row (<prefix>_step_batch): tau, then d/dt estimate."""
+    p = sum(c.gamma_blocks)
+    est_shape = [len(c.gamma_blocks), c.gamma_blocks[0]] if d.estimate_is_matrix else [p]
+    out = [{"name": "tau", "start": 0, "stop": spec.n, "shape": [spec.n]},
+           {"name": d.estimate_out, "start": spec.n, "stop": spec.n + p, "shape": est_shape}]
+    start = spec.n + p
+    for port in c.kernel.outputs[2:]:  # the force law's dz (docs/theory.md section 9.6)
+        out.append({"name": port.name, "start": start, "stop": start + port.size, "shape": [port.size]})
+        start += port.size
+    return out
 
 
 def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller],

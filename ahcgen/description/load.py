@@ -768,13 +768,15 @@ class _Loader:
             shared = {k: v for k, v in value.items() if k not in sections}
         else:
             sections, shared = {}, value
-        g = self.mapping(shared, "gains", optional=(*GAIN_NAMES, "auto"))
+        g = self.mapping(shared, "gains", optional=(*GAIN_NAMES, "auto", "structure"))
         out = self.gain_values(g, "gains", m, n_dep)
         auto = self.auto_gains(g["auto"]) if "auto" in g else None
         per = tuple((name, tuple(self.gain_values(self.mapping(sec, _join("gains", name), optional=GAIN_NAMES),
                                                   _join("gains", name), m, n_dep).items()))
                     for name, sec in sorted(sections.items()))
-        return Gains(**out, given=tuple(k for k in GAIN_NAMES if k in out), auto=auto, per_controller=per)
+        structure = self.gain_structure(g, out)  # docs/performance.md, "Gain structure"
+        return Gains(**out, given=tuple(k for k in GAIN_NAMES if k in out), auto=auto, per_controller=per,
+                     structure=structure)
 
     def gain_values(self, g: dict, key: str, m: int, n_dep: int) -> dict:
         out = {}
@@ -798,6 +800,20 @@ class _Loader:
             return AutoGains()
         return AutoGains(bandwidth=self.number(a["bandwidth"], _join(key, "bandwidth"), positive=True,
                                                limit=MAX_BANDWIDTH, unit=" rad/s"))
+
+    def gain_structure(self, g, out) -> str:
+        """gains.structure: "diagonal" (Kv, Kp, Kf fixed diagonal at build time) or "full";
+        when absent, "full" if robot.yaml writes one of them as a matrix (docs/performance.md)."""
+        written_full = [k for k in ("Kv", "Kp", "Kf") if isinstance(out.get(k), tuple) and out[k]
+                        and isinstance(out[k][0], tuple)]
+        if "structure" not in g:
+            return "full" if written_full else "diagonal"
+        value = g["structure"]
+        if value not in ("diagonal", "full"):
+            self.fail("gains.structure", f"expected 'diagonal' or 'full', got {value!r}")
+        if value == "diagonal" and written_full:
+            self.fail("gains.structure", f"'diagonal', but gains.{written_full[0]} is a full matrix")
+        return value
 
     def contact(self, value) -> Contact:
         """contact: {stiffness: N/m, damping_ratio, friction: mu}, each optional, bounded."""

@@ -158,6 +158,9 @@ class Gains:
     auto: "AutoGains | None" = None
     #: per-controller sections as written: ((controller name, ((gain, value), ...)), ...)
     per_controller: tuple[tuple[str, tuple[tuple[str, GainValue], ...]], ...] = ()
+    #: "diagonal": Kv, Kp, Kf are diagonal, fixed at build time (the kernels take only the
+    #: diagonals); "full": full matrices at run time (docs/performance.md, "Gain structure")
+    structure: str = "diagonal"
     #: filled by the build (ahcgen/gains/resolve.py): every controller's own gains
     resolved: tuple[tuple[str, "Gains"], ...] = ()
 

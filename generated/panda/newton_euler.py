@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 961 add, 1129 mul, 8 div, 12 fun (2110 total)
+    operations per call: 907 add, 1129 mul, 8 div, 12 fun (2056 total)
     """
     q = _flat(q, 7, "q")
     dq = _flat(dq, 7, "dq")
@@ -1594,8 +1594,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1557 = -w1556
     w1558 = w60 * w42
     w1559 = w138 * w33
-    w1560 = w1558 - w1559
-    w1561 = -w1560
+    w1560 = w1559 - w1558
     w1562 = w42 * w44
     w1563 = w32 * w53
     w1564 = w49 * w33
@@ -1611,35 +1610,31 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1574 = w1572 + w1573
     w1575 = w1574 * w41
     w1576 = w1571 - w1575
-    w1577 = w1570 - w1576
-    w1578 = -w1577
+    w1577 = w1576 - w1570
     w1579 = w33 * w35
     w1580 = w1574 * w31
     w1581 = w1579 + w1580
     w1582 = -w1581
     w1583 = w42 * w55
     w1584 = w53 * w44
-    w1585 = w1583 - w1584
+    w1585 = w1584 - w1583
     w1586 = w1565 * w26
     w1587 = w32 * w42
     w1588 = w21 * w33
     w1589 = w1587 - w1588
     w1590 = w1589 * w41
     w1591 = w1586 + w1590
-    w1592 = w1585 + w1591
-    w1593 = -w1592
+    w1592 = w1585 - w1591
     w1594 = w33 * w55
     w1595 = w53 * w35
     w1596 = w1594 + w1595
     w1597 = w1574 * w26
     w1598 = w1589 * w31
     w1599 = w1597 - w1598
-    w1600 = w1596 - w1599
-    w1601 = -w1600
+    w1600 = w1599 - w1596
     w1602 = w53 * w55
     w1603 = w1589 * w26
-    w1604 = w1602 - w1603
-    w1605 = -w1604
+    w1604 = w1603 - w1602
     w1606 = w1329 * w1331
     w1607 = w161 * w163
     w1608 = w1606 + w1607
@@ -1652,8 +1647,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1615 = w1613 - w1614
     w1616 = w1615 * w178
     w1617 = w1612 - w1616
-    w1618 = w1608 - w1617
-    w1619 = -w1618
+    w1618 = w1617 - w1608
     w1620 = w163 * w130
     w1621 = w60 * w116
     w1622 = w1620 - w1621
@@ -1674,8 +1668,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1637 = w129 * w1611
     w1638 = w1636 - w1637
     w1639 = w1628 - w1638
-    w1640 = w1624 - w1639
-    w1641 = -w1640
+    w1640 = w1639 - w1624
     w1642 = w60 * w103
     w1643 = w1331 * w130
     w1644 = w1642 - w1643
@@ -1686,15 +1679,14 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1649 = w102 * w1635
     w1650 = w1648 - w1649
     w1651 = w1647 - w1650
-    w1652 = w1646 - w1651
-    w1653 = -w1652
+    w1652 = w1651 - w1646
     w1654 = w1331 * w116
     w1655 = w163 * w103
     w1656 = w1654 - w1655
     w1657 = w105 * w161
     w1658 = w118 * w1329
     w1659 = w1657 - w1658
-    w1660 = w1656 - w1659
+    w1660 = w1659 - w1656
     w1661 = w128 * w103
     w1662 = w99 * w130
     w1663 = w1661 - w1662
@@ -1708,44 +1700,37 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1671 = w115 * w1615
     w1672 = w1670 - w1671
     w1673 = w1669 + w1672
-    w1674 = w1660 + w1673
-    w1675 = -w1674
+    w1674 = w1660 - w1673
     w1676 = w103 * w105
     w1677 = w1667 * w102
-    w1678 = w1676 - w1677
-    w1679 = -w1678
+    w1678 = w1677 - w1676
     w1680 = w103 * w118
     w1681 = w116 * w105
     w1682 = w1680 + w1681
     w1683 = w1667 * w115
     w1684 = w1663 * w102
     w1685 = w1683 + w1684
-    w1686 = w1682 - w1685
-    w1687 = -w1686
+    w1686 = w1685 - w1682
     w1688 = w116 * w118
     w1689 = w1663 * w115
-    w1690 = w1688 - w1689
-    w1691 = -w1690
+    w1690 = w1689 - w1688
     w1692 = w103 * w132
     w1693 = w130 * w105
     w1694 = w1692 + w1693
     w1695 = w1667 * w129
     w1696 = w1627 * w102
     w1697 = w1695 + w1696
-    w1698 = w1694 - w1697
-    w1699 = -w1698
+    w1698 = w1697 - w1694
     w1700 = w116 * w132
     w1701 = w130 * w118
     w1702 = w1700 + w1701
     w1703 = w1663 * w129
     w1704 = w1627 * w115
     w1705 = w1703 + w1704
-    w1706 = w1702 - w1705
-    w1707 = -w1706
+    w1706 = w1705 - w1702
     w1708 = w130 * w132
     w1709 = w1627 * w129
-    w1710 = w1708 - w1709
-    w1711 = -w1710
+    w1710 = w1709 - w1708
     w1712 = w1267 * w1269
     w1713 = w557 * w559
     w1714 = w1712 + w1713
@@ -1777,8 +1762,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1740 = w1736 - w1739
     w1741 = w1740 * w526
     w1742 = w1733 - w1741
-    w1743 = w1716 - w1742
-    w1744 = -w1743
+    w1743 = w1742 - w1716
     w1745 = w559 * w516
     w1746 = w531 * w326
     w1747 = w1745 + w1746
@@ -1799,8 +1783,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1762 = w514 * w1723
     w1763 = w1761 + w1762
     w1764 = w1760 - w1763
-    w1765 = w1751 - w1764
-    w1766 = -w1765
+    w1765 = w1764 - w1751
     w1767 = w518 * w1267
     w1768 = w315 * w529
     w1769 = w1767 + w1768
@@ -1818,8 +1801,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1781 = w312 * w1740
     w1782 = w1780 + w1781
     w1783 = w1779 + w1782
-    w1784 = w1773 - w1783
-    w1785 = -w1784
+    w1784 = w1783 - w1773
     w1786 = w1269 * w326
     w1787 = w559 * w313
     w1788 = w1786 - w1787
@@ -1834,20 +1816,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1797 = w325 * w1731
     w1798 = w1796 - w1797
     w1799 = w1795 - w1798
-    w1800 = w1792 - w1799
-    w1801 = -w1800
+    w1800 = w1799 - w1792
     w1802 = w313 * w315
     w1803 = w1777 * w312
-    w1804 = w1802 - w1803
-    w1805 = -w1804
+    w1804 = w1803 - w1802
     w1806 = w313 * w328
     w1807 = w326 * w315
     w1808 = w1806 + w1807
     w1809 = w1777 * w325
     w1810 = w1758 * w312
     w1811 = w1809 - w1810
-    w1812 = w1808 - w1811
-    w1813 = -w1812
+    w1812 = w1811 - w1808
     w1814 = w326 * w328
     w1815 = w1758 * w325
     w1816 = w1814 + w1815
@@ -1858,20 +1837,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1821 = w1754 * w312
     w1822 = w1777 * w514
     w1823 = w1821 - w1822
-    w1824 = w1820 - w1823
-    w1825 = -w1824
+    w1824 = w1823 - w1820
     w1826 = w516 * w328
     w1827 = w326 * w518
     w1828 = w1826 - w1827
     w1829 = w1758 * w514
     w1830 = w1754 * w325
     w1831 = w1829 + w1830
-    w1832 = w1828 - w1831
-    w1833 = -w1832
+    w1832 = w1831 - w1828
     w1834 = w1754 * w514
     w1835 = w516 * w518
-    w1836 = w1834 - w1835
-    w1837 = -w1836
+    w1836 = w1835 - w1834
     w1838 = w1135 * w1137
     w1839 = w698 * w700
     w1840 = w1838 - w1839
@@ -1903,8 +1879,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1866 = w1862 + w1865
     w1867 = w1866 * w655
     w1868 = w1859 + w1867
-    w1869 = w1842 - w1868
-    w1870 = -w1869
+    w1869 = w1868 - w1842
     w1871 = w618 * w635
     w1872 = w613 * w622
     w1873 = w1871 - w1872
@@ -1925,8 +1900,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1888 = w646 * w698
     w1889 = w1887 - w1888
     w1890 = w1886 + w1889
-    w1891 = w1883 - w1890
-    w1892 = -w1891
+    w1891 = w1890 - w1883
     w1893 = w658 * w622
     w1894 = w1137 * w644
     w1895 = w1893 - w1894
@@ -1944,8 +1918,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1907 = w621 * w1866
     w1908 = w1906 - w1907
     w1909 = w1905 - w1908
-    w1910 = w1899 - w1909
-    w1911 = -w1910
+    w1910 = w1909 - w1899
     w1912 = w1137 * w635
     w1913 = w700 * w622
     w1914 = w1912 + w1913
@@ -1960,44 +1933,37 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1923 = w634 * w1849
     w1924 = w1922 - w1923
     w1925 = w1921 - w1924
-    w1926 = w1918 - w1925
-    w1927 = -w1926
+    w1926 = w1925 - w1918
     w1928 = w622 * w624
     w1929 = w1902 * w621
-    w1930 = w1928 - w1929
-    w1931 = -w1930
+    w1930 = w1929 - w1928
     w1932 = w622 * w637
     w1933 = w635 * w624
     w1934 = w1932 + w1933
     w1935 = w1902 * w634
     w1936 = w1877 * w621
     w1937 = w1935 + w1936
-    w1938 = w1934 - w1937
-    w1939 = -w1938
+    w1938 = w1937 - w1934
     w1940 = w635 * w637
     w1941 = w1877 * w634
-    w1942 = w1940 - w1941
-    w1943 = -w1942
+    w1942 = w1941 - w1940
     w1944 = w622 * w646
     w1945 = w644 * w624
     w1946 = w1944 + w1945
     w1947 = w1902 * w643
     w1948 = w1873 * w621
     w1949 = w1947 + w1948
-    w1950 = w1946 - w1949
-    w1951 = -w1950
+    w1950 = w1949 - w1946
     w1952 = w635 * w646
     w1953 = w644 * w637
     w1954 = w1952 + w1953
     w1955 = w1877 * w643
     w1956 = w1873 * w634
     w1957 = w1955 + w1956
-    w1958 = w1954 - w1957
-    w1959 = -w1958
+    w1958 = w1957 - w1954
     w1960 = w644 * w646
     w1961 = w1873 * w643
-    w1962 = w1960 - w1961
-    w1963 = -w1962
+    w1962 = w1961 - w1960
     w1964 = w1056 * w1058
     w1965 = w815 * w817
     w1966 = w1964 + w1965
@@ -2029,8 +1995,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1992 = w1988 + w1991
     w1993 = w1992 * w694
     w1994 = w1985 + w1993
-    w1995 = w1968 - w1994
-    w1996 = -w1995
+    w1995 = w1994 - w1968
     w1997 = w817 * w785
     w1998 = w793 * w776
     w1999 = w1997 - w1998
@@ -2051,8 +2016,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w2014 = w784 * w1983
     w2015 = w2013 - w2014
     w2016 = w2012 - w2015
-    w2017 = w2003 - w2016
-    w2018 = -w2017
+    w2017 = w2016 - w2003
     w2019 = w793 * w763
     w2020 = w1058 * w785
     w2021 = w2019 - w2020
@@ -2070,8 +2034,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w2033 = w762 * w1992
     w2034 = w2032 - w2033
     w2035 = w2031 - w2034
-    w2036 = w2025 - w2035
-    w2037 = -w2036
+    w2036 = w2035 - w2025
     w2038 = w1058 * w776
     w2039 = w817 * w763
     w2040 = w2038 - w2039
@@ -2086,44 +2049,37 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w2049 = w775 * w1975
     w2050 = w2048 - w2049
     w2051 = w2047 - w2050
-    w2052 = w2044 - w2051
-    w2053 = -w2052
+    w2052 = w2051 - w2044
     w2054 = w763 * w765
     w2055 = w2028 * w762
-    w2056 = w2054 - w2055
-    w2057 = -w2056
+    w2056 = w2055 - w2054
     w2058 = w763 * w778
     w2059 = w776 * w765
     w2060 = w2058 + w2059
     w2061 = w2028 * w775
     w2062 = w2010 * w762
     w2063 = w2061 + w2062
-    w2064 = w2060 - w2063
-    w2065 = -w2064
+    w2064 = w2063 - w2060
     w2066 = w776 * w778
     w2067 = w2010 * w775
-    w2068 = w2066 - w2067
-    w2069 = -w2068
+    w2068 = w2067 - w2066
     w2070 = w763 * w787
     w2071 = w785 * w765
     w2072 = w2070 + w2071
     w2073 = w2028 * w784
     w2074 = w2006 * w762
     w2075 = w2073 + w2074
-    w2076 = w2072 - w2075
-    w2077 = -w2076
+    w2076 = w2075 - w2072
     w2078 = w776 * w787
     w2079 = w785 * w778
     w2080 = w2078 + w2079
     w2081 = w2010 * w784
     w2082 = w2006 * w775
     w2083 = w2081 + w2082
-    w2084 = w2080 - w2083
-    w2085 = -w2084
+    w2084 = w2083 - w2080
     w2086 = w785 * w787
     w2087 = w2006 * w784
-    w2088 = w2086 - w2087
-    w2089 = -w2088
+    w2088 = w2087 - w2086
     w2090 = w1018 * w1020
     w2091 = w957 * w959
     w2092 = w2090 + w2091
@@ -2155,8 +2111,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w2118 = w2114 + w2117
     w2119 = w2118 * w924
     w2120 = w2111 - w2119
-    w2121 = w2094 - w2120
-    w2122 = -w2121
+    w2121 = w2120 - w2094
     w2123 = w959 * w915
     w2124 = w929 * w901
     w2125 = w2123 + w2124
@@ -2177,8 +2132,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w2140 = w914 * w2109
     w2141 = w2139 - w2140
     w2142 = w2138 - w2141
-    w2143 = w2129 - w2142
-    w2144 = -w2143
+    w2143 = w2142 - w2129
     w2145 = w874 * w915
     w2146 = w913 * w901
     w2147 = w2145 - w2146
@@ -2196,8 +2150,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w2159 = w890 * w927
     w2160 = w2158 - w2159
     w2161 = w2157 + w2160
-    w2162 = w2154 - w2161
-    w2163 = -w2162
+    w2162 = w2161 - w2154
     w2164 = w1020 * w901
     w2165 = w959 * w888
     w2166 = w2164 - w2165
@@ -2212,48 +2165,47 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w2175 = w900 * w2101
     w2176 = w2174 - w2175
     w2177 = w2173 - w2176
-    w2178 = w2170 - w2177
-    w2179 = -w2178
+    w2178 = w2177 - w2170
     w2180 = w888 * w890
     w2181 = w2147 * w887
-    w2182 = w2180 - w2181
-    w2183 = -w2182
+    w2182 = w2181 - w2180
     w2184 = w888 * w903
     w2185 = w901 * w890
     w2186 = w2184 + w2185
     w2187 = w2147 * w900
     w2188 = w2136 * w887
     w2189 = w2187 + w2188
-    w2190 = w2186 - w2189
-    w2191 = -w2190
+    w2190 = w2189 - w2186
     w2192 = w901 * w903
     w2193 = w2136 * w900
-    w2194 = w2192 - w2193
-    w2195 = -w2194
+    w2194 = w2193 - w2192
     w2196 = w888 * w917
     w2197 = w915 * w890
     w2198 = w2196 + w2197
     w2199 = w2147 * w914
     w2200 = w2132 * w887
     w2201 = w2199 + w2200
-    w2202 = w2198 - w2201
-    w2203 = -w2202
+    w2202 = w2201 - w2198
     w2204 = w901 * w917
     w2205 = w915 * w903
     w2206 = w2204 + w2205
     w2207 = w2136 * w914
     w2208 = w2132 * w900
     w2209 = w2207 + w2208
-    w2210 = w2206 - w2209
-    w2211 = -w2210
+    w2210 = w2209 - w2206
     w2212 = w915 * w917
     w2213 = w2132 * w914
-    w2214 = w2212 - w2213
-    w2215 = -w2214
-    return _np.array([w1511, w1544, w1546, w1547, w1549, w1551, w1101]), _np.array([[w1552, w1552, w1552, w1552, w1552, w1552, w1552, w1552, w1552, w1554], [w1552, w1555, w1557, w1561, w1567, w1578, w1582, w1593, w1601, w1605], [w1619, w1641, w1653, w1675, w1679, w1687, w1691, w1699, w1707, w1711], [w1744, w1766, w1785, w1801, w1805, w1813, w1817, w1825, w1833, w1837], [w1870, w1892, w1911, w1927, w1931, w1939, w1943, w1951, w1959, w1963], [w1996, w2018, w2037, w2053, w2057, w2065, w2069, w2077, w2085, w2089], [w2122, w2144, w2163, w2179, w2183, w2191, w2195, w2203, w2211, w2215]])
+    w2214 = w2213 - w2212
+    return _np.array([w1511, w1544, w1546, w1547, w1549, w1551, w1101]), _np.array([[w1552, w1552, w1552, w1552, w1552, w1552, w1552, w1552, w1552, w1554], [w1552, w1555, w1557, w1560, w1567, w1577, w1582, w1592, w1600, w1604], [w1618, w1640, w1652, w1674, w1678, w1686, w1690, w1698, w1706, w1710], [w1743, w1765, w1784, w1800, w1804, w1812, w1817, w1824, w1832, w1836], [w1869, w1891, w1910, w1926, w1930, w1938, w1942, w1950, w1958, w1962], [w1995, w2017, w2036, w2052, w2056, w2064, w2068, w2076, w2084, w2088], [w2121, w2143, w2162, w2178, w2182, w2190, w2194, w2202, w2210, w2214]])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (7,), "dq": (7,), "lam": (1,), "q2d": (6,), "dq2d": (6,), "ddq2d": (6,), "lam_d": (1,), "m_hat": (7, 10), }
+#: the C backend's packed row (panda_newton_euler_step_batch in c/panda_newton_euler.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (7,)), ("dq", (7,)), ("lam", (1,)), ("q2d", (6,)), ("dq2d", (6,)), ("ddq2d", (6,)), ("lam_d", (1,)), ("m_hat", (7, 10,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((7,), (7, 10,), )
+_C_OUT_SLICES = ((0, 7), (7, 77), )
 
 
 class _Gains(_ct.Structure):
@@ -2280,11 +2232,12 @@ class NewtonEulerController:
         d = _model.CONTROLLER_GAINS["newton_euler"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [10, 10, 10, 10, 10, 10, 10])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.rho, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, self.rho, _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -2310,9 +2263,9 @@ class NewtonEulerController:
         m_hat (n, 10): per-link parameter estimate, Pinocchio order [m, mc, I] per row
         returns (tau (n,) joint torques/forces, dm_hat (n, 10) its time derivative Gamma^-1 y, for the caller to integrate)
         """
-        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
         tau, y = _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, *self._gains)
         return self._checked(tau, self._adapt(y))
 
@@ -2322,6 +2275,37 @@ class NewtonEulerController:
             raise ArithmeticError("newton_euler controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (q (N,7), dq (N,7), lam (N,1), q2d (N,6), dq2d (N,6), ddq2d (N,6), lam_d (N,1), m_hat (N,7,10)).
+        Returns (tau (N,7), dm_hat (N,7,10)), row r equal to step() on row r.
+        backend="c": one call of panda_newton_euler_step_batch (c/panda_newton_euler.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(*(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 77))
+        failed = _ct.c_long(-1)
+        status = self._c(self._cargs[0], _ct.c_long(count), packed.ctypes.data_as(_ct.c_void_p),
+                         out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value)
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -2330,33 +2314,42 @@ class NewtonEulerController:
         g = _Gains()
         g.kr = self.kr
         g.rho = self.rho
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.panda_newton_euler_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p] * 11
+        # panda_newton_euler_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.panda_newton_euler_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (7, 7, 1, 6, 6, 6, 1, 70, )]
-        self._ctau, self._cd = _np.empty(7), _np.empty(70)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(104), _np.empty(77)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._cargs = (_ct.pointer(g),)
+        self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "m_hat", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where=""):
+        raise ArithmeticError("%spanda_newton_euler_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+
 
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
-        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        status = self._c(self._caddr[0], *self._cargs)
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, m_hat.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat.reshape(-1), ), out=self._crow)
+        else:
+            values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("panda_newton_euler_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy().reshape(7, 10))
+            self._c_failed(status)
+        out = self._cout.copy()
+        return out[0:7], out[7:77].reshape(7, 10)

@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation).
 
-    operations per call: 103 add, 134 mul, 3 div, 10 fun (250 total)
+    operations per call: 99 add, 130 mul, 3 div, 10 fun (242 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -32,8 +32,8 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     lam_d = _flat(lam_d, 1, "lam_d")
     theta = _flat(theta, 12, "theta")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 4, "Kv")
-    Kp = _flat(Kp, 4, "Kp")
+    Kv = _flat(Kv, 2, "Kv")
+    Kp = _flat(Kp, 2, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     w0 = 9.81
     w1 = q[0]
@@ -284,62 +284,56 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w246 = Kv[0]
     w247 = w13 - w41
     w248 = w246 * w247
-    w249 = Kv[1]
-    w250 = w44 - w36
-    w251 = w249 * w250
-    w252 = w248 + w251
-    w253 = w245 - w252
-    w254 = Kp[0]
-    w255 = w254 * w39
-    w256 = Kp[1]
-    w257 = w256 * w34
-    w258 = w255 + w257
-    w259 = w253 - w258
-    w260 = w55 * w67
-    w261 = w84 * w90
-    w262 = w260 + w261
-    w263 = w262 + w94
-    w264 = w192 * w201
-    w265 = w263 + w264
-    w266 = w225 * w232
-    w267 = w265 + w266
-    w268 = w267 + w236
-    w269 = w134 * w243
-    w270 = w268 - w269
-    w271 = Kv[2]
-    w272 = w271 * w247
-    w273 = Kv[3]
-    w274 = w273 * w250
+    w249 = w245 - w248
+    w250 = Kp[0]
+    w251 = w250 * w39
+    w252 = w249 - w251
+    w253 = w55 * w67
+    w254 = w84 * w90
+    w255 = w253 + w254
+    w256 = w255 + w94
+    w257 = w192 * w201
+    w258 = w256 + w257
+    w259 = w225 * w232
+    w260 = w258 + w259
+    w261 = w260 + w236
+    w262 = w134 * w243
+    w263 = w261 - w262
+    w264 = Kv[1]
+    w265 = w44 - w36
+    w266 = w264 * w265
+    w267 = w263 - w266
+    w268 = Kp[1]
+    w269 = w268 * w34
+    w270 = w267 - w269
+    w271 = theta[0]
+    w272 = w156 * w271
+    w273 = theta[1]
+    w274 = w222 * w273
     w275 = w272 + w274
-    w276 = w270 - w275
-    w277 = Kp[2]
-    w278 = w277 * w39
-    w279 = Kp[3]
-    w280 = w279 * w34
-    w281 = w278 + w280
-    w282 = w276 - w281
-    w283 = theta[0]
-    w284 = w156 * w283
-    w285 = theta[1]
-    w286 = w222 * w285
-    w287 = w284 + w286
-    w288 = theta[2]
-    w289 = w186 * w288
-    w290 = w287 + w289
-    w291 = w290 + w243
-    w292 = 0.0
-    return _np.array([w259, w282, w291]), _np.array([w292, w292, w292, w292, w292, w292, w292, w292, w292, w292, w292, w292])
+    w276 = theta[2]
+    w277 = w186 * w276
+    w278 = w275 + w277
+    w279 = w278 + w243
+    w280 = 0.0
+    return _np.array([w252, w270, w279]), _np.array([w280, w280, w280, w280, w280, w280, w280, w280, w280, w280, w280, w280])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "theta": (12,), }
+#: the C backend's packed row (planar3_computed_torque_step_batch in c/planar3_computed_torque.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (3,)), ("dq", (3,)), ("lam", (1,)), ("q2d", (2,)), ("dq2d", (2,)), ("ddq2d", (2,)), ("lam_d", (1,)), ("theta", (12,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((3,), (12,), )
+_C_OUT_SLICES = ((0, 3), (3, 15), )
 
 
 class _Gains(_ct.Structure):
     """Mirror of planar3_computed_torque_gains in c/planar3_computed_torque.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 4),
-        ("Kp", _ct.c_double * 4),
+        ("Kv", _ct.c_double * 2),
+        ("Kp", _ct.c_double * 2),
         ("Kf", _ct.c_double * 1),
         ("Gamma_inv", _ct.c_double * 144),
         ("Gamma_diagonal", _ct.c_int),
@@ -359,13 +353,14 @@ class ComputedTorqueController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, backend="python"):
         d = _model.CONTROLLER_GAINS["computed_torque"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(1.0, [12])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -391,9 +386,9 @@ class ComputedTorqueController:
         theta (p1+p2,): parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi)
         returns (tau (n,) joint torques/forces, dtheta (p1+p2,) its time derivative Gamma^-1 y, for the caller to integrate)
         """
-        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)
+        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
         tau, y = _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, *self._gains)
         return self._checked(tau, self._adapt(y))
 
@@ -403,6 +398,37 @@ class ComputedTorqueController:
             raise ArithmeticError("computed_torque controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (q (N,3), dq (N,3), lam (N,1), q2d (N,2), dq2d (N,2), ddq2d (N,2), lam_d (N,1), theta (N,12)).
+        Returns (tau (N,3), dtheta (N,12)), row r equal to step() on row r.
+        backend="c": one call of planar3_computed_torque_step_batch (c/planar3_computed_torque.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(*(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 15))
+        failed = _ct.c_long(-1)
+        status = self._c(self._cargs[0], _ct.c_long(count), packed.ctypes.data_as(_ct.c_void_p),
+                         out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value)
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -410,35 +436,44 @@ class ComputedTorqueController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = _np.asarray(self.Kv).reshape(-1).tolist()
-        g.Kp[:] = _np.asarray(self.Kp).reshape(-1).tolist()
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.planar3_computed_torque_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p] * 11
+        # planar3_computed_torque_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.planar3_computed_torque_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (3, 3, 1, 2, 2, 2, 1, 12, )]
-        self._ctau, self._cd = _np.empty(3), _np.empty(12)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(26), _np.empty(15)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._cargs = (_ct.pointer(g),)
+        self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "theta", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where=""):
+        raise ArithmeticError("%splanar3_computed_torque_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+
 
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
-        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
-        status = self._c(self._caddr[0], *self._cargs)
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, theta.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, ), out=self._crow)
+        else:
+            values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("planar3_computed_torque_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy())
+            self._c_failed(status)
+        out = self._cout.copy()
+        return out[0:3], out[3:15]

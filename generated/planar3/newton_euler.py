@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 125 add, 151 mul, 3 div, 10 fun (289 total)
+    operations per call: 119 add, 151 mul, 3 div, 10 fun (283 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -314,20 +314,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w277 = w275 - w276
     w278 = w277 * w63
     w279 = w274 + w278
-    w280 = w270 - w279
-    w281 = -w280
+    w280 = w279 - w270
     w282 = w66 * w44
     w283 = w46 * w64
     w284 = w282 + w283
     w285 = w43 * w277
-    w286 = w284 - w285
-    w287 = -w286
+    w286 = w285 - w284
     w288 = w43 * w273
     w289 = w77 * w44
     w290 = w46 * w75
     w291 = w289 + w290
-    w292 = w288 - w291
-    w293 = -w292
+    w292 = w291 - w288
     w294 = w44 * w46
     w295 = -w294
     w296 = w197 * w199
@@ -342,26 +339,29 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w305 = w303 - w304
     w306 = w305 * w183
     w307 = w302 + w306
-    w308 = w298 - w307
-    w309 = -w308
+    w308 = w307 - w298
     w310 = w186 * w154
     w311 = w156 * w184
     w312 = w310 + w311
     w313 = w153 * w305
-    w314 = w312 - w313
-    w315 = -w314
+    w314 = w313 - w312
     w316 = w153 * w301
     w317 = w199 * w154
     w318 = w156 * w197
     w319 = w317 + w318
-    w320 = w316 - w319
-    w321 = -w320
+    w320 = w319 - w316
     w322 = w154 * w156
     w323 = -w322
-    return _np.array([w258, w260, w261]), _np.array([[w262, w264, w265, w262, w262, w262, w262, w262, w262, w267], [w281, w287, w293, w262, w262, w262, w262, w262, w262, w295], [w309, w315, w321, w262, w262, w262, w262, w262, w262, w323]])
+    return _np.array([w258, w260, w261]), _np.array([[w262, w264, w265, w262, w262, w262, w262, w262, w262, w267], [w280, w286, w292, w262, w262, w262, w262, w262, w262, w295], [w308, w314, w320, w262, w262, w262, w262, w262, w262, w323]])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "m_hat": (3, 10), }
+#: the C backend's packed row (planar3_newton_euler_step_batch in c/planar3_newton_euler.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (3,)), ("dq", (3,)), ("lam", (1,)), ("q2d", (2,)), ("dq2d", (2,)), ("ddq2d", (2,)), ("lam_d", (1,)), ("m_hat", (3, 10,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((3,), (3, 10,), )
+_C_OUT_SLICES = ((0, 3), (3, 33), )
 
 
 class _Gains(_ct.Structure):
@@ -388,11 +388,12 @@ class NewtonEulerController:
         d = _model.CONTROLLER_GAINS["newton_euler"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [10, 10, 10])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.rho, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, self.rho, _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -418,9 +419,9 @@ class NewtonEulerController:
         m_hat (n, 10): per-link parameter estimate, Pinocchio order [m, mc, I] per row
         returns (tau (n,) joint torques/forces, dm_hat (n, 10) its time derivative Gamma^-1 y, for the caller to integrate)
         """
-        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
         tau, y = _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, *self._gains)
         return self._checked(tau, self._adapt(y))
 
@@ -430,6 +431,37 @@ class NewtonEulerController:
             raise ArithmeticError("newton_euler controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (q (N,3), dq (N,3), lam (N,1), q2d (N,2), dq2d (N,2), ddq2d (N,2), lam_d (N,1), m_hat (N,3,10)).
+        Returns (tau (N,3), dm_hat (N,3,10)), row r equal to step() on row r.
+        backend="c": one call of planar3_newton_euler_step_batch (c/planar3_newton_euler.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(*(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 33))
+        failed = _ct.c_long(-1)
+        status = self._c(self._cargs[0], _ct.c_long(count), packed.ctypes.data_as(_ct.c_void_p),
+                         out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value)
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -438,33 +470,42 @@ class NewtonEulerController:
         g = _Gains()
         g.kr = self.kr
         g.rho = self.rho
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.planar3_newton_euler_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p] * 11
+        # planar3_newton_euler_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.planar3_newton_euler_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (3, 3, 1, 2, 2, 2, 1, 30, )]
-        self._ctau, self._cd = _np.empty(3), _np.empty(30)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(44), _np.empty(33)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._cargs = (_ct.pointer(g),)
+        self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "m_hat", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where=""):
+        raise ArithmeticError("%splanar3_newton_euler_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+
 
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
-        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        status = self._c(self._caddr[0], *self._cargs)
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, m_hat.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat.reshape(-1), ), out=self._crow)
+        else:
+            values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("planar3_newton_euler_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy().reshape(3, 10))
+            self._c_failed(status)
+        out = self._cout.copy()
+        return out[0:3], out[3:33].reshape(3, 10)

@@ -22,7 +22,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, sigma):
     """Desired-compensation controller (3.11)-(3.13) on one table row: tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 70 add, 85 mul, 2 div, 6 fun (163 total)
+    operations per call: 62 add, 81 mul, 2 div, 6 fun (151 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -35,8 +35,8 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     W1 = _flat(W1, 3, "W1")
     W2 = _flat(W2, 18, "W2")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 4, "Kv")
-    Kp = _flat(Kp, 4, "Kp")
+    Kv = _flat(Kv, 2, "Kv")
+    Kp = _flat(Kp, 2, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     sigma = _flat(sigma, 1, "sigma")
     w0 = W2[0]
@@ -131,148 +131,138 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     w89 = w84 - w88
     w90 = w83 - w89
     w91 = w82 * w90
-    w92 = Kv[1]
-    w93 = dq[1]
-    w94 = dq2d[1]
-    w95 = q2d[1]
-    w96 = w37 - w95
-    w97 = w85 * w96
-    w98 = w94 - w97
-    w99 = w93 - w98
-    w100 = w92 * w99
-    w101 = w91 + w100
-    w102 = w81 - w101
-    w103 = Kp[0]
-    w104 = w103 * w87
-    w105 = Kp[1]
-    w106 = w105 * w96
-    w107 = w104 + w106
-    w108 = w102 - w107
-    w109 = sigma[0]
-    w110 = w87*w87
-    w111 = w96*w96
-    w112 = w110 + w111
-    w113 = w109 * w112
-    w114 = w113 * w90
-    w115 = w108 - w114
-    w116 = W2[9]
-    w117 = w116 * w1
-    w118 = W2[10]
-    w119 = w118 * w4
-    w120 = w117 + w119
-    w121 = W2[11]
-    w122 = w121 * w8
-    w123 = w120 + w122
-    w124 = W2[12]
-    w125 = w124 * w12
-    w126 = w123 + w125
-    w127 = W2[13]
-    w128 = w127 * w16
-    w129 = w126 + w128
-    w130 = W2[14]
-    w131 = w130 * w20
-    w132 = w129 + w131
-    w133 = W2[15]
-    w134 = w133 * w24
-    w135 = w132 + w134
-    w136 = W2[16]
-    w137 = w136 * w28
-    w138 = w135 + w137
-    w139 = W2[17]
-    w140 = w139 * w32
-    w141 = w138 + w140
-    w142 = w36 * w42
-    w143 = w53 * w49
-    w144 = w142 - w143
-    w145 = w38 * w144
-    w146 = w53 * w42
-    w147 = w36 * w49
-    w148 = w146 + w147
-    w149 = w44 * w148
-    w150 = w145 - w149
-    w151 = w150 / w71
-    w152 = w151 * w79
-    w153 = w141 + w152
-    w154 = Kv[2]
-    w155 = w154 * w90
-    w156 = Kv[3]
-    w157 = w156 * w99
-    w158 = w155 + w157
-    w159 = w153 - w158
-    w160 = Kp[2]
-    w161 = w160 * w87
-    w162 = Kp[3]
-    w163 = w162 * w96
-    w164 = w161 + w163
-    w165 = w159 - w164
-    w166 = w113 * w99
-    w167 = w165 - w166
-    w168 = W1[0]
-    w169 = theta[0]
-    w170 = w168 * w169
-    w171 = W1[1]
-    w172 = theta[1]
-    w173 = w171 * w172
-    w174 = w170 + w173
-    w175 = W1[2]
-    w176 = theta[2]
-    w177 = w175 * w176
-    w178 = w174 + w177
-    w179 = w178 + w79
-    w180 = w72 * w90
-    w181 = w151 * w99
-    w182 = w180 + w181
-    w183 = w168 * w182
-    w184 = w171 * w182
-    w185 = w175 * w182
-    w186 = w0 * w90
-    w187 = w116 * w99
-    w188 = w186 + w187
-    w189 = -w188
-    w190 = w3 * w90
-    w191 = w118 * w99
-    w192 = w190 + w191
-    w193 = -w192
-    w194 = w7 * w90
-    w195 = w121 * w99
+    w92 = w81 - w91
+    w93 = Kp[0]
+    w94 = w93 * w87
+    w95 = w92 - w94
+    w96 = sigma[0]
+    w97 = w87*w87
+    w98 = q2d[1]
+    w99 = w37 - w98
+    w100 = w99*w99
+    w101 = w97 + w100
+    w102 = w96 * w101
+    w103 = w102 * w90
+    w104 = w95 - w103
+    w105 = W2[9]
+    w106 = w105 * w1
+    w107 = W2[10]
+    w108 = w107 * w4
+    w109 = w106 + w108
+    w110 = W2[11]
+    w111 = w110 * w8
+    w112 = w109 + w111
+    w113 = W2[12]
+    w114 = w113 * w12
+    w115 = w112 + w114
+    w116 = W2[13]
+    w117 = w116 * w16
+    w118 = w115 + w117
+    w119 = W2[14]
+    w120 = w119 * w20
+    w121 = w118 + w120
+    w122 = W2[15]
+    w123 = w122 * w24
+    w124 = w121 + w123
+    w125 = W2[16]
+    w126 = w125 * w28
+    w127 = w124 + w126
+    w128 = W2[17]
+    w129 = w128 * w32
+    w130 = w127 + w129
+    w131 = w36 * w42
+    w132 = w53 * w49
+    w133 = w131 - w132
+    w134 = w38 * w133
+    w135 = w53 * w42
+    w136 = w36 * w49
+    w137 = w135 + w136
+    w138 = w44 * w137
+    w139 = w134 - w138
+    w140 = w139 / w71
+    w141 = w140 * w79
+    w142 = w130 + w141
+    w143 = Kv[1]
+    w144 = dq[1]
+    w145 = dq2d[1]
+    w146 = w85 * w99
+    w147 = w145 - w146
+    w148 = w144 - w147
+    w149 = w143 * w148
+    w150 = w142 - w149
+    w151 = Kp[1]
+    w152 = w151 * w99
+    w153 = w150 - w152
+    w154 = w102 * w148
+    w155 = w153 - w154
+    w156 = W1[0]
+    w157 = theta[0]
+    w158 = w156 * w157
+    w159 = W1[1]
+    w160 = theta[1]
+    w161 = w159 * w160
+    w162 = w158 + w161
+    w163 = W1[2]
+    w164 = theta[2]
+    w165 = w163 * w164
+    w166 = w162 + w165
+    w167 = w166 + w79
+    w168 = w89 - w83
+    w169 = w72 * w168
+    w170 = w147 - w144
+    w171 = w140 * w170
+    w172 = w169 + w171
+    w173 = w156 * w172
+    w174 = -w173
+    w175 = w159 * w172
+    w176 = -w175
+    w177 = w163 * w172
+    w178 = -w177
+    w179 = w0 * w168
+    w180 = w105 * w170
+    w181 = w179 + w180
+    w182 = w3 * w168
+    w183 = w107 * w170
+    w184 = w182 + w183
+    w185 = w7 * w168
+    w186 = w110 * w170
+    w187 = w185 + w186
+    w188 = w11 * w168
+    w189 = w113 * w170
+    w190 = w188 + w189
+    w191 = w15 * w168
+    w192 = w116 * w170
+    w193 = w191 + w192
+    w194 = w19 * w168
+    w195 = w119 * w170
     w196 = w194 + w195
-    w197 = -w196
-    w198 = w11 * w90
-    w199 = w124 * w99
-    w200 = w198 + w199
-    w201 = -w200
-    w202 = w15 * w90
-    w203 = w127 * w99
-    w204 = w202 + w203
-    w205 = -w204
-    w206 = w19 * w90
-    w207 = w130 * w99
-    w208 = w206 + w207
-    w209 = -w208
-    w210 = w23 * w90
-    w211 = w133 * w99
-    w212 = w210 + w211
-    w213 = -w212
-    w214 = w27 * w90
-    w215 = w136 * w99
-    w216 = w214 + w215
-    w217 = -w216
-    w218 = w31 * w90
-    w219 = w139 * w99
-    w220 = w218 + w219
-    w221 = -w220
-    return _np.array([w115, w167, w179]), _np.array([w183, w184, w185, w189, w193, w197, w201, w205, w209, w213, w217, w221])
+    w197 = w23 * w168
+    w198 = w122 * w170
+    w199 = w197 + w198
+    w200 = w27 * w168
+    w201 = w125 * w170
+    w202 = w200 + w201
+    w203 = w31 * w168
+    w204 = w128 * w170
+    w205 = w203 + w204
+    return _np.array([w104, w155, w167]), _np.array([w174, w176, w178, w181, w184, w187, w190, w193, w196, w199, w202, w205])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (3,), "dq": (3,), "lam": (1,), "theta": (12,), "q2d": (2,), "dq2d": (2,), "ddq2d": (2,), "lam_d": (1,), "W1": (3,), "W2": (18,), }
+#: the C backend's packed row (planar3_wall_table_controller_step_batch in c/planar3_wall_table_controller.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (3,)), ("dq", (3,)), ("lam", (1,)), ("theta", (12,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((3,), (12,), )
+_C_OUT_SLICES = ((0, 3), (3, 15), )
 
 
 class _Gains(_ct.Structure):
     """Mirror of planar3_wall_table_controller_gains in c/planar3_wall_table_controller.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 4),
-        ("Kp", _ct.c_double * 4),
+        ("Kv", _ct.c_double * 2),
+        ("Kp", _ct.c_double * 2),
         ("Kf", _ct.c_double * 1),
         ("sigma", _ct.c_double),
         ("Gamma_inv", _ct.c_double * 144),
@@ -300,14 +290,15 @@ class TableController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, Gamma=None, sigma=None, table=None, backend="python"):
         d = _model.CONTROLLER_GAINS["table"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 2, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 2, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         self.sigma = scalar_gain("sigma", d["sigma"] if sigma is None else sigma)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [12])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, self.sigma, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), self.sigma, ]
         self.table = table if isinstance(table, _Table) else _load_table(table)
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
@@ -333,9 +324,9 @@ class TableController:
         returns (tau (n,) joint torques/forces, dtheta (p1+p2,) its time derivative Gamma^-1 y, for the caller to integrate)
         """
         k = tick_index(k)
-        check_shapes(_SHAPES, (q, dq, lam, theta))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(k, q, dq, lam, theta)
+        check_shapes(_SHAPES, (q, dq, lam, theta))
         q2d, dq2d, ddq2d, lam_d, W1, W2 = self.table.row(k)
         tau, y = _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, *self._gains)
         return self._checked(tau, self._adapt(y))
@@ -346,6 +337,41 @@ class TableController:
             raise ArithmeticError("table controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, k, q, dq, lam, theta):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (k: N integer ticks; q (N,3), dq (N,3), lam (N,1), theta (N,12)).
+        Returns (tau (N,3), dtheta (N,12)), row r equal to step() on row r.
+        backend="c": one call of planar3_wall_table_controller_step_batch (c/planar3_wall_table_controller.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, theta)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        ticks = _np.asarray(k)
+        if ticks.shape != (count,) or ticks.dtype.kind not in "iu":
+            raise ValueError("step_batch: k must be %d integer ticks, got %s %s" % (count, ticks.dtype, ticks.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(int(ticks[r]), *(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 15))
+        failed = _ct.c_long(-1)
+        ticks = _np.ascontiguousarray(ticks, dtype="i%d" % _ct.sizeof(_ct.c_long))
+        status = self._c(self._cargs[0], self._cargs[1], ticks.ctypes.data_as(_ct.c_void_p), _ct.c_long(count),
+                         packed.ctypes.data_as(_ct.c_void_p), out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value, int(ticks[failed.value]))
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -353,33 +379,32 @@ class TableController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = _np.asarray(self.Kv).reshape(-1).tolist()
-        g.Kp[:] = _np.asarray(self.Kp).reshape(-1).tolist()
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.sigma = self.sigma
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.planar3_wall_table_controller_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p, _ct.c_void_p, _ct.c_long] + [_ct.c_void_p] * 6
-        self._ctable, self._cbuffer = self._load_c_table(lib)
+        # planar3_wall_table_controller_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.planar3_wall_table_controller_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (3, 3, 1, 12, )]
-        self._ctau, self._cd = _np.empty(3), _np.empty(12)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)] + [_ct.addressof(self._ctable)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(19), _np.empty(15)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._ctable, self._cbuffer = self._load_c_table(lib)
+        self._ck = (_ct.c_long * 1)()
+        self._cargs = (_ct.pointer(g), _ct.pointer(self._ctable))
+        self._cone = (_ct.pointer(g), _ct.pointer(self._ctable), self._ck, _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "theta", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where="", k=None):
+        if status == 3:
+            raise _TickRangeError("%s%s: tick %d outside the table [0, %d)" % (where, self.table.path, k, self._ctable.n_ticks))
+        raise ArithmeticError("%splanar3_wall_table_controller_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
 
     def _load_c_table(self, lib):
         """Load the same table file through the generated C loader into numpy-owned memory."""
@@ -400,10 +425,21 @@ class TableController:
         return table, buffer
 
     def _step_c(self, k, q, dq, lam, theta):
-        self._c_inputs((q, dq, lam, theta))
-        status = self._c(self._caddr[0], self._caddr[1], int(k), *self._cargs)
-        if status == 3:
-            raise _TickRangeError("%s: tick %d outside the table [0, %d)" % (self.table.path, k, self._ctable.n_ticks))
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, theta.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, theta, ), out=self._crow)
+        else:
+            values = (q, dq, lam, theta)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        self._ck[0] = k
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("planar3_wall_table_controller_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy())
+            self._c_failed(status, k=k)
+        out = self._cout.copy()
+        return out[0:3], out[3:15]

@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation).
 
-    operations per call: 103 add, 119 mul, 0 div, 8 fun (230 total)
+    operations per call: 91 add, 107 mul, 0 div, 8 fun (206 total)
     """
     q = _flat(q, 4, "q")
     dq = _flat(dq, 4, "dq")
@@ -32,8 +32,8 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     lam_d = _flat(lam_d, 1, "lam_d")
     theta = _flat(theta, 8, "theta")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 9, "Kv")
-    Kp = _flat(Kp, 9, "Kp")
+    Kv = _flat(Kv, 3, "Kv")
+    Kp = _flat(Kp, 3, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     w0 = ddq2d[0]
     w1 = kr[0]
@@ -228,107 +228,77 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w190 = Kv[0]
     w191 = w2 - w28
     w192 = w190 * w191
-    w193 = Kv[1]
-    w194 = w31 - w22
-    w195 = w193 * w194
-    w196 = w192 + w195
-    w197 = Kv[2]
-    w198 = w102 - w94
-    w199 = w197 * w198
-    w200 = w196 + w199
-    w201 = w189 - w200
-    w202 = Kp[0]
-    w203 = w202 * w26
-    w204 = Kp[1]
-    w205 = w204 * w20
-    w206 = w203 + w205
-    w207 = Kp[2]
-    w208 = w207 * w92
-    w209 = w206 + w208
-    w210 = w201 - w209
-    w211 = w42 * w54
-    w212 = w69 * w75
-    w213 = w211 + w212
-    w214 = w213 + w79
-    w215 = w128 * w137
-    w216 = w214 - w215
-    w217 = w161 * w168
+    w193 = w189 - w192
+    w194 = Kp[0]
+    w195 = w194 * w26
+    w196 = w193 - w195
+    w197 = w42 * w54
+    w198 = w69 * w75
+    w199 = w197 + w198
+    w200 = w199 + w79
+    w201 = w128 * w137
+    w202 = w200 - w201
+    w203 = w161 * w168
+    w204 = w202 + w203
+    w205 = w204 - w172
+    w206 = w180 * w187
+    w207 = w205 + w206
+    w208 = Kv[1]
+    w209 = w31 - w22
+    w210 = w208 * w209
+    w211 = w207 - w210
+    w212 = Kp[1]
+    w213 = w212 * w20
+    w214 = w211 - w213
+    w215 = -9.81
+    w216 = w181 * w6
+    w217 = w180 * w46
     w218 = w216 + w217
-    w219 = w218 - w172
-    w220 = w180 * w187
-    w221 = w219 + w220
-    w222 = Kv[3]
-    w223 = w222 * w191
-    w224 = Kv[4]
-    w225 = w224 * w194
-    w226 = w223 + w225
-    w227 = Kv[5]
-    w228 = w227 * w198
-    w229 = w226 + w228
-    w230 = w221 - w229
-    w231 = Kp[3]
-    w232 = w231 * w26
-    w233 = Kp[4]
-    w234 = w233 * w20
-    w235 = w232 + w234
-    w236 = Kp[5]
-    w237 = w236 * w92
-    w238 = w235 + w237
-    w239 = w230 - w238
-    w240 = -9.81
-    w241 = w181 * w6
-    w242 = w180 * w46
-    w243 = w241 + w242
-    w244 = cos(w24)
-    w245 = w244 * w2
-    w246 = w174 * w245
-    w247 = cos(w178)
-    w248 = w247 * w38
-    w249 = w177 * w248
-    w250 = w246 + w249
-    w251 = w250 * w28
-    w252 = w249 * w22
-    w253 = w251 + w252
-    w254 = w243 + w253
-    w255 = w240 - w254
-    w256 = theta[0]
-    w257 = w255 * w256
-    w258 = w257 + w187
-    w259 = w117 * w137
-    w260 = w158 * w168
-    w261 = w259 - w260
-    w262 = w261 + w172
-    w263 = Kv[6]
-    w264 = w263 * w191
-    w265 = Kv[7]
-    w266 = w265 * w194
-    w267 = w264 + w266
-    w268 = Kv[8]
-    w269 = w268 * w198
-    w270 = w267 + w269
-    w271 = w262 - w270
-    w272 = Kp[6]
-    w273 = w272 * w26
-    w274 = Kp[7]
-    w275 = w274 * w20
-    w276 = w273 + w275
-    w277 = Kp[8]
-    w278 = w277 * w92
-    w279 = w276 + w278
-    w280 = w271 - w279
-    w281 = 0.0
-    return _np.array([w210, w239, w258, w280]), _np.array([w281, w281, w281, w281, w281, w281, w281, w281])
+    w219 = cos(w24)
+    w220 = w219 * w2
+    w221 = w174 * w220
+    w222 = cos(w178)
+    w223 = w222 * w38
+    w224 = w177 * w223
+    w225 = w221 + w224
+    w226 = w225 * w28
+    w227 = w224 * w22
+    w228 = w226 + w227
+    w229 = w218 + w228
+    w230 = w215 - w229
+    w231 = theta[0]
+    w232 = w230 * w231
+    w233 = w232 + w187
+    w234 = w117 * w137
+    w235 = w158 * w168
+    w236 = w234 - w235
+    w237 = w236 + w172
+    w238 = Kv[2]
+    w239 = w102 - w94
+    w240 = w238 * w239
+    w241 = w237 - w240
+    w242 = Kp[2]
+    w243 = w242 * w92
+    w244 = w241 - w243
+    w245 = 0.0
+    return _np.array([w196, w214, w233, w244]), _np.array([w245, w245, w245, w245, w245, w245, w245, w245])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (4,), "dq": (4,), "lam": (1,), "q2d": (3,), "dq2d": (3,), "ddq2d": (3,), "lam_d": (1,), "theta": (8,), }
+#: the C backend's packed row (scara4_computed_torque_step_batch in c/scara4_computed_torque.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (4,)), ("dq", (4,)), ("lam", (1,)), ("q2d", (3,)), ("dq2d", (3,)), ("ddq2d", (3,)), ("lam_d", (1,)), ("theta", (8,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((4,), (8,), )
+_C_OUT_SLICES = ((0, 4), (4, 12), )
 
 
 class _Gains(_ct.Structure):
     """Mirror of scara4_computed_torque_gains in c/scara4_computed_torque.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 9),
-        ("Kp", _ct.c_double * 9),
+        ("Kv", _ct.c_double * 3),
+        ("Kp", _ct.c_double * 3),
         ("Kf", _ct.c_double * 1),
         ("Gamma_inv", _ct.c_double * 64),
         ("Gamma_diagonal", _ct.c_int),
@@ -348,13 +318,14 @@ class ComputedTorqueController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, backend="python"):
         d = _model.CONTROLLER_GAINS["computed_torque"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 3, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 3, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 3, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 3, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(1.0, [8])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -380,9 +351,9 @@ class ComputedTorqueController:
         theta (p1+p2,): parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi)
         returns (tau (n,) joint torques/forces, dtheta (p1+p2,) its time derivative Gamma^-1 y, for the caller to integrate)
         """
-        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)
+        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
         tau, y = _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, *self._gains)
         return self._checked(tau, self._adapt(y))
 
@@ -392,6 +363,37 @@ class ComputedTorqueController:
             raise ArithmeticError("computed_torque controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (q (N,4), dq (N,4), lam (N,1), q2d (N,3), dq2d (N,3), ddq2d (N,3), lam_d (N,1), theta (N,8)).
+        Returns (tau (N,4), dtheta (N,8)), row r equal to step() on row r.
+        backend="c": one call of scara4_computed_torque_step_batch (c/scara4_computed_torque.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(*(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 12))
+        failed = _ct.c_long(-1)
+        status = self._c(self._cargs[0], _ct.c_long(count), packed.ctypes.data_as(_ct.c_void_p),
+                         out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value)
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -399,35 +401,44 @@ class ComputedTorqueController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = _np.asarray(self.Kv).reshape(-1).tolist()
-        g.Kp[:] = _np.asarray(self.Kp).reshape(-1).tolist()
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.scara4_computed_torque_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p] * 11
+        # scara4_computed_torque_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.scara4_computed_torque_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (4, 4, 1, 3, 3, 3, 1, 8, )]
-        self._ctau, self._cd = _np.empty(4), _np.empty(8)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(27), _np.empty(12)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._cargs = (_ct.pointer(g),)
+        self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "theta", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where=""):
+        raise ArithmeticError("%sscara4_computed_torque_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+
 
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
-        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
-        status = self._c(self._caddr[0], *self._cargs)
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, theta.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, ), out=self._crow)
+        else:
+            values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("scara4_computed_torque_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy())
+            self._c_failed(status)
+        out = self._cout.copy()
+        return out[0:4], out[4:12]

@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 147 add, 162 mul, 0 div, 8 fun (317 total)
+    operations per call: 140 add, 162 mul, 0 div, 8 fun (310 total)
     """
     q = _flat(q, 4, "q")
     dq = _flat(dq, 4, "dq")
@@ -320,20 +320,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w283 = w281 - w282
     w284 = w283 * w49
     w285 = w280 + w284
-    w286 = w276 - w285
-    w287 = -w286
+    w286 = w285 - w276
     w288 = w52 * w33
     w289 = w35 * w50
     w290 = w288 + w289
     w291 = w32 * w283
-    w292 = w290 - w291
-    w293 = -w292
+    w292 = w291 - w290
     w294 = w32 * w279
     w295 = w61 * w33
     w296 = w35 * w59
     w297 = w295 + w296
-    w298 = w294 - w297
-    w299 = -w298
+    w298 = w297 - w294
     w300 = w33 * w35
     w301 = -w300
     w302 = w100 * w102
@@ -348,8 +345,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w311 = w281 + w310
     w312 = w311 * w86
     w313 = w309 + w312
-    w314 = w305 - w313
-    w315 = -w314
+    w314 = w313 - w305
     w316 = w102 * w94
     w317 = w96 * w100
     w318 = w316 + w317
@@ -359,13 +355,12 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w322 = w61 * w94
     w323 = w321 - w322
     w324 = w32 * w308
-    w325 = w323 - w324
-    w326 = -w325
+    w325 = w324 - w323
     w327 = w94 * w96
     w328 = w157 * w159
     w329 = w144 * w146
-    w330 = w328 - w329
-    w331 = w330 + w304
+    w330 = w329 - w328
+    w331 = w330 - w304
     w332 = w116 * w144
     w333 = w143 * w123
     w334 = w332 + w333
@@ -375,14 +370,12 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w338 = w336 - w337
     w339 = w338 * w140
     w340 = w335 + w339
-    w341 = w331 + w340
-    w342 = -w341
+    w341 = w331 - w340
     w343 = w125 * w144
     w344 = w146 * w123
     w345 = w343 - w344
     w346 = w122 * w338
-    w347 = w345 - w346
-    w348 = -w347
+    w347 = w346 - w345
     w349 = w159 * w123
     w350 = w125 * w157
     w351 = w349 + w350
@@ -390,10 +383,16 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w353 = w351 + w352
     w354 = w123 * w125
     w355 = -w354
-    return _np.array([w239, w241, w270, w173]), _np.array([[w271, w271, w271, w271, w271, w271, w271, w271, w271, w273], [w287, w293, w299, w271, w271, w271, w271, w271, w271, w301], [w315, w320, w326, w271, w271, w271, w271, w271, w271, w327], [w342, w348, w353, w271, w271, w271, w271, w271, w271, w355]])
+    return _np.array([w239, w241, w270, w173]), _np.array([[w271, w271, w271, w271, w271, w271, w271, w271, w271, w273], [w286, w292, w298, w271, w271, w271, w271, w271, w271, w301], [w314, w320, w325, w271, w271, w271, w271, w271, w271, w327], [w341, w347, w353, w271, w271, w271, w271, w271, w271, w355]])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (4,), "dq": (4,), "lam": (1,), "q2d": (3,), "dq2d": (3,), "ddq2d": (3,), "lam_d": (1,), "m_hat": (4, 10), }
+#: the C backend's packed row (scara4_newton_euler_step_batch in c/scara4_newton_euler.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (4,)), ("dq", (4,)), ("lam", (1,)), ("q2d", (3,)), ("dq2d", (3,)), ("ddq2d", (3,)), ("lam_d", (1,)), ("m_hat", (4, 10,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((4,), (4, 10,), )
+_C_OUT_SLICES = ((0, 4), (4, 44), )
 
 
 class _Gains(_ct.Structure):
@@ -420,11 +419,12 @@ class NewtonEulerController:
         d = _model.CONTROLLER_GAINS["newton_euler"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [10, 10, 10, 10])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.rho, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, self.rho, _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -450,9 +450,9 @@ class NewtonEulerController:
         m_hat (n, 10): per-link parameter estimate, Pinocchio order [m, mc, I] per row
         returns (tau (n,) joint torques/forces, dm_hat (n, 10) its time derivative Gamma^-1 y, for the caller to integrate)
         """
-        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
         tau, y = _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, *self._gains)
         return self._checked(tau, self._adapt(y))
 
@@ -462,6 +462,37 @@ class NewtonEulerController:
             raise ArithmeticError("newton_euler controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (q (N,4), dq (N,4), lam (N,1), q2d (N,3), dq2d (N,3), ddq2d (N,3), lam_d (N,1), m_hat (N,4,10)).
+        Returns (tau (N,4), dm_hat (N,4,10)), row r equal to step() on row r.
+        backend="c": one call of scara4_newton_euler_step_batch (c/scara4_newton_euler.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(*(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 44))
+        failed = _ct.c_long(-1)
+        status = self._c(self._cargs[0], _ct.c_long(count), packed.ctypes.data_as(_ct.c_void_p),
+                         out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value)
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -470,33 +501,42 @@ class NewtonEulerController:
         g = _Gains()
         g.kr = self.kr
         g.rho = self.rho
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.scara4_newton_euler_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p] * 11
+        # scara4_newton_euler_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.scara4_newton_euler_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (4, 4, 1, 3, 3, 3, 1, 40, )]
-        self._ctau, self._cd = _np.empty(4), _np.empty(40)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(59), _np.empty(44)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._cargs = (_ct.pointer(g),)
+        self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "m_hat", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where=""):
+        raise ArithmeticError("%sscara4_newton_euler_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+
 
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
-        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        status = self._c(self._caddr[0], *self._cargs)
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, m_hat.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat.reshape(-1), ), out=self._crow)
+        else:
+            values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("scara4_newton_euler_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy().reshape(4, 10))
+            self._c_failed(status)
+        out = self._cout.copy()
+        return out[0:4], out[4:44].reshape(4, 10)

@@ -22,7 +22,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, sigma):
     """Desired-compensation controller (3.11)-(3.13) on one table row: tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 79 add, 79 mul, 0 div, 2 fun (160 total)
+    operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total)
     """
     q = _flat(q, 4, "q")
     dq = _flat(dq, 4, "dq")
@@ -35,8 +35,8 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     W1 = _flat(W1, 1, "W1")
     W2 = _flat(W2, 21, "W2")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 9, "Kv")
-    Kp = _flat(Kp, 9, "Kp")
+    Kv = _flat(Kv, 3, "Kv")
+    Kp = _flat(Kp, 3, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     sigma = _flat(sigma, 1, "sigma")
     w0 = W2[0]
@@ -94,190 +94,157 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     w52 = w47 - w51
     w53 = w46 - w52
     w54 = w45 * w53
-    w55 = Kv[1]
-    w56 = dq[1]
-    w57 = dq2d[1]
-    w58 = q2d[1]
-    w59 = w32 - w58
-    w60 = w48 * w59
-    w61 = w57 - w60
-    w62 = w56 - w61
-    w63 = w55 * w62
-    w64 = w54 + w63
-    w65 = Kv[2]
-    w66 = dq[3]
-    w67 = dq2d[2]
-    w68 = q[3]
-    w69 = q2d[2]
-    w70 = w68 - w69
-    w71 = w48 * w70
-    w72 = w67 - w71
-    w73 = w66 - w72
-    w74 = w65 * w73
-    w75 = w64 + w74
-    w76 = w44 - w75
-    w77 = Kp[0]
-    w78 = w77 * w50
-    w79 = Kp[1]
-    w80 = w79 * w59
-    w81 = w78 + w80
-    w82 = Kp[2]
-    w83 = w82 * w70
-    w84 = w81 + w83
-    w85 = w76 - w84
-    w86 = sigma[0]
-    w87 = w50*w50
-    w88 = w59*w59
-    w89 = w87 + w88
-    w90 = w70*w70
-    w91 = w89 + w90
-    w92 = w86 * w91
-    w93 = w92 * w53
-    w94 = w85 - w93
-    w95 = W2[7]
-    w96 = w95 * w1
-    w97 = W2[8]
-    w98 = w97 * w4
-    w99 = w96 + w98
-    w100 = W2[9]
-    w101 = w100 * w8
-    w102 = w99 + w101
-    w103 = W2[10]
-    w104 = w103 * w12
-    w105 = w102 + w104
-    w106 = W2[11]
-    w107 = w106 * w16
-    w108 = w105 + w107
-    w109 = W2[12]
-    w110 = w109 * w20
-    w111 = w108 + w110
-    w112 = W2[13]
-    w113 = w112 * w24
-    w114 = w111 + w113
-    w115 = w35 * w42
-    w116 = w114 + w115
-    w117 = Kv[3]
-    w118 = w117 * w53
-    w119 = Kv[4]
-    w120 = w119 * w62
-    w121 = w118 + w120
-    w122 = Kv[5]
-    w123 = w122 * w73
-    w124 = w121 + w123
-    w125 = w116 - w124
-    w126 = Kp[3]
-    w127 = w126 * w50
-    w128 = Kp[4]
-    w129 = w128 * w59
-    w130 = w127 + w129
-    w131 = Kp[5]
-    w132 = w131 * w70
-    w133 = w130 + w132
-    w134 = w125 - w133
-    w135 = w92 * w62
+    w55 = w44 - w54
+    w56 = Kp[0]
+    w57 = w56 * w50
+    w58 = w55 - w57
+    w59 = sigma[0]
+    w60 = w50*w50
+    w61 = q2d[1]
+    w62 = w32 - w61
+    w63 = w62*w62
+    w64 = w60 + w63
+    w65 = q[3]
+    w66 = q2d[2]
+    w67 = w65 - w66
+    w68 = w67*w67
+    w69 = w64 + w68
+    w70 = w59 * w69
+    w71 = w70 * w53
+    w72 = w58 - w71
+    w73 = W2[7]
+    w74 = w73 * w1
+    w75 = W2[8]
+    w76 = w75 * w4
+    w77 = w74 + w76
+    w78 = W2[9]
+    w79 = w78 * w8
+    w80 = w77 + w79
+    w81 = W2[10]
+    w82 = w81 * w12
+    w83 = w80 + w82
+    w84 = W2[11]
+    w85 = w84 * w16
+    w86 = w83 + w85
+    w87 = W2[12]
+    w88 = w87 * w20
+    w89 = w86 + w88
+    w90 = W2[13]
+    w91 = w90 * w24
+    w92 = w89 + w91
+    w93 = w35 * w42
+    w94 = w92 + w93
+    w95 = Kv[1]
+    w96 = dq[1]
+    w97 = dq2d[1]
+    w98 = w48 * w62
+    w99 = w97 - w98
+    w100 = w96 - w99
+    w101 = w95 * w100
+    w102 = w94 - w101
+    w103 = Kp[1]
+    w104 = w103 * w62
+    w105 = w102 - w104
+    w106 = w70 * w100
+    w107 = w105 - w106
+    w108 = W1[0]
+    w109 = theta[0]
+    w110 = w108 * w109
+    w111 = w110 + w42
+    w112 = W2[14]
+    w113 = w112 * w1
+    w114 = W2[15]
+    w115 = w114 * w4
+    w116 = w113 + w115
+    w117 = W2[16]
+    w118 = w117 * w8
+    w119 = w116 + w118
+    w120 = W2[17]
+    w121 = w120 * w12
+    w122 = w119 + w121
+    w123 = W2[18]
+    w124 = w123 * w16
+    w125 = w122 + w124
+    w126 = W2[19]
+    w127 = w126 * w20
+    w128 = w125 + w127
+    w129 = W2[20]
+    w130 = w129 * w24
+    w131 = w128 + w130
+    w132 = Kv[2]
+    w133 = dq[3]
+    w134 = dq2d[2]
+    w135 = w48 * w67
     w136 = w134 - w135
-    w137 = W1[0]
-    w138 = theta[0]
-    w139 = w137 * w138
-    w140 = w139 + w42
-    w141 = W2[14]
-    w142 = w141 * w1
-    w143 = W2[15]
-    w144 = w143 * w4
-    w145 = w142 + w144
-    w146 = W2[16]
-    w147 = w146 * w8
-    w148 = w145 + w147
-    w149 = W2[17]
-    w150 = w149 * w12
-    w151 = w148 + w150
-    w152 = W2[18]
-    w153 = w152 * w16
-    w154 = w151 + w153
-    w155 = W2[19]
-    w156 = w155 * w20
+    w137 = w133 - w136
+    w138 = w132 * w137
+    w139 = w131 - w138
+    w140 = Kp[2]
+    w141 = w140 * w67
+    w142 = w139 - w141
+    w143 = w70 * w137
+    w144 = w142 - w143
+    w145 = w52 - w46
+    w146 = w36 * w145
+    w147 = w99 - w96
+    w148 = w35 * w147
+    w149 = w146 + w148
+    w150 = w108 * w149
+    w151 = -w150
+    w152 = w0 * w145
+    w153 = w73 * w147
+    w154 = w152 + w153
+    w155 = w136 - w133
+    w156 = w112 * w155
     w157 = w154 + w156
-    w158 = W2[20]
-    w159 = w158 * w24
-    w160 = w157 + w159
-    w161 = Kv[6]
-    w162 = w161 * w53
-    w163 = Kv[7]
-    w164 = w163 * w62
-    w165 = w162 + w164
-    w166 = Kv[8]
-    w167 = w166 * w73
-    w168 = w165 + w167
-    w169 = w160 - w168
-    w170 = Kp[6]
-    w171 = w170 * w50
-    w172 = Kp[7]
-    w173 = w172 * w59
-    w174 = w171 + w173
-    w175 = Kp[8]
-    w176 = w175 * w70
-    w177 = w174 + w176
-    w178 = w169 - w177
-    w179 = w92 * w73
-    w180 = w178 - w179
-    w181 = w36 * w53
-    w182 = w35 * w62
-    w183 = w181 + w182
-    w184 = w137 * w183
-    w185 = w0 * w53
-    w186 = w95 * w62
+    w158 = w3 * w145
+    w159 = w75 * w147
+    w160 = w158 + w159
+    w161 = w114 * w155
+    w162 = w160 + w161
+    w163 = w7 * w145
+    w164 = w78 * w147
+    w165 = w163 + w164
+    w166 = w117 * w155
+    w167 = w165 + w166
+    w168 = w11 * w145
+    w169 = w81 * w147
+    w170 = w168 + w169
+    w171 = w120 * w155
+    w172 = w170 + w171
+    w173 = w15 * w145
+    w174 = w84 * w147
+    w175 = w173 + w174
+    w176 = w123 * w155
+    w177 = w175 + w176
+    w178 = w19 * w145
+    w179 = w87 * w147
+    w180 = w178 + w179
+    w181 = w126 * w155
+    w182 = w180 + w181
+    w183 = w23 * w145
+    w184 = w90 * w147
+    w185 = w183 + w184
+    w186 = w129 * w155
     w187 = w185 + w186
-    w188 = w141 * w73
-    w189 = w187 + w188
-    w190 = -w189
-    w191 = w3 * w53
-    w192 = w97 * w62
-    w193 = w191 + w192
-    w194 = w143 * w73
-    w195 = w193 + w194
-    w196 = -w195
-    w197 = w7 * w53
-    w198 = w100 * w62
-    w199 = w197 + w198
-    w200 = w146 * w73
-    w201 = w199 + w200
-    w202 = -w201
-    w203 = w11 * w53
-    w204 = w103 * w62
-    w205 = w203 + w204
-    w206 = w149 * w73
-    w207 = w205 + w206
-    w208 = -w207
-    w209 = w15 * w53
-    w210 = w106 * w62
-    w211 = w209 + w210
-    w212 = w152 * w73
-    w213 = w211 + w212
-    w214 = -w213
-    w215 = w19 * w53
-    w216 = w109 * w62
-    w217 = w215 + w216
-    w218 = w155 * w73
-    w219 = w217 + w218
-    w220 = -w219
-    w221 = w23 * w53
-    w222 = w112 * w62
-    w223 = w221 + w222
-    w224 = w158 * w73
-    w225 = w223 + w224
-    w226 = -w225
-    return _np.array([w94, w136, w140, w180]), _np.array([w184, w190, w196, w202, w208, w214, w220, w226])
+    return _np.array([w72, w107, w111, w144]), _np.array([w151, w157, w162, w167, w172, w177, w182, w187])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (4,), "dq": (4,), "lam": (1,), "theta": (8,), "q2d": (3,), "dq2d": (3,), "ddq2d": (3,), "lam_d": (1,), "W1": (1,), "W2": (21,), }
+#: the C backend's packed row (scara4_table_controller_step_batch in c/scara4_table_controller.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (4,)), ("dq", (4,)), ("lam", (1,)), ("theta", (8,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((4,), (8,), )
+_C_OUT_SLICES = ((0, 4), (4, 12), )
 
 
 class _Gains(_ct.Structure):
     """Mirror of scara4_table_controller_gains in c/scara4_table_controller.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 9),
-        ("Kp", _ct.c_double * 9),
+        ("Kv", _ct.c_double * 3),
+        ("Kp", _ct.c_double * 3),
         ("Kf", _ct.c_double * 1),
         ("sigma", _ct.c_double),
         ("Gamma_inv", _ct.c_double * 64),
@@ -305,14 +272,15 @@ class TableController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, Gamma=None, sigma=None, table=None, backend="python"):
         d = _model.CONTROLLER_GAINS["table"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 3, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 3, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 3, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 3, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         self.sigma = scalar_gain("sigma", d["sigma"] if sigma is None else sigma)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [8])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, self.sigma, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), self.sigma, ]
         self.table = table if isinstance(table, _Table) else _load_table(table)
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
@@ -338,9 +306,9 @@ class TableController:
         returns (tau (n,) joint torques/forces, dtheta (p1+p2,) its time derivative Gamma^-1 y, for the caller to integrate)
         """
         k = tick_index(k)
-        check_shapes(_SHAPES, (q, dq, lam, theta))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(k, q, dq, lam, theta)
+        check_shapes(_SHAPES, (q, dq, lam, theta))
         q2d, dq2d, ddq2d, lam_d, W1, W2 = self.table.row(k)
         tau, y = _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, *self._gains)
         return self._checked(tau, self._adapt(y))
@@ -351,6 +319,41 @@ class TableController:
             raise ArithmeticError("table controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, k, q, dq, lam, theta):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (k: N integer ticks; q (N,4), dq (N,4), lam (N,1), theta (N,8)).
+        Returns (tau (N,4), dtheta (N,8)), row r equal to step() on row r.
+        backend="c": one call of scara4_table_controller_step_batch (c/scara4_table_controller.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, theta)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        ticks = _np.asarray(k)
+        if ticks.shape != (count,) or ticks.dtype.kind not in "iu":
+            raise ValueError("step_batch: k must be %d integer ticks, got %s %s" % (count, ticks.dtype, ticks.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(int(ticks[r]), *(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 12))
+        failed = _ct.c_long(-1)
+        ticks = _np.ascontiguousarray(ticks, dtype="i%d" % _ct.sizeof(_ct.c_long))
+        status = self._c(self._cargs[0], self._cargs[1], ticks.ctypes.data_as(_ct.c_void_p), _ct.c_long(count),
+                         packed.ctypes.data_as(_ct.c_void_p), out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value, int(ticks[failed.value]))
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -358,33 +361,32 @@ class TableController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = _np.asarray(self.Kv).reshape(-1).tolist()
-        g.Kp[:] = _np.asarray(self.Kp).reshape(-1).tolist()
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.sigma = self.sigma
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.scara4_table_controller_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p, _ct.c_void_p, _ct.c_long] + [_ct.c_void_p] * 6
-        self._ctable, self._cbuffer = self._load_c_table(lib)
+        # scara4_table_controller_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.scara4_table_controller_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (4, 4, 1, 8, )]
-        self._ctau, self._cd = _np.empty(4), _np.empty(8)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)] + [_ct.addressof(self._ctable)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(17), _np.empty(12)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._ctable, self._cbuffer = self._load_c_table(lib)
+        self._ck = (_ct.c_long * 1)()
+        self._cargs = (_ct.pointer(g), _ct.pointer(self._ctable))
+        self._cone = (_ct.pointer(g), _ct.pointer(self._ctable), self._ck, _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "theta", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where="", k=None):
+        if status == 3:
+            raise _TickRangeError("%s%s: tick %d outside the table [0, %d)" % (where, self.table.path, k, self._ctable.n_ticks))
+        raise ArithmeticError("%sscara4_table_controller_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
 
     def _load_c_table(self, lib):
         """Load the same table file through the generated C loader into numpy-owned memory."""
@@ -405,10 +407,21 @@ class TableController:
         return table, buffer
 
     def _step_c(self, k, q, dq, lam, theta):
-        self._c_inputs((q, dq, lam, theta))
-        status = self._c(self._caddr[0], self._caddr[1], int(k), *self._cargs)
-        if status == 3:
-            raise _TickRangeError("%s: tick %d outside the table [0, %d)" % (self.table.path, k, self._ctable.n_ticks))
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, theta.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, theta, ), out=self._crow)
+        else:
+            values = (q, dq, lam, theta)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        self._ck[0] = k
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("scara4_table_controller_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy())
+            self._c_failed(status, k=k)
+        out = self._cout.copy()
+        return out[0:4], out[4:12]

@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation).
 
-    operations per call: 921 add, 1191 mul, 0 div, 10 fun (2122 total)
+    operations per call: 881 add, 1151 mul, 0 div, 10 fun (2042 total)
     """
     q = _flat(q, 6, "q")
     dq = _flat(dq, 6, "dq")
@@ -32,8 +32,8 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     lam_d = _flat(lam_d, 1, "lam_d")
     theta = _flat(theta, 50, "theta")
     kr = _flat(kr, 1, "kr")
-    Kv = _flat(Kv, 25, "Kv")
-    Kp = _flat(Kp, 25, "Kp")
+    Kv = _flat(Kv, 5, "Kv")
+    Kp = _flat(Kp, 5, "Kp")
     Kf = _flat(Kf, 1, "Kf")
     w0 = ddq2d[0]
     w1 = kr[0]
@@ -1827,488 +1827,374 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
     w1789 = Kv[0]
     w1790 = w2 - w19
     w1791 = w1789 * w1790
-    w1792 = Kv[1]
-    w1793 = w48 - w53
-    w1794 = w1792 * w1793
-    w1795 = w1791 + w1794
-    w1796 = Kv[2]
-    w1797 = w181 - w220
-    w1798 = w1796 * w1797
-    w1799 = w1795 + w1798
-    w1800 = Kv[3]
-    w1801 = w514 - w527
-    w1802 = w1800 * w1801
-    w1803 = w1799 + w1802
-    w1804 = Kv[4]
-    w1805 = w1345 - w1358
-    w1806 = w1804 * w1805
-    w1807 = w1803 + w1806
-    w1808 = w1788 - w1807
-    w1809 = Kp[0]
-    w1810 = w1809 * w17
-    w1811 = Kp[1]
-    w1812 = w1811 * w51
-    w1813 = w1810 + w1812
-    w1814 = Kp[2]
-    w1815 = w1814 * w218
-    w1816 = w1813 + w1815
-    w1817 = Kp[3]
-    w1818 = w1817 * w525
-    w1819 = w1816 + w1818
-    w1820 = Kp[4]
-    w1821 = w1820 * w1356
-    w1822 = w1819 + w1821
-    w1823 = w1808 - w1822
-    w1824 = w838 - w842
-    w1825 = w1824 * w76
-    w1826 = w824 * w114
-    w1827 = w1825 + w1826
-    w1828 = w82 * w130
-    w1829 = w1827 + w1828
-    w1830 = w122 - w120
-    w1831 = w1830 * w141
-    w1832 = w1829 + w1831
-    w1833 = w70 * w151
-    w1834 = w1832 + w1833
-    w1835 = w55 - w85
-    w1836 = w58 - w87
-    w1837 = w1835 + w1836
-    w1838 = w11 * w1837
-    w1839 = w1838 * w165
-    w1840 = w1834 + w1839
-    w1841 = w154 * w176
+    w1792 = w1788 - w1791
+    w1793 = Kp[0]
+    w1794 = w1793 * w17
+    w1795 = w1792 - w1794
+    w1796 = w838 - w842
+    w1797 = w1796 * w76
+    w1798 = w824 * w114
+    w1799 = w1797 + w1798
+    w1800 = w82 * w130
+    w1801 = w1799 + w1800
+    w1802 = w122 - w120
+    w1803 = w1802 * w141
+    w1804 = w1801 + w1803
+    w1805 = w70 * w151
+    w1806 = w1804 + w1805
+    w1807 = w55 - w85
+    w1808 = w58 - w87
+    w1809 = w1807 + w1808
+    w1810 = w11 * w1809
+    w1811 = w1810 * w165
+    w1812 = w1806 + w1811
+    w1813 = w154 * w176
+    w1814 = w1812 - w1813
+    w1815 = w242 * w221
+    w1816 = w238 * w184
+    w1817 = w1815 - w1816
+    w1818 = w251 * w182
+    w1819 = w247 * w215
+    w1820 = w1818 - w1819
+    w1821 = w1817 + w1820
+    w1822 = w11 * w1821
+    w1823 = w1822 - w862
+    w1824 = w183 * w300
+    w1825 = w1823 - w1824
+    w1826 = w1825 * w313
+    w1827 = w1814 + w1826
+    w1828 = w189 * w184
+    w1829 = w210 * w221
+    w1830 = w1828 + w1829
+    w1831 = w213 * w215
+    w1832 = w199 * w182
+    w1833 = w1831 + w1832
+    w1834 = w1830 + w1833
+    w1835 = w11 * w1834
+    w1836 = w851 + w1835
+    w1837 = w183 * w329
+    w1838 = w1836 + w1837
+    w1839 = w1838 * w387
+    w1840 = w1827 + w1839
+    w1841 = w319 * w403
     w1842 = w1840 - w1841
-    w1843 = w242 * w221
-    w1844 = w238 * w184
-    w1845 = w1843 - w1844
-    w1846 = w251 * w182
-    w1847 = w247 * w215
-    w1848 = w1846 - w1847
-    w1849 = w1845 + w1848
-    w1850 = w11 * w1849
-    w1851 = w1850 - w862
-    w1852 = w183 * w300
-    w1853 = w1851 - w1852
-    w1854 = w1853 * w313
-    w1855 = w1842 + w1854
-    w1856 = w189 * w184
-    w1857 = w210 * w221
-    w1858 = w1856 + w1857
-    w1859 = w213 * w215
-    w1860 = w199 * w182
-    w1861 = w1859 + w1860
-    w1862 = w1858 + w1861
-    w1863 = w11 * w1862
-    w1864 = w851 + w1863
-    w1865 = w183 * w329
-    w1866 = w1864 + w1865
-    w1867 = w1866 * w387
-    w1868 = w1855 + w1867
-    w1869 = w319 * w403
-    w1870 = w1868 - w1869
-    w1871 = w368 - w372
-    w1872 = w1871 * w420
-    w1873 = w1870 + w1872
-    w1874 = w272 * w432
-    w1875 = w1873 + w1874
-    w1876 = w260 - w322
-    w1877 = w263 - w324
-    w1878 = w1876 + w1877
+    w1843 = w368 - w372
+    w1844 = w1843 * w420
+    w1845 = w1842 + w1844
+    w1846 = w272 * w432
+    w1847 = w1845 + w1846
+    w1848 = w260 - w322
+    w1849 = w263 - w324
+    w1850 = w1848 + w1849
+    w1851 = w11 * w1850
+    w1852 = w1851 * w450
+    w1853 = w1847 + w1852
+    w1854 = w288 - w292
+    w1855 = w1854 * w467
+    w1856 = w1853 + w1855
+    w1857 = w472 * w589
+    w1858 = w478 * w517
+    w1859 = w489 * w528
+    w1860 = w1858 + w1859
+    w1861 = w497 * w522
+    w1862 = w504 * w515
+    w1863 = w1861 + w1862
+    w1864 = w1860 + w1863
+    w1865 = w11 * w1864
+    w1866 = w986 + w1865
+    w1867 = w1857 - w1866
+    w1868 = w183 * w602
+    w1869 = w1867 + w1868
+    w1870 = w1869 * w612
+    w1871 = w1856 + w1870
+    w1872 = w500 * w528
+    w1873 = w507 * w517
+    w1874 = w1872 - w1873
+    w1875 = w483 * w515
+    w1876 = w492 * w522
+    w1877 = w1875 - w1876
+    w1878 = w1874 + w1877
     w1879 = w11 * w1878
-    w1880 = w1879 * w450
-    w1881 = w1875 + w1880
-    w1882 = w288 - w292
-    w1883 = w1882 * w467
-    w1884 = w1881 + w1883
-    w1885 = w472 * w589
-    w1886 = w478 * w517
-    w1887 = w489 * w528
+    w1880 = w1879 - w869
+    w1881 = w472 * w677
+    w1882 = w1880 - w1881
+    w1883 = w183 * w679
+    w1884 = w1882 + w1883
+    w1885 = w1884 * w700
+    w1886 = w1871 + w1885
+    w1887 = w670 * w722
     w1888 = w1886 + w1887
-    w1889 = w497 * w522
-    w1890 = w504 * w515
-    w1891 = w1889 + w1890
-    w1892 = w1888 + w1891
-    w1893 = w11 * w1892
-    w1894 = w986 + w1893
-    w1895 = w1885 - w1894
-    w1896 = w183 * w602
-    w1897 = w1895 + w1896
-    w1898 = w1897 * w612
-    w1899 = w1884 + w1898
-    w1900 = w500 * w528
-    w1901 = w507 * w517
-    w1902 = w1900 - w1901
-    w1903 = w483 * w515
-    w1904 = w492 * w522
-    w1905 = w1903 - w1904
-    w1906 = w1902 + w1905
-    w1907 = w11 * w1906
-    w1908 = w1907 - w869
-    w1909 = w472 * w677
-    w1910 = w1908 - w1909
-    w1911 = w183 * w679
-    w1912 = w1910 + w1911
-    w1913 = w1912 * w700
-    w1914 = w1899 + w1913
-    w1915 = w670 * w722
+    w1889 = w650 - w646
+    w1890 = w1889 * w745
+    w1891 = w1888 + w1890
+    w1892 = w582 * w763
+    w1893 = w1891 + w1892
+    w1894 = w566 - w660
+    w1895 = w569 - w662
+    w1896 = w1894 + w1895
+    w1897 = w11 * w1896
+    w1898 = w1897 * w787
+    w1899 = w1893 + w1898
+    w1900 = w555 - w559
+    w1901 = w1900 * w810
+    w1902 = w1899 + w1901
+    w1903 = w819 * w969
+    w1904 = w874 * w989
+    w1905 = w1903 + w1904
+    w1906 = w472 * w1022
+    w1907 = w1905 + w1906
+    w1908 = w183 * w1028
+    w1909 = w1907 + w1908
+    w1910 = w1909 * w1049
+    w1911 = w1902 + w1910
+    w1912 = w819 * w1094
+    w1913 = w874 * w1107
+    w1914 = w1912 + w1913
+    w1915 = w472 * w1140
     w1916 = w1914 + w1915
-    w1917 = w650 - w646
-    w1918 = w1917 * w745
-    w1919 = w1916 + w1918
-    w1920 = w582 * w763
-    w1921 = w1919 + w1920
-    w1922 = w566 - w660
-    w1923 = w569 - w662
-    w1924 = w1922 + w1923
-    w1925 = w11 * w1924
-    w1926 = w1925 * w787
-    w1927 = w1921 + w1926
-    w1928 = w555 - w559
-    w1929 = w1928 * w810
-    w1930 = w1927 + w1929
-    w1931 = w819 * w969
-    w1932 = w874 * w989
+    w1917 = w183 * w1146
+    w1918 = w1916 + w1917
+    w1919 = w1918 * w1167
+    w1920 = w1911 + w1919
+    w1921 = w819 * w1117
+    w1922 = w874 * w1175
+    w1923 = w1921 + w1922
+    w1924 = w1923 * w1192
+    w1925 = w1920 + w1924
+    w1926 = w819 * w1200
+    w1927 = w874 * w1206
+    w1928 = w1926 + w1927
+    w1929 = w1928 * w1223
+    w1930 = w1925 + w1929
+    w1931 = w819 * w1228
+    w1932 = w874 * w1233
     w1933 = w1931 + w1932
-    w1934 = w472 * w1022
-    w1935 = w1933 + w1934
-    w1936 = w183 * w1028
-    w1937 = w1935 + w1936
-    w1938 = w1937 * w1049
-    w1939 = w1930 + w1938
-    w1940 = w819 * w1094
-    w1941 = w874 * w1107
-    w1942 = w1940 + w1941
-    w1943 = w472 * w1140
-    w1944 = w1942 + w1943
-    w1945 = w183 * w1146
-    w1946 = w1944 + w1945
-    w1947 = w1946 * w1167
-    w1948 = w1939 + w1947
-    w1949 = w819 * w1117
-    w1950 = w874 * w1175
-    w1951 = w1949 + w1950
-    w1952 = w1951 * w1192
-    w1953 = w1948 + w1952
-    w1954 = w819 * w1200
-    w1955 = w874 * w1206
-    w1956 = w1954 + w1955
-    w1957 = w1956 * w1223
-    w1958 = w1953 + w1957
-    w1959 = w819 * w1228
-    w1960 = w874 * w1233
+    w1934 = w1933 * w1250
+    w1935 = w1930 + w1934
+    w1936 = w819 * w1258
+    w1937 = w874 * w1260
+    w1938 = w1936 + w1937
+    w1939 = w1938 * w1277
+    w1940 = w1935 + w1939
+    w1941 = w819 * w1121
+    w1942 = w874 * w995
+    w1943 = w1941 - w1942
+    w1944 = w1943 * w1298
+    w1945 = w1940 + w1944
+    w1946 = w819 * w1419
+    w1947 = w874 * w1441
+    w1948 = w1946 + w1947
+    w1949 = w472 * w1464
+    w1950 = w1948 + w1949
+    w1951 = w183 * w1470
+    w1952 = w1950 + w1951
+    w1953 = w1952 * w1491
+    w1954 = w1945 + w1953
+    w1955 = w819 * w1555
+    w1956 = w874 * w1575
+    w1957 = w1955 + w1956
+    w1958 = w472 * w1602
+    w1959 = w1957 - w1958
+    w1960 = w183 * w1604
     w1961 = w1959 + w1960
-    w1962 = w1961 * w1250
-    w1963 = w1958 + w1962
-    w1964 = w819 * w1258
-    w1965 = w874 * w1260
+    w1962 = w1961 * w1625
+    w1963 = w1954 + w1962
+    w1964 = w819 * w1638
+    w1965 = w874 * w1521
     w1966 = w1964 + w1965
-    w1967 = w1966 * w1277
+    w1967 = w1966 * w1656
     w1968 = w1963 + w1967
-    w1969 = w819 * w1121
-    w1970 = w874 * w995
-    w1971 = w1969 - w1970
-    w1972 = w1971 * w1298
+    w1969 = w819 * w1670
+    w1970 = w874 * w1672
+    w1971 = w1969 + w1970
+    w1972 = w1971 * w1689
     w1973 = w1968 + w1972
-    w1974 = w819 * w1419
-    w1975 = w874 * w1441
+    w1974 = w819 * w1698
+    w1975 = w874 * w1383
     w1976 = w1974 + w1975
-    w1977 = w472 * w1464
-    w1978 = w1976 + w1977
-    w1979 = w183 * w1470
-    w1980 = w1978 + w1979
-    w1981 = w1980 * w1491
-    w1982 = w1973 + w1981
-    w1983 = w819 * w1555
-    w1984 = w874 * w1575
-    w1985 = w1983 + w1984
-    w1986 = w472 * w1602
-    w1987 = w1985 - w1986
-    w1988 = w183 * w1604
-    w1989 = w1987 + w1988
-    w1990 = w1989 * w1625
-    w1991 = w1982 + w1990
-    w1992 = w819 * w1638
-    w1993 = w874 * w1521
-    w1994 = w1992 + w1993
-    w1995 = w1994 * w1656
-    w1996 = w1991 + w1995
-    w1997 = w819 * w1670
-    w1998 = w874 * w1672
-    w1999 = w1997 + w1998
-    w2000 = w1999 * w1689
-    w2001 = w1996 + w2000
-    w2002 = w819 * w1698
-    w2003 = w874 * w1383
-    w2004 = w2002 + w2003
-    w2005 = w2004 * w1716
-    w2006 = w2001 + w2005
-    w2007 = w819 * w1731
-    w2008 = w874 * w1736
-    w2009 = w2007 + w2008
-    w2010 = w2009 * w1753
-    w2011 = w2006 + w2010
-    w2012 = w819 * w1767
-    w2013 = w874 * w1769
+    w1977 = w1976 * w1716
+    w1978 = w1973 + w1977
+    w1979 = w819 * w1731
+    w1980 = w874 * w1736
+    w1981 = w1979 + w1980
+    w1982 = w1981 * w1753
+    w1983 = w1978 + w1982
+    w1984 = w819 * w1767
+    w1985 = w874 * w1769
+    w1986 = w1984 + w1985
+    w1987 = w1986 * w1786
+    w1988 = w1983 + w1987
+    w1989 = Kv[1]
+    w1990 = w48 - w53
+    w1991 = w1989 * w1990
+    w1992 = w1988 - w1991
+    w1993 = Kp[1]
+    w1994 = w1993 * w51
+    w1995 = w1992 - w1994
+    w1996 = w1823 * w313
+    w1997 = w1836 * w387
+    w1998 = w1996 + w1997
+    w1999 = w1998 - w1841
+    w2000 = w1999 + w1844
+    w2001 = w2000 + w1846
+    w2002 = w2001 + w1852
+    w2003 = w2002 + w1855
+    w2004 = w1867 * w612
+    w2005 = w2003 + w2004
+    w2006 = w1882 * w700
+    w2007 = w2005 + w2006
+    w2008 = w2007 + w1887
+    w2009 = w2008 + w1890
+    w2010 = w2009 + w1892
+    w2011 = w2010 + w1898
+    w2012 = w2011 + w1901
+    w2013 = w1907 * w1049
     w2014 = w2012 + w2013
-    w2015 = w2014 * w1786
-    w2016 = w2011 + w2015
-    w2017 = Kv[5]
-    w2018 = w2017 * w1790
-    w2019 = Kv[6]
-    w2020 = w2019 * w1793
-    w2021 = w2018 + w2020
-    w2022 = Kv[7]
-    w2023 = w2022 * w1797
-    w2024 = w2021 + w2023
-    w2025 = Kv[8]
-    w2026 = w2025 * w1801
-    w2027 = w2024 + w2026
-    w2028 = Kv[9]
-    w2029 = w2028 * w1805
-    w2030 = w2027 + w2029
-    w2031 = w2016 - w2030
-    w2032 = Kp[5]
-    w2033 = w2032 * w17
-    w2034 = Kp[6]
-    w2035 = w2034 * w51
-    w2036 = w2033 + w2035
-    w2037 = Kp[7]
-    w2038 = w2037 * w218
-    w2039 = w2036 + w2038
-    w2040 = Kp[8]
-    w2041 = w2040 * w525
-    w2042 = w2039 + w2041
-    w2043 = Kp[9]
-    w2044 = w2043 * w1356
-    w2045 = w2042 + w2044
-    w2046 = w2031 - w2045
-    w2047 = w1851 * w313
-    w2048 = w1864 * w387
+    w2015 = w1916 * w1167
+    w2016 = w2014 + w2015
+    w2017 = w2016 + w1924
+    w2018 = w2017 + w1929
+    w2019 = w2018 + w1934
+    w2020 = w2019 + w1939
+    w2021 = w2020 + w1944
+    w2022 = w1950 * w1491
+    w2023 = w2021 + w2022
+    w2024 = w1959 * w1625
+    w2025 = w2023 + w2024
+    w2026 = w2025 + w1967
+    w2027 = w2026 + w1972
+    w2028 = w2027 + w1977
+    w2029 = w2028 + w1982
+    w2030 = w2029 + w1987
+    w2031 = Kv[2]
+    w2032 = w181 - w220
+    w2033 = w2031 * w2032
+    w2034 = w2030 - w2033
+    w2035 = Kp[2]
+    w2036 = w2035 * w218
+    w2037 = w2034 - w2036
+    w2038 = w1880 * w700
+    w2039 = w1866 * w612
+    w2040 = w2038 - w2039
+    w2041 = w2040 + w1887
+    w2042 = w2041 + w1890
+    w2043 = w2042 + w1892
+    w2044 = w2043 + w1898
+    w2045 = w2044 + w1901
+    w2046 = w1905 * w1049
+    w2047 = w2045 + w2046
+    w2048 = w1914 * w1167
     w2049 = w2047 + w2048
-    w2050 = w2049 - w1869
-    w2051 = w2050 + w1872
-    w2052 = w2051 + w1874
-    w2053 = w2052 + w1880
-    w2054 = w2053 + w1883
-    w2055 = w1895 * w612
+    w2050 = w2049 + w1924
+    w2051 = w2050 + w1929
+    w2052 = w2051 + w1934
+    w2053 = w2052 + w1939
+    w2054 = w2053 + w1944
+    w2055 = w1948 * w1491
     w2056 = w2054 + w2055
-    w2057 = w1910 * w700
+    w2057 = w1957 * w1625
     w2058 = w2056 + w2057
-    w2059 = w2058 + w1915
-    w2060 = w2059 + w1918
-    w2061 = w2060 + w1920
-    w2062 = w2061 + w1926
-    w2063 = w2062 + w1929
-    w2064 = w1935 * w1049
-    w2065 = w2063 + w2064
-    w2066 = w1944 * w1167
-    w2067 = w2065 + w2066
-    w2068 = w2067 + w1952
-    w2069 = w2068 + w1957
-    w2070 = w2069 + w1962
-    w2071 = w2070 + w1967
-    w2072 = w2071 + w1972
-    w2073 = w1978 * w1491
-    w2074 = w2072 + w2073
-    w2075 = w1987 * w1625
-    w2076 = w2074 + w2075
-    w2077 = w2076 + w1995
-    w2078 = w2077 + w2000
-    w2079 = w2078 + w2005
-    w2080 = w2079 + w2010
-    w2081 = w2080 + w2015
-    w2082 = Kv[10]
-    w2083 = w2082 * w1790
-    w2084 = Kv[11]
-    w2085 = w2084 * w1793
-    w2086 = w2083 + w2085
-    w2087 = Kv[12]
-    w2088 = w2087 * w1797
+    w2059 = w2058 + w1967
+    w2060 = w2059 + w1972
+    w2061 = w2060 + w1977
+    w2062 = w2061 + w1982
+    w2063 = w2062 + w1987
+    w2064 = Kf[0]
+    w2065 = lam[0]
+    w2066 = lam_d[0]
+    w2067 = w2065 - w2066
+    w2068 = w2064 * w2067
+    w2069 = w2068 - w2065
+    w2070 = w883 * w2069
+    w2071 = w2063 - w2070
+    w2072 = Kv[3]
+    w2073 = w514 - w527
+    w2074 = w2072 * w2073
+    w2075 = w2071 - w2074
+    w2076 = Kp[3]
+    w2077 = w2076 * w525
+    w2078 = w2075 - w2077
+    w2079 = theta[0]
+    w2080 = w916 * w2079
+    w2081 = theta[1]
+    w2082 = w1068 * w2081
+    w2083 = w2080 + w2082
+    w2084 = theta[2]
+    w2085 = w1072 * w2084
+    w2086 = w2083 - w2085
+    w2087 = theta[3]
+    w2088 = w1198 * w2087
     w2089 = w2086 + w2088
-    w2090 = Kv[13]
-    w2091 = w2090 * w1801
+    w2090 = theta[4]
+    w2091 = w1226 * w2090
     w2092 = w2089 + w2091
-    w2093 = Kv[14]
-    w2094 = w2093 * w1805
+    w2093 = theta[5]
+    w2094 = w1253 * w2093
     w2095 = w2092 + w2094
-    w2096 = w2081 - w2095
-    w2097 = Kp[10]
-    w2098 = w2097 * w17
-    w2099 = Kp[11]
-    w2100 = w2099 * w51
+    w2096 = theta[6]
+    w2097 = w937 * w2096
+    w2098 = w2095 + w2097
+    w2099 = theta[7]
+    w2100 = w1374 * w2099
     w2101 = w2098 + w2100
-    w2102 = Kp[12]
-    w2103 = w2102 * w218
+    w2102 = theta[8]
+    w2103 = w1517 * w2102
     w2104 = w2101 + w2103
-    w2105 = Kp[13]
-    w2106 = w2105 * w525
-    w2107 = w2104 + w2106
-    w2108 = Kp[14]
-    w2109 = w2108 * w1356
+    w2105 = theta[9]
+    w2106 = w1634 * w2105
+    w2107 = w2104 - w2106
+    w2108 = theta[10]
+    w2109 = w1666 * w2108
     w2110 = w2107 + w2109
-    w2111 = w2096 - w2110
-    w2112 = w1908 * w700
-    w2113 = w1894 * w612
-    w2114 = w2112 - w2113
-    w2115 = w2114 + w1915
-    w2116 = w2115 + w1918
-    w2117 = w2116 + w1920
-    w2118 = w2117 + w1926
-    w2119 = w2118 + w1929
-    w2120 = w1933 * w1049
-    w2121 = w2119 + w2120
-    w2122 = w1942 * w1167
+    w2111 = theta[11]
+    w2112 = w1694 * w2111
+    w2113 = w2110 + w2112
+    w2114 = theta[12]
+    w2115 = w1727 * w2114
+    w2116 = w2113 + w2115
+    w2117 = theta[13]
+    w2118 = w1763 * w2117
+    w2119 = w2116 + w2118
+    w2120 = w2119 + w2069
+    w2121 = w1439 * w1491
+    w2122 = w1573 * w1625
     w2123 = w2121 + w2122
-    w2124 = w2123 + w1952
-    w2125 = w2124 + w1957
-    w2126 = w2125 + w1962
-    w2127 = w2126 + w1967
-    w2128 = w2127 + w1972
-    w2129 = w1976 * w1491
-    w2130 = w2128 + w2129
-    w2131 = w1985 * w1625
-    w2132 = w2130 + w2131
-    w2133 = w2132 + w1995
-    w2134 = w2133 + w2000
-    w2135 = w2134 + w2005
-    w2136 = w2135 + w2010
-    w2137 = w2136 + w2015
-    w2138 = Kf[0]
-    w2139 = lam[0]
-    w2140 = lam_d[0]
-    w2141 = w2139 - w2140
-    w2142 = w2138 * w2141
-    w2143 = w2142 - w2139
-    w2144 = w883 * w2143
-    w2145 = w2137 - w2144
-    w2146 = Kv[15]
-    w2147 = w2146 * w1790
-    w2148 = Kv[16]
-    w2149 = w2148 * w1793
-    w2150 = w2147 + w2149
-    w2151 = Kv[17]
-    w2152 = w2151 * w1797
-    w2153 = w2150 + w2152
-    w2154 = Kv[18]
-    w2155 = w2154 * w1801
-    w2156 = w2153 + w2155
-    w2157 = Kv[19]
-    w2158 = w2157 * w1805
-    w2159 = w2156 + w2158
-    w2160 = w2145 - w2159
-    w2161 = Kp[15]
-    w2162 = w2161 * w17
-    w2163 = Kp[16]
-    w2164 = w2163 * w51
-    w2165 = w2162 + w2164
-    w2166 = Kp[17]
-    w2167 = w2166 * w218
-    w2168 = w2165 + w2167
-    w2169 = Kp[18]
-    w2170 = w2169 * w525
-    w2171 = w2168 + w2170
-    w2172 = Kp[19]
-    w2173 = w2172 * w1356
-    w2174 = w2171 + w2173
-    w2175 = w2160 - w2174
-    w2176 = theta[0]
-    w2177 = w916 * w2176
-    w2178 = theta[1]
-    w2179 = w1068 * w2178
-    w2180 = w2177 + w2179
-    w2181 = theta[2]
-    w2182 = w1072 * w2181
-    w2183 = w2180 - w2182
-    w2184 = theta[3]
-    w2185 = w1198 * w2184
-    w2186 = w2183 + w2185
-    w2187 = theta[4]
-    w2188 = w1226 * w2187
-    w2189 = w2186 + w2188
-    w2190 = theta[5]
-    w2191 = w1253 * w2190
-    w2192 = w2189 + w2191
-    w2193 = theta[6]
-    w2194 = w937 * w2193
-    w2195 = w2192 + w2194
-    w2196 = theta[7]
-    w2197 = w1374 * w2196
-    w2198 = w2195 + w2197
-    w2199 = theta[8]
-    w2200 = w1517 * w2199
-    w2201 = w2198 + w2200
-    w2202 = theta[9]
-    w2203 = w1634 * w2202
-    w2204 = w2201 - w2203
-    w2205 = theta[10]
-    w2206 = w1666 * w2205
-    w2207 = w2204 + w2206
-    w2208 = theta[11]
-    w2209 = w1694 * w2208
-    w2210 = w2207 + w2209
-    w2211 = theta[12]
-    w2212 = w1727 * w2211
-    w2213 = w2210 + w2212
-    w2214 = theta[13]
-    w2215 = w1763 * w2214
-    w2216 = w2213 + w2215
-    w2217 = w2216 + w2143
-    w2218 = w1439 * w1491
-    w2219 = w1573 * w1625
-    w2220 = w2218 + w2219
-    w2221 = w1521 * w1656
-    w2222 = w2220 + w2221
-    w2223 = w1672 * w1689
-    w2224 = w2222 + w2223
-    w2225 = w1383 * w1716
-    w2226 = w2224 + w2225
-    w2227 = w1736 * w1753
-    w2228 = w2226 + w2227
-    w2229 = w1769 * w1786
-    w2230 = w2228 + w2229
-    w2231 = Kv[20]
-    w2232 = w2231 * w1790
-    w2233 = Kv[21]
-    w2234 = w2233 * w1793
-    w2235 = w2232 + w2234
-    w2236 = Kv[22]
-    w2237 = w2236 * w1797
-    w2238 = w2235 + w2237
-    w2239 = Kv[23]
-    w2240 = w2239 * w1801
-    w2241 = w2238 + w2240
-    w2242 = Kv[24]
-    w2243 = w2242 * w1805
-    w2244 = w2241 + w2243
-    w2245 = w2230 - w2244
-    w2246 = Kp[20]
-    w2247 = w2246 * w17
-    w2248 = Kp[21]
-    w2249 = w2248 * w51
-    w2250 = w2247 + w2249
-    w2251 = Kp[22]
-    w2252 = w2251 * w218
-    w2253 = w2250 + w2252
-    w2254 = Kp[23]
-    w2255 = w2254 * w525
-    w2256 = w2253 + w2255
-    w2257 = Kp[24]
-    w2258 = w2257 * w1356
-    w2259 = w2256 + w2258
-    w2260 = w2245 - w2259
-    w2261 = 0.0
-    return _np.array([w1823, w2046, w2111, w2175, w2217, w2260]), _np.array([w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261, w2261])
+    w2124 = w1521 * w1656
+    w2125 = w2123 + w2124
+    w2126 = w1672 * w1689
+    w2127 = w2125 + w2126
+    w2128 = w1383 * w1716
+    w2129 = w2127 + w2128
+    w2130 = w1736 * w1753
+    w2131 = w2129 + w2130
+    w2132 = w1769 * w1786
+    w2133 = w2131 + w2132
+    w2134 = Kv[4]
+    w2135 = w1345 - w1358
+    w2136 = w2134 * w2135
+    w2137 = w2133 - w2136
+    w2138 = Kp[4]
+    w2139 = w2138 * w1356
+    w2140 = w2137 - w2139
+    w2141 = 0.0
+    return _np.array([w1795, w1995, w2037, w2078, w2120, w2140]), _np.array([w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141, w2141])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (6,), "dq": (6,), "lam": (1,), "q2d": (5,), "dq2d": (5,), "ddq2d": (5,), "lam_d": (1,), "theta": (50,), }
+#: the C backend's packed row (ur6_computed_torque_step_batch in c/ur6_computed_torque.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (6,)), ("dq", (6,)), ("lam", (1,)), ("q2d", (5,)), ("dq2d", (5,)), ("ddq2d", (5,)), ("lam_d", (1,)), ("theta", (50,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((6,), (50,), )
+_C_OUT_SLICES = ((0, 6), (6, 56), )
 
 
 class _Gains(_ct.Structure):
     """Mirror of ur6_computed_torque_gains in c/ur6_computed_torque.h."""
     _fields_ = [
         ("kr", _ct.c_double),
-        ("Kv", _ct.c_double * 25),
-        ("Kp", _ct.c_double * 25),
+        ("Kv", _ct.c_double * 5),
+        ("Kp", _ct.c_double * 5),
         ("Kf", _ct.c_double * 1),
         ("Gamma_inv", _ct.c_double * 2500),
         ("Gamma_diagonal", _ct.c_int),
@@ -2328,13 +2214,14 @@ class ComputedTorqueController:
     def __init__(self, kr=None, Kv=None, Kp=None, Kf=None, backend="python"):
         d = _model.CONTROLLER_GAINS["computed_torque"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
-        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 5, symmetric=True)
-        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 5, symmetric=True)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kv = matrix_gain("Kv", d["Kv"] if Kv is None else Kv, 5, symmetric=True, diagonal=True)
+        self.Kp = matrix_gain("Kp", d["Kp"] if Kp is None else Kp, 5, symmetric=True, diagonal=True)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(1.0, [50])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.Kv, self.Kp, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -2360,9 +2247,9 @@ class ComputedTorqueController:
         theta (p1+p2,): parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi)
         returns (tau (n,) joint torques/forces, dtheta (p1+p2,) its time derivative Gamma^-1 y, for the caller to integrate)
         """
-        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)
+        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
         tau, y = _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, *self._gains)
         return self._checked(tau, self._adapt(y))
 
@@ -2372,6 +2259,37 @@ class ComputedTorqueController:
             raise ArithmeticError("computed_torque controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (q (N,6), dq (N,6), lam (N,1), q2d (N,5), dq2d (N,5), ddq2d (N,5), lam_d (N,1), theta (N,50)).
+        Returns (tau (N,6), dtheta (N,50)), row r equal to step() on row r.
+        backend="c": one call of ur6_computed_torque_step_batch (c/ur6_computed_torque.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(*(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 56))
+        failed = _ct.c_long(-1)
+        status = self._c(self._cargs[0], _ct.c_long(count), packed.ctypes.data_as(_ct.c_void_p),
+                         out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value)
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -2379,35 +2297,44 @@ class ComputedTorqueController:
         lib = library()
         g = _Gains()
         g.kr = self.kr
-        g.Kv[:] = _np.asarray(self.Kv).reshape(-1).tolist()
-        g.Kp[:] = _np.asarray(self.Kp).reshape(-1).tolist()
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kv[:] = _np.diag(self.Kv).tolist()
+        g.Kp[:] = _np.diag(self.Kp).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.ur6_computed_torque_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p] * 11
+        # ur6_computed_torque_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.ur6_computed_torque_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (6, 6, 1, 5, 5, 5, 1, 50, )]
-        self._ctau, self._cd = _np.empty(6), _np.empty(50)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(79), _np.empty(56)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._cargs = (_ct.pointer(g),)
+        self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "theta", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where=""):
+        raise ArithmeticError("%sur6_computed_torque_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+
 
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta):
-        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta))
-        status = self._c(self._caddr[0], *self._cargs)
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, theta.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, ), out=self._crow)
+        else:
+            values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("ur6_computed_torque_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy())
+            self._c_failed(status)
+        out = self._cout.copy()
+        return out[0:6], out[6:56]

@@ -21,7 +21,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     """Newton-Euler adaptive hybrid controller C1)-C3) (3.14)-(3.18): tau and y = -w (n x 10), d/dt m_hat_i = Gamma_i^-1 y_i.
 
-    operations per call: 793 add, 899 mul, 0 div, 10 fun (1702 total)
+    operations per call: 751 add, 899 mul, 0 div, 10 fun (1660 total)
     """
     q = _flat(q, 6, "q")
     dq = _flat(dq, 6, "dq")
@@ -1239,8 +1239,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1202 = w1200 - w1201
     w1203 = w1202 * w70
     w1204 = w1199 - w1203
-    w1205 = w1195 - w1204
-    w1206 = -w1205
+    w1205 = w1204 - w1195
     w1207 = w74 * w43
     w1208 = w45 * w72
     w1209 = w1207 + w1208
@@ -1280,8 +1279,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1243 = w52 * w1198
     w1244 = w1242 - w1243
     w1245 = w1241 - w1244
-    w1246 = w1232 - w1245
-    w1247 = -w1246
+    w1246 = w1245 - w1232
     w1248 = w1056 * w43
     w1249 = w45 * w1054
     w1250 = w1248 + w1249
@@ -1290,8 +1288,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1253 = w27 * w1198
     w1254 = w1252 + w1253
     w1255 = w1251 + w1254
-    w1256 = w1250 - w1255
-    w1257 = -w1256
+    w1256 = w1255 - w1250
     w1258 = w33 * w35
     w1259 = w1239 * w31
     w1260 = w1258 + w1259
@@ -1302,28 +1299,24 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1265 = w1239 * w27
     w1266 = w1212 * w31
     w1267 = w1265 - w1266
-    w1268 = w1264 - w1267
-    w1269 = -w1268
+    w1268 = w1267 - w1264
     w1270 = w43 * w45
     w1271 = w1212 * w27
-    w1272 = w1270 - w1271
-    w1273 = -w1272
+    w1272 = w1271 - w1270
     w1274 = w53 * w35
     w1275 = w33 * w55
     w1276 = w1274 - w1275
     w1277 = w1235 * w31
     w1278 = w1239 * w52
     w1279 = w1277 - w1278
-    w1280 = w1276 - w1279
-    w1281 = -w1280
+    w1280 = w1279 - w1276
     w1282 = w53 * w45
     w1283 = w43 * w55
-    w1284 = w1282 - w1283
+    w1284 = w1283 - w1282
     w1285 = w1212 * w52
     w1286 = w1235 * w27
     w1287 = w1285 + w1286
-    w1288 = w1284 + w1287
-    w1289 = -w1288
+    w1288 = w1284 - w1287
     w1290 = w53 * w55
     w1291 = w1235 * w52
     w1292 = w1290 + w1291
@@ -1358,8 +1351,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1321 = w1317 + w1320
     w1322 = w1321 * w202
     w1323 = w1314 + w1322
-    w1324 = w1297 - w1323
-    w1325 = -w1324
+    w1324 = w1323 - w1297
     w1326 = w213 * w158
     w1327 = w205 * w144
     w1328 = w1326 + w1327
@@ -1398,15 +1390,14 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1361 = w130 * w1321
     w1362 = w1360 + w1361
     w1363 = w1359 + w1362
-    w1364 = w1353 - w1363
-    w1365 = -w1364
+    w1364 = w1363 - w1353
     w1366 = w952 * w144
     w1367 = w213 * w131
     w1368 = w1366 + w1367
     w1369 = w133 * w211
     w1370 = w146 * w950
     w1371 = w1369 - w1370
-    w1372 = w1368 - w1371
+    w1372 = w1371 - w1368
     w1373 = w228 * w1339
     w1374 = w210 * w1356
     w1375 = w1373 + w1374
@@ -1414,20 +1405,17 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1377 = w143 * w1304
     w1378 = w1376 - w1377
     w1379 = w1375 + w1378
-    w1380 = w1372 + w1379
-    w1381 = -w1380
+    w1380 = w1372 - w1379
     w1382 = w131 * w133
     w1383 = w1356 * w130
-    w1384 = w1382 - w1383
-    w1385 = -w1384
+    w1384 = w1383 - w1382
     w1386 = w131 * w146
     w1387 = w144 * w133
     w1388 = w1386 + w1387
     w1389 = w1356 * w143
     w1390 = w1339 * w130
     w1391 = w1389 - w1390
-    w1392 = w1388 - w1391
-    w1393 = -w1392
+    w1392 = w1391 - w1388
     w1394 = w144 * w146
     w1395 = w1339 * w143
     w1396 = w1394 + w1395
@@ -1438,16 +1426,14 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1401 = w1335 * w130
     w1402 = w1356 * w157
     w1403 = w1401 - w1402
-    w1404 = w1400 - w1403
-    w1405 = -w1404
+    w1404 = w1403 - w1400
     w1406 = w144 * w160
     w1407 = w158 * w146
     w1408 = w1406 + w1407
     w1409 = w1339 * w157
     w1410 = w1335 * w143
     w1411 = w1409 + w1410
-    w1412 = w1408 - w1411
-    w1413 = -w1412
+    w1412 = w1411 - w1408
     w1414 = w158 * w160
     w1415 = w1335 * w157
     w1416 = w1414 + w1415
@@ -1483,8 +1469,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1446 = w1442 - w1445
     w1447 = w1446 * w371
     w1448 = w1439 + w1447
-    w1449 = w1422 - w1448
-    w1450 = -w1449
+    w1449 = w1448 - w1422
     w1451 = w356 * w311
     w1452 = w807 * w277
     w1453 = w1451 + w1452
@@ -1523,15 +1508,14 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1486 = w296 * w1446
     w1487 = w1485 - w1486
     w1488 = w1484 - w1487
-    w1489 = w1478 - w1488
-    w1490 = -w1489
+    w1489 = w1488 - w1478
     w1491 = w356 * w297
     w1492 = w345 * w277
-    w1493 = w1491 - w1492
+    w1493 = w1492 - w1491
     w1494 = w299 * w354
     w1495 = w279 * w343
     w1496 = w1494 + w1495
-    w1497 = w1493 + w1496
+    w1497 = w1493 - w1496
     w1498 = w339 * w1464
     w1499 = w353 * w1481
     w1500 = w1498 + w1499
@@ -1539,8 +1523,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1502 = w276 * w1437
     w1503 = w1501 - w1502
     w1504 = w1500 + w1503
-    w1505 = w1497 + w1504
-    w1506 = -w1505
+    w1505 = w1497 - w1504
     w1507 = w297 * w299
     w1508 = w1481 * w296
     w1509 = w1507 + w1508
@@ -1550,32 +1533,27 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1513 = w1481 * w276
     w1514 = w1464 * w296
     w1515 = w1513 + w1514
-    w1516 = w1512 - w1515
-    w1517 = -w1516
+    w1516 = w1515 - w1512
     w1518 = w277 * w279
     w1519 = w1464 * w276
-    w1520 = w1518 - w1519
-    w1521 = -w1520
+    w1520 = w1519 - w1518
     w1522 = w297 * w313
     w1523 = w311 * w299
     w1524 = w1522 - w1523
     w1525 = w1481 * w310
     w1526 = w1460 * w296
     w1527 = w1525 + w1526
-    w1528 = w1524 - w1527
-    w1529 = -w1528
+    w1528 = w1527 - w1524
     w1530 = w277 * w313
     w1531 = w311 * w279
     w1532 = w1530 + w1531
     w1533 = w1464 * w310
     w1534 = w1460 * w276
     w1535 = w1533 + w1534
-    w1536 = w1532 - w1535
-    w1537 = -w1536
+    w1536 = w1535 - w1532
     w1538 = w311 * w313
     w1539 = w1460 * w310
-    w1540 = w1538 - w1539
-    w1541 = -w1540
+    w1540 = w1539 - w1538
     w1542 = w499 * w501
     w1543 = w486 * w488
     w1544 = w1542 + w1543
@@ -1607,8 +1585,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1570 = w1566 + w1569
     w1571 = w1570 * w515
     w1572 = w1563 + w1571
-    w1573 = w1546 - w1572
-    w1574 = -w1573
+    w1573 = w1572 - w1546
     w1575 = w488 * w459
     w1576 = w841 * w444
     w1577 = w1575 - w1576
@@ -1629,8 +1606,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1592 = w458 * w1561
     w1593 = w1591 - w1592
     w1594 = w1590 - w1593
-    w1595 = w1581 - w1594
-    w1596 = -w1595
+    w1595 = w1594 - w1581
     w1597 = w841 * w431
     w1598 = w501 * w459
     w1599 = w1597 - w1598
@@ -1648,8 +1624,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1611 = w430 * w1570
     w1612 = w1610 - w1611
     w1613 = w1609 - w1612
-    w1614 = w1603 - w1613
-    w1615 = -w1614
+    w1614 = w1613 - w1603
     w1616 = w501 * w444
     w1617 = w488 * w431
     w1618 = w1616 - w1617
@@ -1664,44 +1639,37 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1627 = w443 * w1553
     w1628 = w1626 - w1627
     w1629 = w1625 - w1628
-    w1630 = w1622 - w1629
-    w1631 = -w1630
+    w1630 = w1629 - w1622
     w1632 = w431 * w433
     w1633 = w1606 * w430
-    w1634 = w1632 - w1633
-    w1635 = -w1634
+    w1634 = w1633 - w1632
     w1636 = w431 * w446
     w1637 = w444 * w433
     w1638 = w1636 + w1637
     w1639 = w1606 * w443
     w1640 = w1588 * w430
     w1641 = w1639 + w1640
-    w1642 = w1638 - w1641
-    w1643 = -w1642
+    w1642 = w1641 - w1638
     w1644 = w444 * w446
     w1645 = w1588 * w443
-    w1646 = w1644 - w1645
-    w1647 = -w1646
+    w1646 = w1645 - w1644
     w1648 = w431 * w461
     w1649 = w459 * w433
     w1650 = w1648 + w1649
     w1651 = w1606 * w458
     w1652 = w1584 * w430
     w1653 = w1651 + w1652
-    w1654 = w1650 - w1653
-    w1655 = -w1654
+    w1654 = w1653 - w1650
     w1656 = w444 * w461
     w1657 = w459 * w446
     w1658 = w1656 + w1657
     w1659 = w1588 * w458
     w1660 = w1584 * w443
     w1661 = w1659 + w1660
-    w1662 = w1658 - w1661
-    w1663 = -w1662
+    w1662 = w1661 - w1658
     w1664 = w459 * w461
     w1665 = w1584 * w458
-    w1666 = w1664 - w1665
-    w1667 = -w1666
+    w1666 = w1665 - w1664
     w1668 = w645 * w647
     w1669 = w611 * w613
     w1670 = w1668 + w1669
@@ -1733,8 +1701,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1696 = w1692 + w1695
     w1697 = w1696 * w662
     w1698 = w1689 + w1697
-    w1699 = w1672 - w1698
-    w1700 = -w1699
+    w1699 = w1698 - w1672
     w1701 = w613 * w598
     w1702 = w708 * w584
     w1703 = w1701 - w1702
@@ -1755,8 +1722,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1718 = w597 * w1687
     w1719 = w1717 - w1718
     w1720 = w1716 - w1719
-    w1721 = w1707 - w1720
-    w1722 = -w1721
+    w1721 = w1720 - w1707
     w1723 = w708 * w571
     w1724 = w647 * w598
     w1725 = w1723 - w1724
@@ -1774,8 +1740,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1737 = w570 * w1696
     w1738 = w1736 - w1737
     w1739 = w1735 - w1738
-    w1740 = w1729 - w1739
-    w1741 = -w1740
+    w1740 = w1739 - w1729
     w1742 = w647 * w584
     w1743 = w613 * w571
     w1744 = w1742 - w1743
@@ -1790,48 +1755,47 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w1753 = w583 * w1679
     w1754 = w1752 - w1753
     w1755 = w1751 - w1754
-    w1756 = w1748 - w1755
-    w1757 = -w1756
+    w1756 = w1755 - w1748
     w1758 = w571 * w573
     w1759 = w1732 * w570
-    w1760 = w1758 - w1759
-    w1761 = -w1760
+    w1760 = w1759 - w1758
     w1762 = w571 * w586
     w1763 = w584 * w573
     w1764 = w1762 + w1763
     w1765 = w1732 * w583
     w1766 = w1714 * w570
     w1767 = w1765 + w1766
-    w1768 = w1764 - w1767
-    w1769 = -w1768
+    w1768 = w1767 - w1764
     w1770 = w584 * w586
     w1771 = w1714 * w583
-    w1772 = w1770 - w1771
-    w1773 = -w1772
+    w1772 = w1771 - w1770
     w1774 = w571 * w600
     w1775 = w598 * w573
     w1776 = w1774 + w1775
     w1777 = w1732 * w597
     w1778 = w1710 * w570
     w1779 = w1777 + w1778
-    w1780 = w1776 - w1779
-    w1781 = -w1780
+    w1780 = w1779 - w1776
     w1782 = w584 * w600
     w1783 = w598 * w586
     w1784 = w1782 + w1783
     w1785 = w1714 * w597
     w1786 = w1710 * w583
     w1787 = w1785 + w1786
-    w1788 = w1784 - w1787
-    w1789 = -w1788
+    w1788 = w1787 - w1784
     w1790 = w598 * w600
     w1791 = w1710 * w597
-    w1792 = w1790 - w1791
-    w1793 = -w1792
-    return _np.array([w1119, w1180, w1177, w1188, w1189, w903]), _np.array([[w1190, w1190, w1190, w1190, w1190, w1190, w1190, w1190, w1190, w1192], [w1206, w1225, w1247, w1257, w1261, w1269, w1273, w1281, w1289, w1292], [w1325, w1346, w1365, w1381, w1385, w1393, w1397, w1405, w1413, w1417], [w1450, w1471, w1490, w1506, w1509, w1517, w1521, w1529, w1537, w1541], [w1574, w1596, w1615, w1631, w1635, w1643, w1647, w1655, w1663, w1667], [w1700, w1722, w1741, w1757, w1761, w1769, w1773, w1781, w1789, w1793]])
+    w1792 = w1791 - w1790
+    return _np.array([w1119, w1180, w1177, w1188, w1189, w903]), _np.array([[w1190, w1190, w1190, w1190, w1190, w1190, w1190, w1190, w1190, w1192], [w1205, w1225, w1246, w1256, w1261, w1268, w1272, w1280, w1288, w1292], [w1324, w1346, w1364, w1380, w1384, w1392, w1397, w1404, w1412, w1417], [w1449, w1471, w1489, w1505, w1509, w1516, w1520, w1528, w1536, w1540], [w1573, w1595, w1614, w1630, w1634, w1642, w1646, w1654, w1662, w1666], [w1699, w1721, w1740, w1756, w1760, w1768, w1772, w1780, w1788, w1792]])
 _kernel = domain_checked(_kernel)
 #: declared shape of every step() signal; both backends check them first
 _SHAPES = {"q": (6,), "dq": (6,), "lam": (1,), "q2d": (5,), "dq2d": (5,), "ddq2d": (5,), "lam_d": (1,), "m_hat": (6, 10), }
+#: the C backend's packed row (ur6_newton_euler_step_batch in c/ur6_newton_euler.h): the inputs in order,
+#: and the outputs' shapes and places in the output row
+_C_SHAPES = (("q", (6,)), ("dq", (6,)), ("lam", (1,)), ("q2d", (5,)), ("dq2d", (5,)), ("ddq2d", (5,)), ("lam_d", (1,)), ("m_hat", (6, 10,)), )
+_C_EXACT = tuple(shape for _, shape in _C_SHAPES)
+_C_OUT_SHAPES = ((6,), (6, 10,), )
+_C_OUT_SLICES = ((0, 6), (6, 66), )
 
 
 class _Gains(_ct.Structure):
@@ -1858,11 +1822,12 @@ class NewtonEulerController:
         d = _model.CONTROLLER_GAINS["newton_euler"]
         self.kr = scalar_gain("kr", d["kr"] if kr is None else kr)
         self.rho = scalar_gain("rho", d["rho"] if rho is None else rho)
-        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False)
+        self.Kf = matrix_gain("Kf", d["Kf"] if Kf is None else Kf, 1, symmetric=False, diagonal=True)
         blocks, self.gamma_diagonal = gamma_inverse(d["Gamma"] if Gamma is None else Gamma, [10, 10, 10, 10, 10, 10])
         self.Gamma_inv = _np.array(blocks)  # (blocks, size, size)
         self._gdiag = _np.concatenate([_np.diag(b) for b in blocks])
-        self._gains = [self.kr, self.rho, self.Kf, ]
+        # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
+        self._gains = [self.kr, self.rho, _np.diag(self.Kf).copy(), ]
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -1888,9 +1853,9 @@ class NewtonEulerController:
         m_hat (n, 10): per-link parameter estimate, Pinocchio order [m, mc, I] per row
         returns (tau (n,) joint torques/forces, dm_hat (n, 10) its time derivative Gamma^-1 y, for the caller to integrate)
         """
-        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        if self._c is not None:
+        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+        check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
         tau, y = _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, *self._gains)
         return self._checked(tau, self._adapt(y))
 
@@ -1900,6 +1865,37 @@ class NewtonEulerController:
             raise ArithmeticError("newton_euler controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
         return (tau, d) + rest
 
+    # ---- batched steps --------------------------------------------------------------
+    def step_batch(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
+        """Many steps in one call: every argument stacked along a new first axis of length N
+        (q (N,6), dq (N,6), lam (N,1), q2d (N,5), dq2d (N,5), ddq2d (N,5), lam_d (N,1), m_hat (N,6,10)).
+        Returns (tau (N,6), dm_hat (N,6,10)), row r equal to step() on row r.
+        backend="c": one call of ur6_newton_euler_step_batch (c/ur6_newton_euler.h); backend="python":
+        step() row by row.  A failing row raises like step(), naming the row."""
+        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)]
+        count = arrays[0].shape[0] if arrays[0].ndim else -1
+        for a, (name, shape) in zip(arrays, _C_SHAPES):
+            if a.shape != (count,) + shape:
+                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
+                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
+        if self._c is None:
+            outs = []
+            for r in range(count):
+                try:
+                    outs.append(self.step(*(a[r] for a in arrays)))
+                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
+                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+            return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
+                         for i, shape in enumerate(_C_OUT_SHAPES))
+        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        out = _np.empty((count, 66))
+        failed = _ct.c_long(-1)
+        status = self._c(self._cargs[0], _ct.c_long(count), packed.ctypes.data_as(_ct.c_void_p),
+                         out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
+        if status != 0:
+            self._c_failed(status, "step_batch row %d: " % failed.value)
+        return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
+
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
         from ._cbackend import library
@@ -1908,33 +1904,42 @@ class NewtonEulerController:
         g = _Gains()
         g.kr = self.kr
         g.rho = self.rho
-        g.Kf[:] = _np.asarray(self.Kf).reshape(-1).tolist()
+        g.Kf[:] = _np.diag(self.Kf).tolist()
         g.Gamma_inv[:] = self.Gamma_inv.reshape(-1).tolist()
         g.Gamma_diagonal = int(self.gamma_diagonal)
-        fn = lib.ur6_newton_euler_step
-        # plain addresses: ctypes' per-call conversion of numpy arguments costs more than the
-        # C tick itself, so inputs and outputs live in buffers allocated once, here
-        fn.argtypes = [_ct.c_void_p] * 11
+        # ur6_newton_euler_step_batch: one step is a batch of one.  The arguments are ctypes
+        # objects made once, here (ctypes' per-call conversion of numpy arguments costs more
+        # than the C tick itself): the packed input row and output row live in buffers
+        # allocated once, which _step_c fills and reads.
+        fn = lib.ur6_newton_euler_step_batch
         fn.restype = _ct.c_int
         self._cgains = g
-        self._cin = [_np.empty(size) for size in (6, 6, 1, 5, 5, 5, 1, 60, )]
-        self._ctau, self._cd = _np.empty(6), _np.empty(60)
-        self._cextra = [_np.empty(size) for size in ()]
-        self._caddr = [_ct.addressof(g)]
-        self._cargs = ([a.ctypes.data for a in self._cin] + [self._ctau.ctypes.data, self._cd.ctypes.data]
-                       + [a.ctypes.data for a in self._cextra])
+        self._crow, self._cout = _np.empty(89), _np.empty(66)
+        self._cfailed = _ct.c_long(-1)
+        row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
+        self._cargs = (_ct.pointer(g),)
+        self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
         return fn
 
-    def _c_inputs(self, values):
-        for buf, x, name in zip(self._cin, values, ("q", "dq", "lam", "q2d", "dq2d", "ddq2d", "lam_d", "m_hat", )):
-            a = _np.asarray(x, dtype=float)
-            if a.size != buf.size:
-                raise ValueError("%s must have %d entries, got %d" % (name, buf.size, a.size))
-            buf[:] = a.reshape(-1)
+    def _c_failed(self, status, where=""):
+        raise ArithmeticError("%sur6_newton_euler_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+
 
     def _step_c(self, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat):
-        self._c_inputs((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
-        status = self._c(self._caddr[0], *self._cargs)
+        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
+        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        try:
+            exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, m_hat.shape, ) == _C_EXACT
+        except AttributeError:
+            exact = False
+        if exact:
+            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat.reshape(-1), ), out=self._crow)
+        else:
+            values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+            check_shapes(_SHAPES, values)
+            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
+        status = self._c(*self._cone)
         if status != 0:
-            raise ArithmeticError("ur6_newton_euler_step: status %d (%s)" % (status, _STATUS.get(status, "?")))
-        return (self._ctau.copy(), self._cd.copy().reshape(6, 10))
+            self._c_failed(status)
+        out = self._cout.copy()
+        return out[0:6], out[6:66].reshape(6, 10)

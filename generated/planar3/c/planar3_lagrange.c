@@ -4,7 +4,7 @@
 
 #include "planar3_lagrange.h"
 
-/* operations per call: 121 add, 154 mul, 3 div, 10 fun (288 total) */
+/* operations per call: 109 add, 150 mul, 3 div, 10 fun (272 total) */
 static void planar3_lagrange_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -44,9 +44,7 @@ static void planar3_lagrange_kernel(const double *q, const double *dq, const dou
     double w264, w265, w266, w267, w268, w269, w270, w271, w272, w273, w274, w275;
     double w276, w277, w278, w279, w280, w281, w282, w283, w284, w285, w286, w287;
     double w288, w289, w290, w291, w292, w293, w294, w295, w296, w297, w298, w299;
-    double w300, w301, w302, w303, w304, w305, w306, w307, w308, w309, w310, w311;
-    double w312, w313, w314, w315, w316, w317, w318, w319, w320, w321, w322, w323;
-    double w324, w325, w326, w327, w328, w329;
+    double w300, w301, w302, w303, w304, w305, w306, w307, w308, w309;
     w0 = 9.81;
     w1 = q[0];
     w2 = cos(w1);
@@ -296,115 +294,91 @@ static void planar3_lagrange_kernel(const double *q, const double *dq, const dou
     w246 = Kv[0];
     w247 = w13 - w41;
     w248 = w246 * w247;
-    w249 = Kv[1];
-    w250 = w44 - w36;
-    w251 = w249 * w250;
-    w252 = w248 + w251;
-    w253 = w245 - w252;
-    w254 = Kp[0];
-    w255 = w254 * w39;
-    w256 = Kp[1];
-    w257 = w256 * w34;
-    w258 = w255 + w257;
-    w259 = w253 - w258;
-    w260 = w55 * w67;
-    w261 = w84 * w90;
-    w262 = w260 + w261;
-    w263 = w262 + w94;
-    w264 = w192 * w201;
-    w265 = w263 + w264;
-    w266 = w225 * w232;
-    w267 = w265 + w266;
-    w268 = w267 + w236;
-    w269 = w134 * w243;
-    w270 = w268 - w269;
-    w271 = Kv[2];
-    w272 = w271 * w247;
-    w273 = Kv[3];
-    w274 = w273 * w250;
+    w249 = w245 - w248;
+    w250 = Kp[0];
+    w251 = w250 * w39;
+    w252 = w249 - w251;
+    w253 = w55 * w67;
+    w254 = w84 * w90;
+    w255 = w253 + w254;
+    w256 = w255 + w94;
+    w257 = w192 * w201;
+    w258 = w256 + w257;
+    w259 = w225 * w232;
+    w260 = w258 + w259;
+    w261 = w260 + w236;
+    w262 = w134 * w243;
+    w263 = w261 - w262;
+    w264 = Kv[1];
+    w265 = w44 - w36;
+    w266 = w264 * w265;
+    w267 = w263 - w266;
+    w268 = Kp[1];
+    w269 = w268 * w34;
+    w270 = w267 - w269;
+    w271 = theta[0];
+    w272 = w156 * w271;
+    w273 = theta[1];
+    w274 = w222 * w273;
     w275 = w272 + w274;
-    w276 = w270 - w275;
-    w277 = Kp[2];
-    w278 = w277 * w39;
-    w279 = Kp[3];
-    w280 = w279 * w34;
-    w281 = w278 + w280;
-    w282 = w276 - w281;
-    w283 = theta[0];
-    w284 = w156 * w283;
-    w285 = theta[1];
-    w286 = w222 * w285;
-    w287 = w284 + w286;
-    w288 = theta[2];
-    w289 = w186 * w288;
-    w290 = w287 + w289;
-    w291 = w290 + w243;
-    w292 = w131 * w247;
-    w293 = w134 * w250;
+    w276 = theta[2];
+    w277 = w186 * w276;
+    w278 = w275 + w277;
+    w279 = w278 + w243;
+    w280 = w41 - w13;
+    w281 = w131 * w280;
+    w282 = w36 - w44;
+    w283 = w134 * w282;
+    w284 = w281 + w283;
+    w285 = w156 * w284;
+    w286 = w222 * w284;
+    w287 = w186 * w284;
+    w288 = w3 * w280;
+    w289 = w7 * w280;
+    w290 = -w289;
+    w291 = w17 * w280;
+    w292 = w66 * w280;
+    w293 = w55 * w282;
     w294 = w292 + w293;
-    w295 = w156 * w294;
-    w296 = -w295;
-    w297 = w222 * w294;
-    w298 = -w297;
-    w299 = w186 * w294;
-    w300 = -w299;
-    w301 = w3 * w247;
-    w302 = -w301;
-    w303 = w7 * w247;
-    w304 = w17 * w247;
-    w305 = -w304;
-    w306 = w66 * w247;
-    w307 = w55 * w250;
-    w308 = w306 + w307;
-    w309 = -w308;
-    w310 = w89 * w247;
-    w311 = w84 * w250;
-    w312 = w310 + w311;
-    w313 = -w312;
-    w314 = w60 * w247;
-    w315 = w60 * w250;
-    w316 = w314 + w315;
-    w317 = -w316;
-    w318 = w200 * w247;
-    w319 = w192 * w250;
-    w320 = w318 + w319;
-    w321 = -w320;
-    w322 = w231 * w247;
-    w323 = w225 * w250;
-    w324 = w322 + w323;
-    w325 = -w324;
-    w326 = w186 * w247;
-    w327 = w186 * w250;
-    w328 = w326 + w327;
-    w329 = -w328;
-    tau[0] = w259;
-    tau[1] = w282;
-    tau[2] = w291;
-    y[0] = w296;
-    y[1] = w298;
-    y[2] = w300;
-    y[3] = w302;
-    y[4] = w303;
-    y[5] = w305;
-    y[6] = w309;
-    y[7] = w313;
-    y[8] = w317;
-    y[9] = w321;
-    y[10] = w325;
-    y[11] = w329;
+    w295 = w89 * w280;
+    w296 = w84 * w282;
+    w297 = w295 + w296;
+    w298 = w60 * w280;
+    w299 = w60 * w282;
+    w300 = w298 + w299;
+    w301 = w200 * w280;
+    w302 = w192 * w282;
+    w303 = w301 + w302;
+    w304 = w231 * w280;
+    w305 = w225 * w282;
+    w306 = w304 + w305;
+    w307 = w186 * w280;
+    w308 = w186 * w282;
+    w309 = w307 + w308;
+    tau[0] = w252;
+    tau[1] = w270;
+    tau[2] = w279;
+    y[0] = w285;
+    y[1] = w286;
+    y[2] = w287;
+    y[3] = w288;
+    y[4] = w290;
+    y[5] = w291;
+    y[6] = w294;
+    y[7] = w297;
+    y[8] = w300;
+    y[9] = w303;
+    y[10] = w306;
+    y[11] = w309;
 }
 
 void planar3_lagrange_gains_default(planar3_lagrange_gains *gains)
 {
     gains->kr = 5.0;
     gains->Kv[0] = 20.0;
-    gains->Kv[1] = 0.0;
-    gains->Kv[2] = 0.0;
-    gains->Kv[3] = 20.0;
+    gains->Kv[1] = 20.0;
     gains->Kp[0] = 100.0;
-    gains->Kp[1] = 0.0;
-    gains->Kp[2] = 0.0;
-    gains->Kp[3] = 100.0;
+    gains->Kp[1] = 100.0;
     gains->Kf[0] = 2.0;
     gains->Gamma_inv[0] = 0.1;
     gains->Gamma_inv[1] = 0.0;
@@ -559,11 +533,11 @@ int planar3_lagrange_gains_check(const planar3_lagrange_gains *gains)
     if (gains == NULL) return PLANAR3_ERR_NULL;
     if (!(gains->kr > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kv[i * 2 + i] > 0.0)) return PLANAR3_ERR_GAINS;
+        if (!(gains->Kv[i] > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kp[i * 2 + i] > 0.0)) return PLANAR3_ERR_GAINS;
+        if (!(gains->Kp[i] > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return PLANAR3_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 12; ++i) {
         int b = i / 12, r = i % 12;
         if (!(gains->Gamma_inv[b * 144 + r * 12 + r] > 0.0)) return PLANAR3_ERR_GAINS;
@@ -606,5 +580,22 @@ int planar3_lagrange_step(const planar3_lagrange_gains *gains,
         if (!isfinite(tau[i])) return PLANAR3_ERR_NONFINITE;
     for (i = 0; i < 12; ++i)
         if (!isfinite(dtheta[i])) return PLANAR3_ERR_NONFINITE;
+    return PLANAR3_OK;
+}
+
+int planar3_lagrange_step_batch(const planar3_lagrange_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return PLANAR3_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PLANAR3_LAGRANGE_BATCH_IN;
+        double *o = out + r * PLANAR3_LAGRANGE_BATCH_OUT;
+        int status = planar3_lagrange_step(gains, x + 0, x + 3, x + 6, x + 7, x + 9, x + 11, x + 13, x + 14, o + 0, o + 3);
+        if (status != PLANAR3_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
     return PLANAR3_OK;
 }

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 125 add, 151 mul, 3 div, 10 fun (289 total)
+ * operations per call: 119 add, 151 mul, 3 div, 10 fun (283 total)
  */
 #ifndef PLANAR3_NEWTON_EULER_H
 #define PLANAR3_NEWTON_EULER_H
@@ -15,11 +15,14 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 3 block(s) of size 10 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
     double rho;  /* rho > 0 of C2) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double Gamma_inv[300];
     int Gamma_diagonal;
 } planar3_newton_euler_gains;
@@ -47,5 +50,15 @@ int planar3_newton_euler_step(const planar3_newton_euler_gains *gains,
                     const double *lam_d,  /* desired lambda (n-m) */
                     const double *m_hat,  /* estimate m_hat, n x 10 row-major (Pinocchio order per link) */
                     double *tau, double *dm_hat);
+
+/* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
+ * IN (PLANAR3_NEWTON_EULER_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d m_hat one after
+ * the other, row r of OUT (PLANAR3_NEWTON_EULER_BATCH_OUT entries) receives tau dm_hat.
+ * Returns PLANAR3_OK, or the status of the first row that fails (its index in *FAILED
+ * if FAILED is not NULL; the rows before it are written). */
+#define PLANAR3_NEWTON_EULER_BATCH_IN 44
+#define PLANAR3_NEWTON_EULER_BATCH_OUT 33
+int planar3_newton_euler_step_batch(const planar3_newton_euler_gains *gains,
+                          long count, const double *in, double *out, long *failed);
 
 #endif /* PLANAR3_NEWTON_EULER_H */

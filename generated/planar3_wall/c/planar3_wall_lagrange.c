@@ -4,7 +4,7 @@
 
 #include "planar3_wall_lagrange.h"
 
-/* operations per call: 146 add, 202 mul, 4 div, 6 fun (358 total) */
+/* operations per call: 140 add, 198 mul, 4 div, 6 fun (348 total) */
 static void planar3_wall_lagrange_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -51,8 +51,7 @@ static void planar3_wall_lagrange_kernel(const double *q, const double *dq, cons
     double w348, w349, w350, w351, w352, w353, w354, w355, w356, w357, w358, w359;
     double w360, w361, w362, w363, w364, w365, w366, w367, w368, w369, w370, w371;
     double w372, w373, w374, w375, w376, w377, w378, w379, w380, w381, w382, w383;
-    double w384, w385, w386, w387, w388, w389, w390, w391, w392, w393, w394, w395;
-    double w396, w397, w398, w399;
+    double w384, w385;
     w0 = 9.81;
     w1 = q[0];
     w2 = cos(w1);
@@ -375,112 +374,94 @@ static void planar3_wall_lagrange_kernel(const double *q, const double *dq, cons
     w319 = Kv[0];
     w320 = w13 - w41;
     w321 = w319 * w320;
-    w322 = Kv[1];
-    w323 = w44 - w36;
-    w324 = w322 * w323;
-    w325 = w321 + w324;
-    w326 = w318 - w325;
-    w327 = Kp[0];
-    w328 = w327 * w39;
-    w329 = Kp[1];
-    w330 = w329 * w34;
-    w331 = w328 + w330;
-    w332 = w326 - w331;
-    w333 = w55 * w67;
-    w334 = w84 * w90;
-    w335 = w333 + w334;
-    w336 = w335 + w94;
-    w337 = w264 * w273;
-    w338 = w336 + w337;
-    w339 = w297 * w304;
-    w340 = w338 + w339;
-    w341 = w340 + w308;
-    w342 = w149 * w316;
-    w343 = w341 + w342;
-    w344 = Kv[2];
-    w345 = w344 * w320;
-    w346 = Kv[3];
-    w347 = w346 * w323;
+    w322 = w318 - w321;
+    w323 = Kp[0];
+    w324 = w323 * w39;
+    w325 = w322 - w324;
+    w326 = w55 * w67;
+    w327 = w84 * w90;
+    w328 = w326 + w327;
+    w329 = w328 + w94;
+    w330 = w264 * w273;
+    w331 = w329 + w330;
+    w332 = w297 * w304;
+    w333 = w331 + w332;
+    w334 = w333 + w308;
+    w335 = w149 * w316;
+    w336 = w334 + w335;
+    w337 = Kv[1];
+    w338 = w44 - w36;
+    w339 = w337 * w338;
+    w340 = w336 - w339;
+    w341 = Kp[1];
+    w342 = w341 * w34;
+    w343 = w340 - w342;
+    w344 = theta[0];
+    w345 = w171 * w344;
+    w346 = theta[1];
+    w347 = w294 * w346;
     w348 = w345 + w347;
-    w349 = w343 - w348;
-    w350 = Kp[2];
-    w351 = w350 * w39;
-    w352 = Kp[3];
-    w353 = w352 * w34;
-    w354 = w351 + w353;
-    w355 = w349 - w354;
-    w356 = theta[0];
-    w357 = w171 * w356;
-    w358 = theta[1];
-    w359 = w294 * w358;
-    w360 = w357 + w359;
-    w361 = theta[2];
-    w362 = w258 * w361;
-    w363 = w360 + w362;
-    w364 = w363 + w316;
-    w365 = w138 * w320;
-    w366 = w149 * w323;
-    w367 = w365 + w366;
-    w368 = w171 * w367;
-    w369 = w294 * w367;
-    w370 = w258 * w367;
-    w371 = w3 * w320;
-    w372 = -w371;
-    w373 = w7 * w320;
-    w374 = w17 * w320;
-    w375 = -w374;
-    w376 = w66 * w320;
-    w377 = w55 * w323;
-    w378 = w376 + w377;
-    w379 = -w378;
-    w380 = w89 * w320;
-    w381 = w84 * w323;
+    w349 = theta[2];
+    w350 = w258 * w349;
+    w351 = w348 + w350;
+    w352 = w351 + w316;
+    w353 = w41 - w13;
+    w354 = w138 * w353;
+    w355 = w36 - w44;
+    w356 = w149 * w355;
+    w357 = w354 + w356;
+    w358 = w171 * w357;
+    w359 = -w358;
+    w360 = w294 * w357;
+    w361 = -w360;
+    w362 = w258 * w357;
+    w363 = -w362;
+    w364 = w3 * w353;
+    w365 = w7 * w353;
+    w366 = -w365;
+    w367 = w17 * w353;
+    w368 = w66 * w353;
+    w369 = w55 * w355;
+    w370 = w368 + w369;
+    w371 = w89 * w353;
+    w372 = w84 * w355;
+    w373 = w371 + w372;
+    w374 = w60 * w353;
+    w375 = w60 * w355;
+    w376 = w374 + w375;
+    w377 = w272 * w353;
+    w378 = w264 * w355;
+    w379 = w377 + w378;
+    w380 = w303 * w353;
+    w381 = w297 * w355;
     w382 = w380 + w381;
-    w383 = -w382;
-    w384 = w60 * w320;
-    w385 = w60 * w323;
-    w386 = w384 + w385;
-    w387 = -w386;
-    w388 = w272 * w320;
-    w389 = w264 * w323;
-    w390 = w388 + w389;
-    w391 = -w390;
-    w392 = w303 * w320;
-    w393 = w297 * w323;
-    w394 = w392 + w393;
-    w395 = -w394;
-    w396 = w258 * w320;
-    w397 = w258 * w323;
-    w398 = w396 + w397;
-    w399 = -w398;
-    tau[0] = w332;
-    tau[1] = w355;
-    tau[2] = w364;
-    y[0] = w368;
-    y[1] = w369;
-    y[2] = w370;
-    y[3] = w372;
-    y[4] = w373;
-    y[5] = w375;
-    y[6] = w379;
-    y[7] = w383;
-    y[8] = w387;
-    y[9] = w391;
-    y[10] = w395;
-    y[11] = w399;
+    w383 = w258 * w353;
+    w384 = w258 * w355;
+    w385 = w383 + w384;
+    tau[0] = w325;
+    tau[1] = w343;
+    tau[2] = w352;
+    y[0] = w359;
+    y[1] = w361;
+    y[2] = w363;
+    y[3] = w364;
+    y[4] = w366;
+    y[5] = w367;
+    y[6] = w370;
+    y[7] = w373;
+    y[8] = w376;
+    y[9] = w379;
+    y[10] = w382;
+    y[11] = w385;
 }
 
 void planar3_wall_lagrange_gains_default(planar3_wall_lagrange_gains *gains)
 {
     gains->kr = 5.0;
     gains->Kv[0] = 20.0;
-    gains->Kv[1] = 0.0;
-    gains->Kv[2] = 0.0;
-    gains->Kv[3] = 20.0;
+    gains->Kv[1] = 20.0;
     gains->Kp[0] = 100.0;
-    gains->Kp[1] = 0.0;
-    gains->Kp[2] = 0.0;
-    gains->Kp[3] = 100.0;
+    gains->Kp[1] = 100.0;
     gains->Kf[0] = 2.0;
     gains->Gamma_inv[0] = 0.1;
     gains->Gamma_inv[1] = 0.0;
@@ -635,11 +616,11 @@ int planar3_wall_lagrange_gains_check(const planar3_wall_lagrange_gains *gains)
     if (gains == NULL) return PLANAR3_WALL_ERR_NULL;
     if (!(gains->kr > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kv[i * 2 + i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
+        if (!(gains->Kv[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 2; ++i)
-        if (!(gains->Kp[i * 2 + i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
+        if (!(gains->Kp[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 12; ++i) {
         int b = i / 12, r = i % 12;
         if (!(gains->Gamma_inv[b * 144 + r * 12 + r] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
@@ -682,5 +663,22 @@ int planar3_wall_lagrange_step(const planar3_wall_lagrange_gains *gains,
         if (!isfinite(tau[i])) return PLANAR3_WALL_ERR_NONFINITE;
     for (i = 0; i < 12; ++i)
         if (!isfinite(dtheta[i])) return PLANAR3_WALL_ERR_NONFINITE;
+    return PLANAR3_WALL_OK;
+}
+
+int planar3_wall_lagrange_step_batch(const planar3_wall_lagrange_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return PLANAR3_WALL_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * PLANAR3_WALL_LAGRANGE_BATCH_IN;
+        double *o = out + r * PLANAR3_WALL_LAGRANGE_BATCH_OUT;
+        int status = planar3_wall_lagrange_step(gains, x + 0, x + 3, x + 6, x + 7, x + 9, x + 11, x + 13, x + 14, o + 0, o + 3);
+        if (status != PLANAR3_WALL_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
     return PLANAR3_WALL_OK;
 }

@@ -4,7 +4,7 @@
 
 #include "scara4_computed_torque.h"
 
-/* operations per call: 103 add, 119 mul, 0 div, 8 fun (230 total) */
+/* operations per call: 91 add, 107 mul, 0 div, 8 fun (206 total) */
 static void scara4_computed_torque_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
 {
     (void)q;
@@ -39,10 +39,7 @@ static void scara4_computed_torque_kernel(const double *q, const double *dq, con
     double w204, w205, w206, w207, w208, w209, w210, w211, w212, w213, w214, w215;
     double w216, w217, w218, w219, w220, w221, w222, w223, w224, w225, w226, w227;
     double w228, w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239;
-    double w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
-    double w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
-    double w264, w265, w266, w267, w268, w269, w270, w271, w272, w273, w274, w275;
-    double w276, w277, w278, w279, w280, w281;
+    double w240, w241, w242, w243, w244, w245;
     w0 = ddq2d[0];
     w1 = kr[0];
     w2 = dq[0];
@@ -236,130 +233,82 @@ static void scara4_computed_torque_kernel(const double *q, const double *dq, con
     w190 = Kv[0];
     w191 = w2 - w28;
     w192 = w190 * w191;
-    w193 = Kv[1];
-    w194 = w31 - w22;
-    w195 = w193 * w194;
-    w196 = w192 + w195;
-    w197 = Kv[2];
-    w198 = w102 - w94;
-    w199 = w197 * w198;
-    w200 = w196 + w199;
-    w201 = w189 - w200;
-    w202 = Kp[0];
-    w203 = w202 * w26;
-    w204 = Kp[1];
-    w205 = w204 * w20;
-    w206 = w203 + w205;
-    w207 = Kp[2];
-    w208 = w207 * w92;
-    w209 = w206 + w208;
-    w210 = w201 - w209;
-    w211 = w42 * w54;
-    w212 = w69 * w75;
-    w213 = w211 + w212;
-    w214 = w213 + w79;
-    w215 = w128 * w137;
-    w216 = w214 - w215;
-    w217 = w161 * w168;
+    w193 = w189 - w192;
+    w194 = Kp[0];
+    w195 = w194 * w26;
+    w196 = w193 - w195;
+    w197 = w42 * w54;
+    w198 = w69 * w75;
+    w199 = w197 + w198;
+    w200 = w199 + w79;
+    w201 = w128 * w137;
+    w202 = w200 - w201;
+    w203 = w161 * w168;
+    w204 = w202 + w203;
+    w205 = w204 - w172;
+    w206 = w180 * w187;
+    w207 = w205 + w206;
+    w208 = Kv[1];
+    w209 = w31 - w22;
+    w210 = w208 * w209;
+    w211 = w207 - w210;
+    w212 = Kp[1];
+    w213 = w212 * w20;
+    w214 = w211 - w213;
+    w215 = -9.81;
+    w216 = w181 * w6;
+    w217 = w180 * w46;
     w218 = w216 + w217;
-    w219 = w218 - w172;
-    w220 = w180 * w187;
-    w221 = w219 + w220;
-    w222 = Kv[3];
-    w223 = w222 * w191;
-    w224 = Kv[4];
-    w225 = w224 * w194;
-    w226 = w223 + w225;
-    w227 = Kv[5];
-    w228 = w227 * w198;
-    w229 = w226 + w228;
-    w230 = w221 - w229;
-    w231 = Kp[3];
-    w232 = w231 * w26;
-    w233 = Kp[4];
-    w234 = w233 * w20;
-    w235 = w232 + w234;
-    w236 = Kp[5];
-    w237 = w236 * w92;
-    w238 = w235 + w237;
-    w239 = w230 - w238;
-    w240 = -9.81;
-    w241 = w181 * w6;
-    w242 = w180 * w46;
-    w243 = w241 + w242;
-    w244 = cos(w24);
-    w245 = w244 * w2;
-    w246 = w174 * w245;
-    w247 = cos(w178);
-    w248 = w247 * w38;
-    w249 = w177 * w248;
-    w250 = w246 + w249;
-    w251 = w250 * w28;
-    w252 = w249 * w22;
-    w253 = w251 + w252;
-    w254 = w243 + w253;
-    w255 = w240 - w254;
-    w256 = theta[0];
-    w257 = w255 * w256;
-    w258 = w257 + w187;
-    w259 = w117 * w137;
-    w260 = w158 * w168;
-    w261 = w259 - w260;
-    w262 = w261 + w172;
-    w263 = Kv[6];
-    w264 = w263 * w191;
-    w265 = Kv[7];
-    w266 = w265 * w194;
-    w267 = w264 + w266;
-    w268 = Kv[8];
-    w269 = w268 * w198;
-    w270 = w267 + w269;
-    w271 = w262 - w270;
-    w272 = Kp[6];
-    w273 = w272 * w26;
-    w274 = Kp[7];
-    w275 = w274 * w20;
-    w276 = w273 + w275;
-    w277 = Kp[8];
-    w278 = w277 * w92;
-    w279 = w276 + w278;
-    w280 = w271 - w279;
-    w281 = 0.0;
-    tau[0] = w210;
-    tau[1] = w239;
-    tau[2] = w258;
-    tau[3] = w280;
-    y[0] = w281;
-    y[1] = w281;
-    y[2] = w281;
-    y[3] = w281;
-    y[4] = w281;
-    y[5] = w281;
-    y[6] = w281;
-    y[7] = w281;
+    w219 = cos(w24);
+    w220 = w219 * w2;
+    w221 = w174 * w220;
+    w222 = cos(w178);
+    w223 = w222 * w38;
+    w224 = w177 * w223;
+    w225 = w221 + w224;
+    w226 = w225 * w28;
+    w227 = w224 * w22;
+    w228 = w226 + w227;
+    w229 = w218 + w228;
+    w230 = w215 - w229;
+    w231 = theta[0];
+    w232 = w230 * w231;
+    w233 = w232 + w187;
+    w234 = w117 * w137;
+    w235 = w158 * w168;
+    w236 = w234 - w235;
+    w237 = w236 + w172;
+    w238 = Kv[2];
+    w239 = w102 - w94;
+    w240 = w238 * w239;
+    w241 = w237 - w240;
+    w242 = Kp[2];
+    w243 = w242 * w92;
+    w244 = w241 - w243;
+    w245 = 0.0;
+    tau[0] = w196;
+    tau[1] = w214;
+    tau[2] = w233;
+    tau[3] = w244;
+    y[0] = w245;
+    y[1] = w245;
+    y[2] = w245;
+    y[3] = w245;
+    y[4] = w245;
+    y[5] = w245;
+    y[6] = w245;
+    y[7] = w245;
 }
 
 void scara4_computed_torque_gains_default(scara4_computed_torque_gains *gains)
 {
     gains->kr = 5.0;
     gains->Kv[0] = 20.0;
-    gains->Kv[1] = 0.0;
-    gains->Kv[2] = 0.0;
-    gains->Kv[3] = 0.0;
-    gains->Kv[4] = 20.0;
-    gains->Kv[5] = 0.0;
-    gains->Kv[6] = 0.0;
-    gains->Kv[7] = 0.0;
-    gains->Kv[8] = 1.0;
+    gains->Kv[1] = 20.0;
+    gains->Kv[2] = 1.0;
     gains->Kp[0] = 100.0;
-    gains->Kp[1] = 0.0;
-    gains->Kp[2] = 0.0;
-    gains->Kp[3] = 0.0;
-    gains->Kp[4] = 100.0;
-    gains->Kp[5] = 0.0;
-    gains->Kp[6] = 0.0;
-    gains->Kp[7] = 0.0;
-    gains->Kp[8] = 5.0;
+    gains->Kp[1] = 100.0;
+    gains->Kp[2] = 5.0;
     gains->Kf[0] = 2.0;
     gains->Gamma_inv[0] = 0.1;
     gains->Gamma_inv[1] = 0.0;
@@ -434,11 +383,11 @@ int scara4_computed_torque_gains_check(const scara4_computed_torque_gains *gains
     if (gains == NULL) return SCARA4_ERR_NULL;
     if (!(gains->kr > 0.0)) return SCARA4_ERR_GAINS;
     for (i = 0; i < 3; ++i)
-        if (!(gains->Kv[i * 3 + i] > 0.0)) return SCARA4_ERR_GAINS;
+        if (!(gains->Kv[i] > 0.0)) return SCARA4_ERR_GAINS;
     for (i = 0; i < 3; ++i)
-        if (!(gains->Kp[i * 3 + i] > 0.0)) return SCARA4_ERR_GAINS;
+        if (!(gains->Kp[i] > 0.0)) return SCARA4_ERR_GAINS;
     for (i = 0; i < 1; ++i)
-        if (!(gains->Kf[i * 1 + i] > 0.0)) return SCARA4_ERR_GAINS;
+        if (!(gains->Kf[i] > 0.0)) return SCARA4_ERR_GAINS;
     for (i = 0; i < 8; ++i) {
         int b = i / 8, r = i % 8;
         if (!(gains->Gamma_inv[b * 64 + r * 8 + r] > 0.0)) return SCARA4_ERR_GAINS;
@@ -469,5 +418,22 @@ int scara4_computed_torque_step(const scara4_computed_torque_gains *gains,
         if (!isfinite(tau[i])) return SCARA4_ERR_NONFINITE;
     for (i = 0; i < 8; ++i)
         if (!isfinite(dtheta[i])) return SCARA4_ERR_NONFINITE;
+    return SCARA4_OK;
+}
+
+int scara4_computed_torque_step_batch(const scara4_computed_torque_gains *gains,
+                          long count, const double *in, double *out, long *failed)
+{
+    long r;
+    if (in == NULL || out == NULL) return SCARA4_ERR_NULL;
+    for (r = 0; r < count; ++r) {
+        const double *x = in + r * SCARA4_COMPUTED_TORQUE_BATCH_IN;
+        double *o = out + r * SCARA4_COMPUTED_TORQUE_BATCH_OUT;
+        int status = scara4_computed_torque_step(gains, x + 0, x + 4, x + 8, x + 9, x + 12, x + 15, x + 18, x + 19, o + 0, o + 4);
+        if (status != SCARA4_OK) {
+            if (failed != NULL) *failed = r;
+            return status;
+        }
+    }
     return SCARA4_OK;
 }

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 79 add, 79 mul, 0 div, 2 fun (160 total)
+ * operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total)
  */
 #ifndef SCARA4_TABLE_CONTROLLER_H
 #define SCARA4_TABLE_CONTROLLER_H
@@ -16,12 +16,15 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 1 block(s) of size 8 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kv Kp Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
-    double Kv[9];  /* Kv (m x m, SPD) */
-    double Kp[9];  /* Kp (m x m, SPD) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kv[3];  /* Kv (m x m, SPD): its diagonal */
+    double Kp[3];  /* Kp (m x m, SPD): its diagonal */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double sigma;  /* sigma > 0 of (3.12) */
     double Gamma_inv[64];
     int Gamma_diagonal;
@@ -48,5 +51,16 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
                     const double *lam,  /* measured contact force lambda (n-m) */
                     const double *theta,  /* estimate theta_hat = [theta1; theta2] (p1+p2) */
                     double *tau, double *dtheta);
+
+/* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
+ * IN (SCARA4_TABLE_CONTROLLER_BATCH_IN entries) packs the step's array inputs q dq lam theta one after
+ * the other, row r of OUT (SCARA4_TABLE_CONTROLLER_BATCH_OUT entries) receives tau dtheta.
+ * k[r] is row r's control tick.
+ * Returns SCARA4_OK, or the status of the first row that fails (its index in *FAILED
+ * if FAILED is not NULL; the rows before it are written). */
+#define SCARA4_TABLE_CONTROLLER_BATCH_IN 17
+#define SCARA4_TABLE_CONTROLLER_BATCH_OUT 12
+int scara4_table_controller_step_batch(const scara4_table_controller_gains *gains, const scara4_table *table, const long *k,
+                          long count, const double *in, double *out, long *failed);
 
 #endif /* SCARA4_TABLE_CONTROLLER_H */

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have UR6_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see ur6_common.h). No allocation: the caller owns all memory.
- * operations per call: 921 add, 1191 mul, 0 div, 10 fun (2122 total)
+ * operations per call: 881 add, 1151 mul, 0 div, 10 fun (2042 total)
  */
 #ifndef UR6_COMPUTED_TORQUE_H
 #define UR6_COMPUTED_TORQUE_H
@@ -15,12 +15,15 @@
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
  * 1 block(s) of size 50 stored one after the other, each row-major;
- * when Gamma_diagonal is nonzero only the diagonal entries are read. */
+ * when Gamma_diagonal is nonzero only the diagonal entries are read.
+ * The layout depends on robot.yaml's gains.structure: this build is "diagonal", so the
+ * matrix gains Kv Kp Kf hold their diagonals only (the full-matrix layout,
+ * row-major, needs gains.structure: full). */
 typedef struct {
     double kr;  /* k_r > 0 of (3.4) */
-    double Kv[25];  /* Kv (m x m, SPD) */
-    double Kp[25];  /* Kp (m x m, SPD) */
-    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite) */
+    double Kv[5];  /* Kv (m x m, SPD): its diagonal */
+    double Kp[5];  /* Kp (m x m, SPD): its diagonal */
+    double Kf[1];  /* Kf ((n-m) x (n-m), positive definite): its diagonal */
     double Gamma_inv[2500];
     int Gamma_diagonal;
 } ur6_computed_torque_gains;
@@ -48,5 +51,15 @@ int ur6_computed_torque_step(const ur6_computed_torque_gains *gains,
                     const double *lam_d,  /* desired lambda (n-m) */
                     const double *theta,  /* estimate theta_hat = [theta1; theta2] (p1+p2) */
                     double *tau, double *dtheta);
+
+/* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
+ * IN (UR6_COMPUTED_TORQUE_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d theta one after
+ * the other, row r of OUT (UR6_COMPUTED_TORQUE_BATCH_OUT entries) receives tau dtheta.
+ * Returns UR6_OK, or the status of the first row that fails (its index in *FAILED
+ * if FAILED is not NULL; the rows before it are written). */
+#define UR6_COMPUTED_TORQUE_BATCH_IN 79
+#define UR6_COMPUTED_TORQUE_BATCH_OUT 56
+int ur6_computed_torque_step_batch(const ur6_computed_torque_gains *gains,
+                          long count, const double *in, double *out, long *failed);
 
 #endif /* UR6_COMPUTED_TORQUE_H */
