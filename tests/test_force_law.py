@@ -176,8 +176,8 @@ def test_integral_step_python_equals_c_in_every_regime(integral, name):
                     e = lam - lam_d
                     iz = ki * z
                     held = ((iz >= fmax) & (e > 0)) | ((iz <= -fmax) & (e < 0))
-                    if md.CONSTRAINT == "surface":
-                        held |= lam <= g["lift_off"]
+                    if md.CONSTRAINT == "surface":  # open contact: frozen unless unwinding Ki z > 0
+                        held |= (lam <= g["lift_off"]) & (iz <= 0)
                     np.testing.assert_array_equal(a[2], np.where(held, 0.0, e))
     t_py, t_c = pkg.TableController(), pkg.TableController(backend="c")
     est = _estimate(pkg, pkg.TableController)

@@ -6,7 +6,7 @@
 
 with sat the clamp to [-f_max, f_max] per entry and z' set to zero while the clamp holds
 and the error pushes further out (conditional integration), or while the contact is open,
-f <= lift_off (section 9.5).  The caller integrates z from tick to tick like the parameter
+f <= lift_off, unless Ki z > 0 is still unwinding toward zero (section 9.5).  The caller integrates z from tick to tick like the parameter
 estimate (z_{k+1} = z_k + h z'_k); z is in the units of lambda times seconds (N s on a
 surface).  Every bracket is in the range of J1', so X'[K; -E'K] = 0 and the motion part,
 the Lyapunov functions and Theorems 3.2 and 3.5 are untouched.
@@ -65,7 +65,10 @@ def bracket(spec: RobotSpec, Kf: ca.SX, lam: ca.SX, lam_d: ca.SX, g: dict[str, c
     held = ca.lt(0, e) * (1 - ca.lt(iz, f_max)) + ca.lt(e, 0) * (1 - ca.lt(-f_max, iz))
     dz = e * (1 - held)
     if spec.force_law.lift_off is not None:
-        dz = dz * ca.lt(g[LIFT_OFF], lam)  # frozen while the contact is open       (section 9.5)
+        # the contact is open: frozen, but for unwinding a positive correction (which would
+        # hold the tool off the surface) toward zero                                (section 9.5)
+        open_ = 1 - ca.lt(g[LIFT_OFF], lam)
+        dz = dz * (1 - open_ * (1 - ca.lt(0, iz)))
     return Bracket(u + sat, z, dz)
 
 
