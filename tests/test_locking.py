@@ -37,7 +37,9 @@ def scara_doc(lock=None) -> dict:
     doc = yaml.safe_load((ROOT / "examples" / "scara4.yaml").read_text())
     if lock is not None:
         doc["lock"] = lock
-        doc["gains"] |= {"Kv": 5, "Kp": 25}  # one per independent joint otherwise
+        # one per independent joint otherwise; Kv = 1 keeps the light tool roll q4's sampled
+        # velocity loop (Kv h / Mbar_44 < 2, docs/gains.md) as in scara4.yaml
+        doc["gains"] |= {"Kv": 1, "Kp": 5}
         if isinstance(lock, dict):
             free = [n for n in ("q1", "q2", "q4") if n not in lock]
             if free:

@@ -37,7 +37,7 @@ FRICTION_NOMINAL = _np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).resh
 #: (joint, kind) of the friction parameters the controllers adapt, kind 0 viscous, 1 Coulomb,
 #: 2 armature: the columns 10n.. of _T1, _T2 and the order of the theta entries they give
 FRICTION_COLUMNS = ()
-#: eps of the Coulomb law tanh(dq / eps); 0: the exact sign
+#: eps of the Coulomb law tanh(dq / eps); 0: sgn(dq) itself
 COULOMB_SMOOTHING = 0.0
 #: default gains from robot.yaml (each gain as the first controller taking it has it; with
 #: the force law's: docs/theory.md section 9)
