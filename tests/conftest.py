@@ -40,6 +40,14 @@ def full_gains_yaml(name: str, directory: Path) -> Path:
     return path
 
 
+@pytest.fixture(scope="module")
+def monkeypatch_module():
+    """A MonkeyPatch for module-scoped fixtures (e.g. a per-module $AHCGEN_CACHE)."""
+    mp = pytest.MonkeyPatch()
+    yield mp
+    mp.undo()
+
+
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
     """name -> (Build, loaded package); built lazily, once per session."""

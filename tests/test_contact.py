@@ -42,13 +42,6 @@ CASES = {
 
 
 @pytest.fixture(scope="module")
-def monkeypatch_module():
-    mp = pytest.MonkeyPatch()
-    yield mp
-    mp.undo()
-
-
-@pytest.fixture(scope="module")
 def packages(tmp_path_factory, monkeypatch_module):
     monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("contactcache")))
     cache = {}

@@ -46,13 +46,6 @@ def packages(tmp_path_factory, monkeypatch_module):
     return get
 
 
-@pytest.fixture(scope="module")
-def monkeypatch_module():
-    mp = pytest.MonkeyPatch()
-    yield mp
-    mp.undo()
-
-
 def run(packages, name, controller, duration, kw, **extra):
     spec, pkg = packages(name)
     kw = dict(kw) | extra
