@@ -33,7 +33,7 @@ from .derivation import Derivation, derive, quiet
 from .gains.resolve import controller_defaults, shared_defaults
 from .description.load import load_robot
 from .controllers.force_law import ForceGains
-from .description.schema import INTEGRAL, RobotSpec
+from .description.schema import RobotSpec
 from .symbolic.constraint import NEWTON_MAX_ITER, NEWTON_TOL
 from .tables import TableFile, reader_files, stream_table
 
@@ -127,13 +127,7 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force
 def with_force_law_gains(gains: dict, force: ForceGains) -> dict:
     """Default gains with the force law's: under the integral law its Kf replaces gains.Kf
     and Ki, f_max (and lift_off) join (docs/theory.md section 9.4)."""
-    out = dict(gains)
-    if force.law == INTEGRAL:
-        out["Kf"] = force.Kf
-        out |= {"Ki": force.Ki, "f_max": force.f_max}
-        if force.lift_off is not None:
-            out["lift_off"] = force.lift_off
-    return out
+    return dict(gains) | force.owned()
 
 
 def limits_context(spec: RobotSpec) -> dict:

@@ -9,7 +9,7 @@ import numpy as np
 from ..controllers import BY_NAME
 from ..controllers.base import Controller, ControllerDef
 from ..controllers.force_law import ForceGains
-from ..description.schema import INTEGRAL, RobotSpec, gain_matrix
+from ..description.schema import RobotSpec, gain_matrix
 from ..errors import InputError
 from .printers import c_statements, literal, ops_comment
 from .render import render
@@ -80,9 +80,8 @@ def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], 
 def gain_default(spec: RobotSpec, force: ForceGains, controller: str, g: str):
     """robot.yaml's value of gain g, or the force law's (which owns Kf under the integral
     law, and Ki, f_max, lift_off)."""
-    if force.law == INTEGRAL and g in ("Kf", "Ki", "f_max", "lift_off"):
-        return getattr(force, g)
-    return getattr(spec.gains.for_controller(controller), g)
+    owned = force.owned()
+    return owned[g] if g in owned else getattr(spec.gains.for_controller(controller), g)
 
 
 def diagonal_gain(spec: RobotSpec, g: str) -> bool:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..description.schema import INTEGRAL, RobotSpec, gain_matrix
+from ..description.schema import INTEGRAL, RobotSpec
 from ..symbolic.trajectory import trajectory_function
 
 #: the integral law's run-time gains, in the kernel's (and the C gains struct's) order;
@@ -93,6 +93,17 @@ class ForceGains:
     lift_off: float | None = None
     design: str = ""
 
+    def owned(self) -> dict:
+        """The default gains this law owns, by name: under the integral law Kf (replacing
+        gains.Kf), Ki, f_max and lift_off (where the contact is unilateral); none for the
+        paper law, whose Kf is gains.Kf."""
+        if self.law != INTEGRAL:
+            return {}
+        out = {"Kf": self.Kf, "Ki": self.Ki, "f_max": self.f_max}
+        if self.lift_off is not None:
+            out[LIFT_OFF] = self.lift_off
+        return out
+
 
 def design(spec: RobotSpec, ck, M: ca.SX, q: ca.SX) -> ForceGains:
     """The integral law's defaults: Kf = 1; Ki = zeta omega_c / (2 (1 + 2 zeta theta)) with
@@ -129,8 +140,7 @@ def design(spec: RobotSpec, ck, M: ca.SX, q: ca.SX) -> ForceGains:
     else:
         f_max = tuple(_round(max(F_MAX_FACTOR * float(np.abs(lam_d[:, i]).max()), F_MAX_FLOOR))
                       for i in range(nd))
-    Kf = 1.0 if law.Kf is None else law.Kf
-    gain_matrix(Kf, nd)  # shape checked by the loader
+    Kf = 1.0 if law.Kf is None else law.Kf  # its shape is the loader's check
     return ForceGains(law.law, Kf, tuple(float(x) for x in Ki), tuple(float(x) for x in f_max),
                       law.lift_off, f"integral force law: {how}; f_max = {_fmt(f_max)}")
 

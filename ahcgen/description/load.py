@@ -121,6 +121,12 @@ def _compose_bounded(self, parent, index):
 _UniqueKeyLoader.compose_node = _compose_bounded
 
 
+def default_lift_off(constraint: Constraint) -> float | None:
+    """The integral force law's lift-off force when robot.yaml gives none: 0 N on a surface
+    (a unilateral contact), none for an explicit Omega (bilateral; docs/theory.md 9.6)."""
+    return 0.0 if constraint.kind == SURFACE else None
+
+
 def with_force_law(spec: RobotSpec, law: str) -> RobotSpec:
     """``spec`` with the force law ``law`` (``ahcgen simulate --force-law``): robot.yaml's own
     force_law when it is that law, else that law with its defaults (docs/theory.md 9.4).  The
@@ -129,7 +135,7 @@ def with_force_law(spec: RobotSpec, law: str) -> RobotSpec:
         raise InputError(spec.source, "--force-law", f"must be one of {', '.join(FORCE_LAWS)}, got {law!r}")
     if spec.force_law.law == law:
         return spec
-    lift_off = 0.0 if spec.constraint.kind == SURFACE else None
+    lift_off = default_lift_off(spec.constraint)
     digest = hashlib.sha256(f"{spec.input_hash}\0force_law={law}".encode()).hexdigest()
     return dataclasses.replace(spec, force_law=ForceLaw(law=law, lift_off=lift_off), input_hash=digest)
 
@@ -850,7 +856,7 @@ class _Loader:
             out["lift_off"] = (None if f["lift_off"] is None else
                                self.number(f["lift_off"], "force_law.lift_off", limit=MAX_GAIN))
         else:
-            out["lift_off"] = 0.0 if constraint.kind == SURFACE else None
+            out["lift_off"] = default_lift_off(constraint)
         return ForceLaw(**out)
 
     def positive_diagonal(self, value, key: str, size: int) -> tuple[float, ...]:
