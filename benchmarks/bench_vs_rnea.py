@@ -57,7 +57,7 @@ def cases_source(b) -> str:
               for k, v in st.items()]
     controllers = []
     for c in b.controllers.values():
-        ctx = c_context(b.spec, c)
+        ctx = c_context(b.spec, c, b.force)
         est = ESTIMATE.get(c.name, "theta")
         call = [{"table": "&table", "k": "k", "q": "q", est: "estimate"}.get(s["name"], f"{s['name']}0")
                 for s in ctx["step_args"]]
