@@ -1,0 +1,57 @@
+"""The benchmark programs still build against today's generated C (they are not run for
+their numbers here: timings go to benchmarks/, never into assertions).
+
+benchmarks/bench_ticks.py's C harness is rendered, compiled and run for a few ticks;
+benchmarks/bench_vs_rnea.py's per-example cases and its driver are rendered and compiled
+(linking them needs Pinocchio's C++ object, about 90 s to compile, so that step stays in
+the benchmark).  Both broke once silently when a step argument was added; this catches it.
+"""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import jinja2
+import pytest
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import bench_ticks  # noqa: E402
+import bench_vs_rnea  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def package(built, tmp_path_factory):
+    b, _ = built("planar3")
+    out = tmp_path_factory.mktemp("bench")
+    return b, bench_ticks.write_package(b, out), out
+
+
+def test_tick_harness_compiles_and_runs_every_controller(package):
+    b, root, work = package
+    times = bench_ticks.time_c(b, root, work, ticks=200, runs=1)
+    assert sorted(times) == sorted(b.controllers)
+    assert all(math.isfinite(t) and t > 0 for t in times.values()), times
+
+
+def test_one_binary_cases_and_driver_compile(package):
+    b, root, work = package
+    cases = work / "cases_planar3.c"
+    cases.write_text(bench_vs_rnea.cases_source(b))
+    env = jinja2.Environment(undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    driver = work / "driver.c"
+    driver.write_text(env.from_string((bench_vs_rnea.HERE / "driver.c.jinja").read_text())
+                      .render(examples=[{"name": "planar3"}]))
+    cc = os.environ.get("CC", "gcc")
+    for src in (cases, driver):
+        r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Werror", f"-I{root / 'c'}", "-c", str(src),
+                            "-o", str(src.with_suffix(".o"))], capture_output=True, text=True)
+        assert r.returncode == 0, f"{src.name}:\n{r.stderr}"
+    text = cases.read_text()
+    for c in b.controllers.values():  # every controller's step is called
+        assert f"_step(&gains_{c.name}," in text, c.name
