@@ -3,9 +3,11 @@
     python benchmarks/bench_python_call.py [--examples ur6 planar3] [--runs 7] [--batch 1000]
 
 For each example: build it into a temp dir, load the package and time, with timeit
-(median of RUNS runs), one ``step`` of every controller through the C backend (ctypes)
-and through the Python backend, and -- if the package has it -- ``step_batch`` over BATCH
-states (reported per state).  The inputs are numpy float64 arrays of the declared shapes
+(median of RUNS runs), one ``step`` of every controller through the C backend -- through
+the extension module _<name>_ext (column "C ext") and through ctypes (a controller made
+with AHCGEN_C_EXTENSION=0, column "C ctypes"; "n/a" where the extension does not build) --
+and through the Python backend, and ``step_batch`` over BATCH states (ctypes, reported per
+state).  The inputs are numpy float64 arrays of the declared shapes
 (the fast path); ``--lists`` passes Python lists instead (the general path)."""
 from __future__ import annotations
 
@@ -58,7 +60,7 @@ def main() -> None:
     from ahcgen.build import build
     from ahcgen.description.load import load_robot
 
-    print(f"{'example':<9} {'controller':<22} {'C step us':>10} {'C batch us/state':>17} {'Python step us':>15}")
+    print(f"{'example':<9} {'controller':<22} {'C ext us':>9} {'C ctypes us':>12} {'C batch us/state':>17} {'Python step us':>15}")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         os.environ.setdefault("AHCGEN_CACHE", str(tmp / "cache"))
@@ -69,16 +71,23 @@ def main() -> None:
                 cls = getattr(pkg, cls_name)
                 a = arguments(pkg, b, cls_name, args.lists)
                 c, py = cls(backend="c"), cls(backend="python")
-                t_c = median_us(lambda: c.step(*a), args.runs)
+                saved = os.environ.get("AHCGEN_C_EXTENSION")
+                os.environ["AHCGEN_C_EXTENSION"] = "0"  # read when the controller is made
+                try:
+                    plain = cls(backend="c")
+                finally:
+                    if saved is None:
+                        del os.environ["AHCGEN_C_EXTENSION"]
+                    else:
+                        os.environ["AHCGEN_C_EXTENSION"] = saved
+                t_e = median_us(lambda: c.step(*a), args.runs) if c._ext is not None else float("nan")
+                t_c = median_us(lambda: plain.step(*a), args.runs)
                 t_py = median_us(lambda: py.step(*a), args.runs)
-                t_b = float("nan")
-                if hasattr(c, "step_batch"):
-                    N = args.batch
-                    batch = [np.full(N, x) if isinstance(x, int) else np.broadcast_to(np.asarray(x, float), (N,) + np.shape(x)).copy()
-                             for x in a]
-                    t_b = median_us(lambda: c.step_batch(*batch), args.runs) / N
-                print(f"{name:<9} {cls_name:<22} {t_c:>10.2f} {t_b:>17.3f} {t_py:>15.1f}", flush=True)
-
+                N = args.batch
+                batch = [np.full(N, x) if isinstance(x, int) else np.broadcast_to(np.asarray(x, float), (N,) + np.shape(x)).copy()
+                         for x in a]
+                t_b = median_us(lambda: c.step_batch(*batch), args.runs) / N
+                print(f"{name:<9} {cls_name:<22} {t_e:>9.2f} {t_c:>12.2f} {t_b:>17.3f} {t_py:>15.1f}", flush=True)
 
 if __name__ == "__main__":
     main()

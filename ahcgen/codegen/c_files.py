@@ -1,5 +1,6 @@
-"""Support files of the C backend: the ctypes loader ``_cbackend.py``, ``c/Makefile`` and the
-example program ``c/main.c``.
+"""Support files of the C backend: the loader ``_cbackend.py`` (ctypes, and the CPython
+extension where Python's headers exist), the extension's source ``pyext/<name>_pyext.c``,
+``c/Makefile`` and the example program ``c/main.c``.
 
 ``c_support_files(build)`` needs only ``build.spec``, ``build.model``, ``build.regressors``
 and ``build.controllers`` (a Build whose ``files`` are not filled yet will do).  The example
@@ -12,7 +13,7 @@ import numpy as np
 from ..symbolic import friction as fr
 from ..symbolic.trajectory import trajectory_function
 from ..tables import row_doubles
-from .controllers import c_prefix, definition
+from .controllers import c_outputs, c_prefix, c_signals, definition
 from .printers import literal
 from .render import render
 
@@ -86,15 +87,32 @@ def main_context(build) -> dict:
             "table_static": table_bytes <= STATIC_TABLE_LIMIT, "table_bytes": table_bytes}
 
 
+def extension_context(build) -> dict:
+    """pyext/<name>_pyext.c: per controller its step's array inputs and outputs with their
+    shapes, in the order of <prefix>_step (docs/performance.md, "The Python call")."""
+    spec = build.spec
+    controllers = []
+    for c in build.controllers.values():
+        d = definition(c)
+        first = 3 if d.uses_table else 1  # gains[, table, k]
+        inputs = [{"name": s["name"], "shape": s["shape"]} for s in c_signals(c)]
+        controllers.append({"ctrl": c.name, "prefix": c_prefix(spec, c), "title": d.title,
+                            "uses_table": d.uses_table, "inputs": inputs, "first": first,
+                            "nargs": first + len(inputs),
+                            "outputs": [{"name": o["name"], "shape": o["shape"]} for o in c_outputs(spec, c)]})
+    return {"name": spec.name, "NAME": spec.name.upper(), "controllers": controllers}
+
+
 def c_support_files(build) -> dict[str, bytes]:
-    """{"_cbackend.py", "c/Makefile", "c/main.c"} of generated/<name>/."""
+    """{"_cbackend.py", "pyext/<name>_pyext.c", "c/Makefile", "c/main.c"} of generated/<name>/."""
     name = build.spec.name
     sources, headers = c_source_names(build)
     return {
         "_cbackend.py": render("_cbackend.py.jinja", name=name, sources=repr(tuple(sources))).encode(),
+        f"pyext/{name}_pyext.c": render("c/pyext.c.jinja", **extension_context(build)).encode(),
         "c/Makefile": render("c/Makefile.jinja", name=name, sources=sources, headers=headers).encode(),
         "c/main.c": render("c/main.c.jinja", **main_context(build)).encode(),
     }
 
 
-__all__ = ["c_support_files", "c_source_names", "initial_state", "main_context"]
+__all__ = ["c_support_files", "c_source_names", "extension_context", "initial_state", "main_context"]

@@ -224,13 +224,27 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "estimate_name": d.estimate_out, "uses_table": d.uses_table,
         "estimate_is_matrix": d.estimate_is_matrix, "estimate_arg": d.estimate, "adaptive": d.adaptive,
         "status_messages": status_context()["status_messages"],
-        "c_signals": [{"name": s, "size": ports[s].size,
-                       "shape": [len(c.gamma_blocks), c.gamma_blocks[0]] if s == d.estimate and d.estimate_is_matrix else [ports[s].size]}
-                      for s in c.signals if s not in d.table_inputs],
+        "c_signals": c_signals(c),
         "c_outputs": _c_outputs(spec, c, d),
         "c_row_size": sum(ports[s].size for s in c.signals if s not in d.table_inputs),
         "c_out_size": spec.n + sum(c.gamma_blocks) + sum(p.size for p in c.kernel.outputs[2:]),
     }
+
+
+def c_signals(c: Controller) -> list[dict]:
+    """The step's array inputs passed to C (the table's signals left out), in <prefix>_step's
+    order, with their Python shapes (the Newton-Euler estimate a matrix)."""
+    d = definition(c)
+    ports = {p.name: p for p in c.kernel.inputs}
+    return [{"name": s, "size": ports[s].size,
+             "shape": [len(c.gamma_blocks), c.gamma_blocks[0]] if s == d.estimate and d.estimate_is_matrix else [ports[s].size]}
+            for s in c.signals if s not in d.table_inputs]
+
+
+def c_outputs(spec: RobotSpec, c: Controller) -> list[dict]:
+    """The step's outputs in <prefix>_step's order, with their Python shapes and places in
+    the C output row."""
+    return _c_outputs(spec, c, definition(c))
 
 
 def _c_outputs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[dict]:
