@@ -163,7 +163,8 @@ def test_library_is_cached_and_loaded_once(cbuilt):
     path = backend.library_path()
     assert path.name == "libplanar3.so" and path.parent.parent == Path(os.environ["AHCGEN_CACHE"])
     assert len(path.parent.name) == 64
-    assert not [p for p in path.parent.iterdir() if p.name != path.name]  # no temp files left
+    # no temp files left (py-*: the extension module built beside it, test_c_extension.py)
+    assert not [p for p in path.parent.iterdir() if p.name != path.name and not p.name.startswith("py-")]
     text = (root / "_cbackend.py").read_text()
     assert "ahcgen" not in [line.split()[1] for line in text.splitlines()
                             if line.startswith(("import ", "from "))]
@@ -182,7 +183,8 @@ def test_concurrent_first_compiles_are_safe(cbuilt, tmp_path):
     assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
     assert len({o[0] for o in outs}) == 1
     files = [p for p in (tmp_path / "cache").rglob("*") if p.is_file()]
-    assert [p.name for p in files] == ["libplanar3.so"]
+    assert [p.name for p in files if not p.parent.name.startswith("py-")] == ["libplanar3.so"]
+    assert len([p for p in files if p.parent.name.startswith("py-")]) <= 1  # the extension, once
 
 
 def _backend_module(root, tmp_path, name):
