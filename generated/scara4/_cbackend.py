@@ -10,14 +10,31 @@ with ``$CC`` (default ``gcc``) ``-std=c99 -O2 -fPIC -shared`` plus the flags in
 ``$AHCGEN_CFLAGS``, and cached in ``$AHCGEN_CACHE`` (default ``~/.cache/ahcgen``) under
 ``<sha256 of the sources, compiler and flags>/libscara4.so``.  The compiler writes to a
 temporary name in that directory which is then renamed into place, so concurrent processes
-are safe; each process loads the library once.  Standard library only (no numpy needed here).
+are safe; each process loads the library once.
+
+    from ._cbackend import extension
+    ext = extension()        # the module _scara4_ext, or None
+
+The CPython extension module ``_scara4_ext`` (pyext/scara4_pyext.c: one function per
+controller calling ``<prefix>_step`` directly, no ctypes) is built the same way into the
+same cache directory from the same object files plus its own source, compiled with
+Python's and numpy's include directories; it is cached under
+``<that digest>/py-<sha256 of its source, Python's ABI and numpy's version>/``.  It is
+built only where Python's headers exist (``Python.h`` in sysconfig's include path) and
+not at all when ``$AHCGEN_C_EXTENSION`` is ``0``: then ``extension()`` is None and the
+controllers call the library through ctypes.  A failure to build or load it also gives None
+(the ctypes path works the same, only slower); ``extension_error()`` says why.
+Standard library only here (numpy only for the extension's include directory).
 """
 import ctypes
 import hashlib
+import importlib.machinery
+import importlib.util
 import os
 import shlex
 import shutil
 import subprocess
+import sysconfig
 import tempfile
 import threading
 from pathlib import Path
@@ -31,6 +48,11 @@ LIBS = ("-lm",)
 _HERE = Path(__file__).resolve().parent
 _LOCK = threading.Lock()
 _LIBRARY = None
+_EXTENSION = None  # the module, False once it failed or is disabled
+_EXTENSION_ERROR = ""
+#: the extension's source (not in c/: it needs Python's headers, c/Makefile and plain C99 builds do not)
+EXT_SOURCE = "pyext/%s_pyext.c" % NAME
+EXT_MODULE = "_%s_ext" % NAME
 
 
 def compiler():
@@ -103,6 +125,16 @@ def _run_all(commands, cc):
         raise RuntimeError(failure)
 
 
+def _objects(cc, cflags, work):
+    """Compile every library source into WORK (one compiler per source, in parallel: the big
+    kernels take seconds each); their paths, in SOURCES' order."""
+    compile_flags = [f for f in cflags if f != "-shared"]
+    objects = [os.path.join(work, "%d.o" % i) for i in range(len(SOURCES))]
+    jobs = [cc + compile_flags + ["-c", str(_HERE / "c" / s), "-o", o] for s, o in zip(SOURCES, objects)]
+    _run_all(sorted(jobs, key=lambda cmd: -os.path.getsize(cmd[-3])), cc)  # biggest first
+    return objects
+
+
 def library_path():
     """Path of the compiled shared library, compiling it first if it is not cached yet."""
     cc, cflags = compiler(), flags()
@@ -114,13 +146,15 @@ def library_path():
     work = tempfile.mkdtemp(prefix=".build.", dir=str(target_dir))
     try:
         tmp = os.path.join(work, "lib%s.so" % NAME)
-        compile_flags = [f for f in cflags if f != "-shared"]
-        # one compiler per source, in parallel (the big kernels take seconds each), then link
-        jobs = [cc + compile_flags + ["-c", str(_HERE / "c" / s), "-o", os.path.join(work, "%d.o" % i)]
-                for i, s in enumerate(SOURCES)]
-        _run_all(sorted(jobs, key=lambda cmd: -os.path.getsize(cmd[-3])), cc)  # biggest first
-        _run_all([cc + cflags + [os.path.join(work, "%d.o" % i) for i in range(len(SOURCES))]
-                  + ["-o", tmp] + list(LIBS)], cc)
+        objects = _objects(cc, cflags, work)
+        _run_all([cc + cflags + objects + ["-o", tmp] + list(LIBS)], cc)
+        if extension_enabled():  # the extension from the same objects, while they are here
+            try:
+                ext = _extension_target(target_dir)
+                if not ext.is_file():
+                    _link_extension(cc, cflags, work, objects, ext)
+            except (RuntimeError, OSError):
+                pass  # extension() retries and keeps the reason; the library stands alone
         os.replace(tmp, target)  # atomic: a concurrent process sees no file or a whole one
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -134,3 +168,100 @@ def library():
         if _LIBRARY is None:
             _LIBRARY = ctypes.CDLL(str(library_path()))
         return _LIBRARY
+
+
+# ---- the CPython extension module (docs/performance.md, "The Python call") ---------------
+def python_include():
+    """Python's include directory if it has Python.h, else None."""
+    include = sysconfig.get_paths().get("include") or ""
+    return include if include and os.path.isfile(os.path.join(include, "Python.h")) else None
+
+
+def extension_enabled():
+    """Whether to build and use the extension: $AHCGEN_C_EXTENSION is not 0, Python's
+    headers and numpy's are there."""
+    if os.environ.get("AHCGEN_C_EXTENSION", "").strip() == "0" or python_include() is None:
+        return False
+    return _numpy_include() is not None
+
+
+def _numpy_include():
+    try:
+        import numpy
+    except ImportError:
+        return None
+    include = numpy.get_include()
+    return include if os.path.isfile(os.path.join(include, "numpy", "arrayobject.h")) else None
+
+
+def _extension_target(target_dir):
+    """<library's cache dir>/py-<digest>/_scara4_ext<EXT_SUFFIX>: the digest covers the
+    extension's source, Python's version, ABI and include directory, numpy's version and
+    include directory (the library's digest covers the rest)."""
+    import numpy
+
+    h = hashlib.sha256()
+    data = (_HERE / EXT_SOURCE).read_bytes()
+    h.update(b"ext\0%d\0" % len(data) + data)
+    for part in (sysconfig.get_config_var("EXT_SUFFIX") or ".so", sysconfig.get_config_var("SOABI") or "",
+                 python_include(), numpy.__version__, _numpy_include()):
+        h.update(b"\0" + str(part).encode())
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    return Path(target_dir) / ("py-" + h.hexdigest()[:32]) / (EXT_MODULE + suffix)
+
+
+def _link_extension(cc, cflags, work, objects, target):
+    """Compile the extension's source and link it with the library's OBJECTS into TARGET
+    (a temporary name in its directory, then an atomic rename)."""
+    compile_flags = [f for f in cflags if f != "-shared"]
+    obj = os.path.join(work, "pyext.o")
+    _run_all([cc + compile_flags + ["-I" + python_include(), "-I" + _numpy_include(), "-I" + str(_HERE / "c"),
+                                    "-c", str(_HERE / EXT_SOURCE), "-o", obj]], cc)
+    tmp = os.path.join(work, EXT_MODULE + ".so")
+    _run_all([cc + cflags + objects + [obj, "-o", tmp] + list(LIBS)], cc)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    os.replace(tmp, target)  # atomic, as the library
+
+
+def extension_path():
+    """Path of the compiled extension module, building it (and the library) if not cached
+    yet.  Call it only where extension_enabled()."""
+    library_path()  # builds both when neither is cached
+    cc, cflags = compiler(), flags()
+    target_dir = cache_root() / _digest(cc, cflags)
+    target = _extension_target(target_dir)
+    if target.is_file():
+        return target
+    work = tempfile.mkdtemp(prefix=".build.", dir=str(target_dir))
+    try:
+        _link_extension(cc, cflags, work, _objects(cc, cflags, work), target)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return target
+
+
+def extension():
+    """The extension module _scara4_ext, built and loaded once per process; None where it
+    is disabled ($AHCGEN_C_EXTENSION=0), Python's headers are missing, or it failed to build
+    or load (extension_error() then says why)."""
+    global _EXTENSION, _EXTENSION_ERROR
+    if not extension_enabled():  # read each time: a controller made after setting it obeys
+        return None
+    with _LOCK:
+        if _EXTENSION is None:
+            _EXTENSION = False
+            try:
+                path = extension_path()
+                loader = importlib.machinery.ExtensionFileLoader(EXT_MODULE, str(path))
+                spec = importlib.util.spec_from_file_location(EXT_MODULE, str(path), loader=loader)
+                module = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(module)
+                _EXTENSION = module
+            except (RuntimeError, OSError, ImportError) as exc:
+                _EXTENSION_ERROR = str(exc)
+        return _EXTENSION or None
+
+
+def extension_error():
+    """Why extension() is None ("" if it loaded or was not tried yet)."""
+    return _EXTENSION_ERROR

@@ -4,7 +4,9 @@
 Straight-line code after common-subexpression elimination; numpy only at run time.
 Gains are run-time constructor arguments (missing ones come from robot.yaml); the
 controller holds no state between calls: the caller integrates the estimate.
-backend="c" runs the generated C (compiled once, cached) through ctypes.
+backend="c" runs the generated C (compiled once, cached): step() through the extension
+module _scara4_ext where Python's headers exist (else, and with AHCGEN_C_EXTENSION=0,
+through ctypes), step_batch() through ctypes.
 """
 import ctypes as _ct
 from math import sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, log, sqrt
@@ -285,6 +287,7 @@ class TableController:
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
+        self._ext = None  # backend="c": the extension module's function (_bind_c), if it loads
         self._c = self._bind_c() if backend == "c" else None
 
     def _adapt(self, y):
@@ -305,6 +308,15 @@ class TableController:
         theta (p1+p2,): parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi)
         returns (tau (n,) joint torques/forces, dtheta (p1+p2,) its time derivative Gamma^-1 y, for the caller to integrate)
         """
+        if self._ext is not None:  # exact float64 arrays: the extension module, else None
+            try:
+                out = self._ext(self._cgbytes, self._ctbytes, k, q, dq, lam, theta)
+            except self._ext_status as exc:
+                out = exc.args[0]
+            if out.__class__ is tuple:
+                return out
+            if out is not None:
+                self._c_failed(out, k=k)
         k = tick_index(k)
         if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(k, q, dq, lam, theta)
@@ -356,7 +368,7 @@ class TableController:
 
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
-        from ._cbackend import library
+        from ._cbackend import extension, library
 
         lib = library()
         g = _Gains()
@@ -381,6 +393,13 @@ class TableController:
         self._ck = (_ct.c_long * 1)()
         self._cargs = (_ct.pointer(g), _ct.pointer(self._ctable))
         self._cone = (_ct.pointer(g), _ct.pointer(self._ctable), self._ck, _ct.c_long(1), row, out, _ct.byref(self._cfailed))
+        # the CPython extension (pyext/scara4_pyext.c), where it builds: step() calls
+        # scara4_table_controller_step through it with the gains and the table as the bytes of their C structs
+        ext = extension()
+        if ext is not None:
+            self._ext, self._ext_status = ext.table, ext.Status
+            self._cgbytes = bytes(g)
+            self._ctbytes = bytes(self._ctable)  # its rows pointer into self._cbuffer, which we keep
         return fn
 
     def _c_failed(self, status, where="", k=None):
@@ -411,11 +430,11 @@ class TableController:
         # concatenate; anything else (lists, row or column vectors) through check_shapes
         try:
             exact = (q.shape, dq.shape, lam.shape, theta.shape, ) == _C_EXACT
-        except AttributeError:
+            if exact:
+                _np.concatenate((q, dq, lam, theta, ), out=self._crow)
+        except AttributeError:  # no .shape, or a .shape but no .reshape (a memoryview)
             exact = False
-        if exact:
-            _np.concatenate((q, dq, lam, theta, ), out=self._crow)
-        else:
+        if not exact:
             values = (q, dq, lam, theta)
             check_shapes(_SHAPES, values)
             _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)

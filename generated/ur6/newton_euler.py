@@ -4,7 +4,9 @@
 Straight-line code after common-subexpression elimination; numpy only at run time.
 Gains are run-time constructor arguments (missing ones come from robot.yaml); the
 controller holds no state between calls: the caller integrates the estimate.
-backend="c" runs the generated C (compiled once, cached) through ctypes.
+backend="c" runs the generated C (compiled once, cached): step() through the extension
+module _ur6_ext where Python's headers exist (else, and with AHCGEN_C_EXTENSION=0,
+through ctypes), step_batch() through ctypes.
 """
 import ctypes as _ct
 from math import sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, log, sqrt
@@ -1831,6 +1833,7 @@ class NewtonEulerController:
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
+        self._ext = None  # backend="c": the extension module's function (_bind_c), if it loads
         self._c = self._bind_c() if backend == "c" else None
 
     def _adapt(self, y):
@@ -1853,6 +1856,15 @@ class NewtonEulerController:
         m_hat (n, 10): per-link parameter estimate, Pinocchio order [m, mc, I] per row
         returns (tau (n,) joint torques/forces, dm_hat (n, 10) its time derivative Gamma^-1 y, for the caller to integrate)
         """
+        if self._ext is not None:  # exact float64 arrays: the extension module, else None
+            try:
+                out = self._ext(self._cgbytes, q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
+            except self._ext_status as exc:
+                out = exc.args[0]
+            if out.__class__ is tuple:
+                return out
+            if out is not None:
+                self._c_failed(out)
         if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
             return self._step_c(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
         check_shapes(_SHAPES, (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat))
@@ -1898,7 +1910,7 @@ class NewtonEulerController:
 
     # ---- C backend ----------------------------------------------------------------
     def _bind_c(self):
-        from ._cbackend import library
+        from ._cbackend import extension, library
 
         lib = library()
         g = _Gains()
@@ -1919,6 +1931,12 @@ class NewtonEulerController:
         row, out = (_ct.c_void_p(a.ctypes.data) for a in (self._crow, self._cout))
         self._cargs = (_ct.pointer(g),)
         self._cone = (_ct.pointer(g), _ct.c_long(1), row, out, _ct.byref(self._cfailed))
+        # the CPython extension (pyext/ur6_pyext.c), where it builds: step() calls
+        # ur6_newton_euler_step through it with the gains as the bytes of their C structs
+        ext = extension()
+        if ext is not None:
+            self._ext, self._ext_status = ext.newton_euler, ext.Status
+            self._cgbytes = bytes(g)
         return fn
 
     def _c_failed(self, status, where=""):
@@ -1930,11 +1948,11 @@ class NewtonEulerController:
         # concatenate; anything else (lists, row or column vectors) through check_shapes
         try:
             exact = (q.shape, dq.shape, lam.shape, q2d.shape, dq2d.shape, ddq2d.shape, lam_d.shape, m_hat.shape, ) == _C_EXACT
-        except AttributeError:
+            if exact:
+                _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat.reshape(-1), ), out=self._crow)
+        except AttributeError:  # no .shape, or a .shape but no .reshape (a memoryview)
             exact = False
-        if exact:
-            _np.concatenate((q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat.reshape(-1), ), out=self._crow)
-        else:
+        if not exact:
             values = (q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat)
             check_shapes(_SHAPES, values)
             _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
