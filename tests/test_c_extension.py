@@ -283,3 +283,28 @@ def test_extension_is_cached_beside_the_library(robot, cache):
     mod = fresh.extension()
     assert mod.__name__ == "_planar3_ext" and mod.__file__ == str(path)
     assert {"lagrange", "table", "newton_euler", "computed_torque", "Status"} <= set(dir(mod))
+
+
+def test_concurrent_first_builds_are_safe(robot, tmp_path):
+    """Processes that build the library and the extension at the same time into one empty
+    cache all load the same extension file; no temporary is left."""
+    import os
+    import subprocess
+    import sys
+
+    _, pkg = robot("planar3")
+    source = os.path.join(pkg.__path__[0], "_cbackend.py")
+    code = ("import importlib.util\n"
+            f"spec = importlib.util.spec_from_file_location('cb', {source!r})\n"
+            "mod = importlib.util.module_from_spec(spec); spec.loader.exec_module(mod)\n"
+            "ext = mod.extension(); print(ext.__file__ if ext else mod.extension_error())\n")
+    env = dict(os.environ, AHCGEN_CACHE=str(tmp_path / "cache"))
+    env.pop("AHCGEN_C_EXTENSION", None)
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(3)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
+    paths = {o[0].strip() for o in outs}
+    assert len(paths) == 1 and paths.pop().endswith(".so")
+    files = sorted(p.name for p in (tmp_path / "cache").rglob("*") if p.is_file())
+    assert len(files) == 2 and files[1] == "libplanar3.so" and files[0].startswith("_planar3_ext."), files
