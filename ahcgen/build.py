@@ -156,7 +156,7 @@ def check_gains(d: Derivation, progress: Progress = _quiet) -> None:
     (docs/gains.md); InputError naming the joint, the time and a gain that passes."""
     from .gains import along_trajectory, check_sampled_loops, origin
 
-    along = along_trajectory(d.spec, d.model)
+    along = d.along.finite(regressors=False) if d.along is not None else along_trajectory(d.spec, d.model)
     for note in check_sampled_loops(d.spec, along, CONTROLLERS, origin):
         progress(f"{d.spec.name}: {note}")
 
@@ -222,7 +222,8 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     files |= c_support_files(d)
     out = BuildFiles(files, table)
     files["manifest.json"] = manifest(spec, d.regressors, d.kernels, out)
-    return Build(d.spec, d.model, d.regressors, d.model_kernels, d.controllers, d.force, BuildFiles(files, table))
+    return Build(d.spec, d.model, d.regressors, d.model_kernels, d.controllers, d.force, d.path, d.along,
+                 BuildFiles(files, table))
 
 
 class _TableOnDisk:

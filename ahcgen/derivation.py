@@ -18,6 +18,7 @@ from .controllers.force_law import ForceGains
 from .controllers.model import Regressors, base_regressors, model_kernels
 from .description.schema import PAPER, RobotSpec
 from .errors import InputError
+from .gains.along import AlongTrajectory, DesiredPath, along_trajectory, desired_path
 from .gains.resolve import check_sections, origin, resolve_gains
 from .kernel import Kernel
 from .symbolic.reduced import ConstrainedModel, derive as derive_model
@@ -40,6 +41,11 @@ class Derivation:
     controllers: dict[str, Controller]
     #: the force law's default gains (docs/theory.md section 9.4; empty for the paper law)
     force: ForceGains = ForceGains(PAPER)
+    #: the desired configuration at every tick (the table's, the limit check's), computed once
+    path: DesiredPath | None = None
+    #: the model at sampled ticks of the desired trajectory (docs/gains.md), computed once for
+    #: ``gains: auto`` and the sampled-loop check; W and W_std only under ``gains: auto``
+    along: AlongTrajectory | None = None
 
     @property
     def kernels(self) -> dict[str, Kernel]:
@@ -59,11 +65,16 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     kernels = tuple(model_kernels(model, reg))
     progress(f"{spec.name}: generating the controllers ({', '.join(c.cli_name for c in CONTROLLERS)})")
     controllers = {c.name: c.make(model, reg) for c in CONTROLLERS}
-    spec = resolve_gains(spec, model, reg, progress)  # per-controller and automatic gains (docs/gains.md)
-    force = force_law.design(spec, model.ck, model.M, model.q)
+    # the desired configurations of every tick and the model at sampled ticks: once, for the
+    # gains, their check, the force design and the table (docs/performance.md, "Build time")
+    path = desired_path(model.ck)
+    along = along_trajectory(spec, model, reg, regressors=spec.gains.auto is not None,
+                             path=path, finite=False)
+    spec = resolve_gains(spec, model, reg, progress, along=along)  # per-controller and automatic gains (docs/gains.md)
+    force = force_law.design(spec, model.ck, model.M, model.q, path=path)
     if force.design:
         progress(f"{spec.name}: {force.design}")
-    d = Derivation(spec, model, reg, kernels, controllers, force)
+    d = Derivation(spec, model, reg, kernels, controllers, force, path, along)
     validate(d)
     return d
 

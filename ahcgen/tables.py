@@ -169,11 +169,12 @@ class _RowEvaluator:
 
     def configurations(self) -> np.ndarray:
         """(N, len(config)): small (a few doubles per tick); on a surface Newton continuation
-        along the whole trajectory (the constraint form's own, with its checks)."""
+        along the whole trajectory (the constraint form's own, with its checks), computed
+        once per robot for every consumer (gains.along.desired_path)."""
         if self._config is None:
-            t = np.arange(self.N, dtype=float) * self.dt
-            q2d = self._desired(t)[0]
-            self._config = np.ascontiguousarray(self.cm.ck.desired_configurations(t, q2d), dtype=float)
+            from .gains.along import desired_path
+
+            self._config = desired_path(self.cm.ck).config  # computed once per robot, shared
         return self._config
 
     def _desired(self, t: np.ndarray) -> list[np.ndarray]:

@@ -36,6 +36,7 @@ def desired_states(spec: RobotSpec) -> DesiredStates:
     import pinocchio as pin
 
     from ahcgen.description.pinocchio_model import to_pinocchio
+    from ahcgen.gains.along import desired_path
     from ahcgen.symbolic.constraint import constraint_form
     from ahcgen.symbolic.trajectory import trajectory_function
 
@@ -46,7 +47,7 @@ def desired_states(spec: RobotSpec) -> DesiredStates:
     q2d, dq2d, ddq2d, lam_d = (np.asarray(x.full()).T.reshape(N, -1)
                                for x in trajectory_function(spec).map(N)(t[None, :]))
     form = constraint_form(spec)
-    config = form.desired_configurations(t, q2d)  # InputError where the constraint fails
+    config = desired_path(form).config  # InputError where the constraint fails; shared with the build
     f = ca.Function("states", [form.config, form.dq2],
                     [form.q, ca.vec(form.E), ca.vec(form.F), ca.vec(form.force_map)]).map(N)
     qs, Es, Fs, maps = (np.asarray(x.full()) for x in f(config.T, dq2d.T))

@@ -105,25 +105,32 @@ class ForceGains:
         return out
 
 
-def design(spec: RobotSpec, ck, M: ca.SX, q: ca.SX) -> ForceGains:
+def design(spec: RobotSpec, ck, M: ca.SX, q: ca.SX, path=None) -> ForceGains:
     """The integral law's defaults: Kf = 1; Ki = zeta omega_c / (2 (1 + 2 zeta theta)) with
     omega_c = sqrt(k_c / m_n), m_n the largest effective mass along the surface normals on
     the desired trajectory and theta = omega_c h (section 9.4); on an explicit Omega (a
     rigid joint-space constraint, no contact stiffness) the stiff limit of the same rule,
-    Ki = 1 / (4 h).  f_max = 2 max_t |f_d|.  Values in robot.yaml override these."""
+    Ki = 1 / (4 h).  f_max = 2 max_t |f_d|.  Values in robot.yaml override these.
+    ``path``: the desired configuration of every tick (gains.along.DesiredPath, shared with
+    the build), read at the design's samples; computed when not given."""
     law = spec.force_law
     if not law.integral:
         return ForceGains(law.law)
     nd = spec.n - spec.m
     h = float(spec.trajectory.dt)
-    t, q2d, lam_d = _samples(spec)
+    ticks, t, lam_d = _samples(spec)
     if law.Ki is not None:
         Ki, how = law.Ki, "Ki from robot.yaml"
     elif spec.constraint.kind == "surface":
-        qs = ck.desired_configurations(t, q2d)
-        mobility = ca.Function("mobility", [q], [_normal_mobility(ck, M, q)])
+        if path is None:
+            from ..gains.along import desired_path
+
+            path = desired_path(ck)
+        qs = path.config[ticks]  # the desired configurations at the design's samples
+        mob = ca.Function("mobility", [q], [_normal_mobility(ck, M, q)]).map(len(ticks))(qs.T)
+        mob = np.asarray(mob.full()).reshape(nd, len(ticks), nd).transpose(1, 0, 2)
         # the softest mode: the smallest eigenvalue of J M^-1 J' (1/kg) over the samples
-        inv_mass = min(float(np.linalg.eigvalsh(np.atleast_2d(np.array(mobility(x)))).min()) for x in qs)
+        inv_mass = min(float(np.linalg.eigvalsh(x).min()) for x in mob)
         m_n = 1.0 / inv_mass
         k_c, zeta = spec.contact.stiffness, spec.contact.damping_ratio
         omega = float(np.sqrt(k_c / m_n))
@@ -153,14 +160,13 @@ def _normal_mobility(ck, M: ca.SX, q: ca.SX) -> ca.SX:
 
 
 def _samples(spec: RobotSpec):
+    """The design's ticks (DESIGN_SAMPLES + 1, evenly spaced, both ends), their times and
+    lambda_d there (one casadi map, (S, n-m))."""
     tr = spec.trajectory
     ticks = np.unique(np.linspace(0, tr.n_ticks - 1, DESIGN_SAMPLES + 1).round().astype(int))
     t = ticks * float(tr.dt)
-    f = trajectory_function(spec)
-    rows = [f(x) for x in t]
-    q2d = np.array([np.array(r[0]).ravel() for r in rows])
-    lam_d = np.array([np.array(r[3]).ravel() for r in rows])
-    return t, q2d, lam_d
+    lam_d = np.asarray(trajectory_function(spec).map(len(t))(t[None, :])[3].full()).T
+    return ticks, t, lam_d
 
 
 def _round(x: float) -> float:

@@ -1,9 +1,16 @@
 """The reduced model evaluated numerically along the desired trajectory, at build time:
 Mbar (2.6) at the desired configurations, and the reduced regressors at the desired state
 (v = dq2d, u = ddq2d, as the table of (3.11)-(3.13)).  docs/gains.md, "Where the model is
-evaluated"."""
+evaluated".
+
+The desired configurations of every tick (``desired_path``: on a surface a Newton
+continuation, one solve per tick) are computed once per loaded robot and read by every
+consumer at build time: the joint-limit check, the automatic gains, the sampled-loop
+check, the force law's design and the table (docs/performance.md, "Build time and
+memory")."""
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -25,10 +32,15 @@ class AlongTrajectory:
     W: np.ndarray | None = None
     #: (S, m, 10n): the same in the standard parameters (the Newton-Euler estimate's)
     W_std: np.ndarray | None = None
+    #: (S, n-m): the desired force lambda_d at the samples
+    lam_d: np.ndarray | None = None
 
-    def finite(self) -> "AlongTrajectory":
+    def finite(self, regressors: bool = True) -> "AlongTrajectory":
         """Only the samples where every quantity is finite (a trajectory that leaves the
-        constraint's region is refused by the table, which names the first tick)."""
+        constraint's region is refused by the table, which names the first tick); with
+        ``regressors=False`` W and W_std are dropped first (Mbar alone decides)."""
+        if not regressors and (self.W is not None or self.W_std is not None):
+            return AlongTrajectory(self.t, self.config, self.Mbar, None, None, self.lam_d).finite()
         ok = np.isfinite(self.Mbar).all(axis=(1, 2))
         for a in (self.W, self.W_std):
             if a is not None:
@@ -36,7 +48,8 @@ class AlongTrajectory:
         if ok.all():
             return self
         pick = (lambda a: None if a is None else a[ok])
-        return AlongTrajectory(self.t[ok], self.config[ok], self.Mbar[ok], pick(self.W), pick(self.W_std))
+        return AlongTrajectory(self.t[ok], self.config[ok], self.Mbar[ok], pick(self.W), pick(self.W_std),
+                               pick(self.lam_d))
 
     @property
     def diagonal(self) -> np.ndarray:
@@ -50,29 +63,72 @@ def sample_ticks(n_ticks: int, limit: int = MAX_SAMPLES) -> np.ndarray:
     return np.unique(np.r_[np.arange(0, n_ticks, stride), n_ticks - 1])
 
 
-def _mapped(f: ca.Function, args: list[np.ndarray]) -> list[np.ndarray]:
-    """f over S samples (rows of each arg): one casadi map, outputs as (S, rows, cols)."""
+def _mapped(f: ca.Function, args: list[np.ndarray], outputs=None) -> list[np.ndarray]:
+    """f over S samples (rows of each arg): one casadi map, outputs as (S, rows, cols)
+    (only those numbered in ``outputs``, default all)."""
     S = args[0].shape[0]
     outs = f.map(S)(*[a.T for a in args])
     outs = outs if isinstance(outs, (list, tuple)) else [outs]
     res = []
     for i, o in enumerate(outs):
+        if outputs is not None and i not in outputs:
+            continue
         r, c = f.size_out(i)
         res.append(np.asarray(o.full()).reshape(r, S, c).transpose(1, 0, 2))
     return res
 
 
-def along_trajectory(spec, cm, reg=None, regressors: bool = False) -> AlongTrajectory:
+@dataclass(frozen=True)
+class DesiredPath:
+    """The desired configuration at every tick t_k = k dt (N x len(config), a few doubles
+    per tick), from the constraint form's ``desired_configurations``."""
+
+    config: np.ndarray
+    #: (smallest singular value of J1, its time) along the path; None for a form without J1
+    conditioning: tuple[float, float] | None = None
+
+
+#: id(spec) -> (weak reference to the spec, its DesiredPath); an entry leaves with its spec
+_PATHS: dict[int, tuple[weakref.ref, DesiredPath]] = {}
+
+
+def desired_path(form) -> DesiredPath:
+    """The desired configurations of every tick for ``form`` (a ConstraintForm), computed
+    once per loaded robot (``form.spec``, by identity: the joint-limit check's form and the
+    derivation's share it) and then read from memory.  Raises the form's InputError (naming
+    the time) where the trajectory leaves the constraint."""
+    spec = form.spec
+    hit = _PATHS.get(id(spec))
+    if hit is not None and hit[0]() is spec:
+        path = hit[1]
+    else:
+        tr = spec.trajectory
+        t = np.arange(tr.n_ticks, dtype=float) * float(tr.dt)
+        (q2d,) = _mapped(trajectory_function(spec), [t[:, None]], outputs=(0,))
+        config = np.ascontiguousarray(form.desired_configurations(t, q2d[:, :, 0]), dtype=float)
+        config.flags.writeable = False
+        path = DesiredPath(config, form.conditioning())
+        key = id(spec)
+        _PATHS[key] = (weakref.ref(spec), path)
+        weakref.finalize(spec, _PATHS.pop, key, None)
+    if path.conditioning is not None:  # the form's own report of the whole path (the build prints it)
+        form.__dict__["smallest_singular_value"] = path.conditioning
+    return path
+
+
+def along_trajectory(spec, cm, reg=None, regressors: bool = False, path: DesiredPath | None = None,
+                     finite: bool = True) -> AlongTrajectory:
     """Mbar (and, with ``regressors``, the reduced regressors) at sampled ticks of the
-    desired trajectory; the configurations come from the constraint form's own
-    ``desired_configurations`` (Newton continuation on a surface, with its checks)."""
+    desired trajectory; the configurations are the shared ``desired_path`` (Newton
+    continuation on a surface, with its checks) at those ticks.  ``finite=False``: every
+    sample, for consumers that pick their own finite ones (AlongTrajectory.finite)."""
     tr = spec.trajectory
     ticks = sample_ticks(tr.n_ticks)
     t = ticks * float(tr.dt)
     desired = trajectory_function(spec)
-    q2d, dq2d, ddq2d, _ = _mapped(desired, [t[:, None]])
-    q2d, dq2d, ddq2d = (x[:, :, 0] for x in (q2d, dq2d, ddq2d))
-    config = np.asarray(cm.ck.desired_configurations(t, q2d), dtype=float)
+    q2d, dq2d, ddq2d, lam_d = _mapped(desired, [t[:, None]])
+    q2d, dq2d, ddq2d, lam_d = (x[:, :, 0] for x in (q2d, dq2d, ddq2d, lam_d))
+    config = (path or desired_path(cm.ck)).config[ticks]
     (Mbar,) = _mapped(ca.Function("Mbar", [cm.config], [cm.Mbar]), [config])
     W = W_std = None
     if regressors:
@@ -81,4 +137,5 @@ def along_trajectory(spec, cm, reg=None, regressors: bool = False) -> AlongTraje
                 ca.mtimes(E.T, cm.w1_std) + cm.w2_std]
         f = ca.Function("W", [cm.config, cm.dq2, cm.v, cm.u], outs)
         W, W_std = _mapped(f, [config, dq2d, dq2d, ddq2d])
-    return AlongTrajectory(t, config, Mbar, W, W_std).finite()
+    along = AlongTrajectory(t, config, Mbar, W, W_std, lam_d)
+    return along.finite() if finite else along

@@ -63,7 +63,7 @@ def lagrange_gains(along: AlongTrajectory, h: float, omega: float) -> dict:
     coupled sampled loop max_t eig(h Mbar^-1 Kv) <= SAMPLING_TARGET."""
     m_min = along.diagonal.min(axis=0)
     Kv1 = 1.5 * m_min  # Kv per unit omega
-    lam = max(float(np.linalg.eigvals(np.linalg.solve(M, np.diag(Kv1))).real.max()) for M in along.Mbar) * h
+    lam = float(np.linalg.eigvals(np.linalg.solve(along.Mbar, np.diag(Kv1))).real.max()) * h  # stacked
     w = min(omega, SAMPLING_TARGET / lam) if lam > 0 else omega
     return {"omega": w, "kr": 0.5 * w, "Kv": w * Kv1, "Kp": 0.25 * w * w * m_min}
 
@@ -92,8 +92,11 @@ def gamma_diagonal(W: np.ndarray, Mbar: np.ndarray, ref: np.ndarray, kr: float, 
     ``stiffness(k)``: Kp + kr Kv (m x m) at sample k."""
     S = W.shape[0]
     R = np.zeros((W.shape[2], W.shape[2]))
+    # the solves stacked (one LAPACK call), the products and the sum in sample order as before
+    K = np.stack([stiffness(k) for k in range(S)])
+    X = np.linalg.solve(K, W)
     for k in range(S):
-        R += W[k].T @ (kr * np.linalg.solve(stiffness(k), W[k]))
+        R += W[k].T @ (kr * X[k])
     R /= S
     scaled = ref[:, None] * R * ref[None, :]
     top = float(np.linalg.eigvalsh(0.5 * (scaled + scaled.T)).max())

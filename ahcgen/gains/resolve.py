@@ -37,9 +37,10 @@ def origin(gains: Gains, controller: str, key: str) -> str:
     return f"gains.{key}"
 
 
-def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None) -> RobotSpec:
+def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None) -> RobotSpec:
     """The spec with ``gains.resolved`` filled (unchanged when robot.yaml has neither
-    ``auto`` nor per-controller sections)."""
+    ``auto`` nor per-controller sections).  ``along``: the derivation's AlongTrajectory with
+    the regressors (computed here when not given)."""
     g = spec.gains
     check_sections(spec)
     if g.auto is None and not g.per_controller:
@@ -51,7 +52,9 @@ def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None) -> RobotSp
 
         progress(f"{spec.name}: automatic gains at the bandwidth "
                  f"{g.auto.bandwidth or DEFAULT_BANDWIDTH:g} rad/s (Mbar along the trajectory)")
-        along = along_trajectory(spec, cm, reg, regressors=True)
+        if along is None or along.W is None:
+            along = along_trajectory(spec, cm, reg, regressors=True)
+        along = along.finite()
         if len(along.t) == 0:
             raise InputError(spec.source, "gains.auto", "Mbar is not finite anywhere along the desired "
                              "trajectory (trajectory.q2d): nothing to compute the gains from")

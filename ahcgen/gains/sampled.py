@@ -31,7 +31,8 @@ def loop_ratios(Kv: np.ndarray, Mbar: np.ndarray, h: float) -> tuple[np.ndarray,
     of h Mbar^-1 Kv (S,), for Mbar (S, m, m)."""
     diag = np.einsum("sjj->sj", Mbar)
     per_joint = h * np.diag(Kv)[None, :] / diag
-    coupled = np.array([np.linalg.eigvals(np.linalg.solve(M, Kv)).real.max() for M in Mbar]) * h
+    # one stacked LAPACK call each (the same routine per sample as a loop, ~10x less overhead)
+    coupled = np.linalg.eigvals(np.linalg.solve(Mbar, Kv)).real.max(axis=1) * h
     return per_joint, coupled
 
 
