@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import InputError
 from ..kernel import Kernel, make_kernel
 from ..symbolic import friction as fr
-from ..symbolic.base_parameters import BaseParameters, reduce_columns
+from ..symbolic.base_parameters import BaseParameters, reduce_sampled
 from ..symbolic.newton_euler import CHRISTOFFEL, NEWTON_EULER
 from ..symbolic.reduced import ConstrainedModel
 from ..symbolic.trajectory import desired_trajectory, trajectory_function
@@ -82,12 +82,14 @@ def sample_states(cm: ConstrainedModel, count: int, seed: int = 0) -> list[tuple
 
 def base_regressors(cm: ConstrainedModel) -> Regressors:
     f = ca.Function("w", [cm.config, cm.dq2, cm.v, cm.u], [cm.w1_std, cm.w2_std])
-    rows1, rows2 = [], []
-    for state in sample_states(cm, N_SAMPLES):
-        w1, w2 = (np.array(x) for x in f(*state))
-        rows1.append(w1)
-        rows2.append(w2)
-    b1, b2 = reduce_columns(np.vstack(rows1)), reduce_columns(np.vstack(rows2))
+    values: list[list[np.ndarray]] = []  # [w1, w2] per state, the states of one seed
+
+    def rows(block: int, count: int) -> np.ndarray:
+        if count > len(values):  # more states for a block whose rank reaches its rows
+            values[:] = [[np.array(x) for x in f(*state)] for state in sample_states(cm, count)]
+        return np.vstack([v[block] for v in values[:count]])
+
+    b1, b2 = (reduce_sampled(lambda count, b=b: rows(b, count), N_SAMPLES) for b in (0, 1))
     return Regressors(b1, b2, cm.w1_std[:, list(b1.columns)], cm.w2_std[:, list(b2.columns)])
 
 

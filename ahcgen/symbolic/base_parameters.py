@@ -8,10 +8,17 @@ theta = T pi, T = [I | K] (columns permuted back).  B and K come from the regres
 evaluated at random states (the rank of a structured regressor at generic points is its
 rank); K's entries are combinations of the robot's constants, recovered to rounding and
 checked to reproduce the dependent columns.
+
+The samples must have more rows than the block's rank: k generic states give at most
+k (n-m) rows of w1, and a rank found equal to the number of rows says only that the
+samples ran out (every other column is then "a combination" of the kept ones at these
+states and at no others).  ``reduce_sampled`` draws more states until the rows exceed the
+rank found by SPARE_ROWS (docs/performance.md, "Base parameters of long chains").
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -19,6 +26,17 @@ RANK_TOL = 1e-9
 
 
 SIGNIFICANT = 12  # digits kept of the combination coefficients
+#: the samples must have at least this many rows beyond the rank found, else more states
+#: are drawn (a rank equal to the rows is the samples' limit, not the regressor's)
+SPARE_ROWS = 8
+
+
+class TooFewSamples(ArithmeticError):
+    """The sampled regressor has too few rows to tell its rank."""
+
+    def __init__(self, rows: int, rank: int):
+        super().__init__(f"{rows} sampled rows for a rank of at least {rank}: sample more states")
+        self.rows, self.rank = rows, rank
 
 
 def _clean(k: np.ndarray) -> np.ndarray:
@@ -51,6 +69,8 @@ def reduce_columns(samples: np.ndarray) -> BaseParameters:
         if r > 1e-7:
             kept.append(int(j))
             q = np.column_stack([q, col / r])
+    if samples.shape[0] < max(len(kept) + SPARE_ROWS, 2 * len(kept)) and samples.shape[0] < samples.shape[1] + SPARE_ROWS:
+        raise TooFewSamples(samples.shape[0], len(kept))
     p_all = samples.shape[1]
     T = np.zeros((len(kept), p_all))
     T[np.arange(len(kept)), kept] = 1.0
@@ -64,3 +84,16 @@ def reduce_columns(samples: np.ndarray) -> BaseParameters:
             raise ArithmeticError(f"base-parameter reduction is not exact (residual {resid:.3g})")
         T[:, others] = k
     return BaseParameters(tuple(kept), T)
+
+
+def reduce_sampled(rows_of: Callable[[int], np.ndarray], count: int) -> BaseParameters:
+    """reduce_columns of ``rows_of(count)`` (the block stacked over ``count`` random states),
+    doubling ``count`` while the samples have fewer than SPARE_ROWS rows beyond the rank
+    they show (ends: once the rows exceed the columns by SPARE_ROWS the rank cannot reach
+    them).  ``rows_of`` must give the same first states for every count, so that a block
+    sampled enough at the first count is reduced exactly as before."""
+    while True:
+        try:
+            return reduce_columns(rows_of(count))
+        except TooFewSamples:
+            count *= 2
