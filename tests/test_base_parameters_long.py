@@ -8,7 +8,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ahcgen.symbolic.base_parameters import SPARE_ROWS, TooFewSamples, reduce_columns, reduce_sampled
+from ahcgen.symbolic.base_parameters import (FRESH_STATES, SPARE_ROWS, TooFewSamples, reduce_columns,
+                                             reduce_sampled)
 
 
 def _fresh_states(cm, count, seed):
@@ -58,10 +59,22 @@ def test_a_rank_that_reaches_the_rows_asks_for_more_samples():
         counts.append(count)
         return block[:count]
 
-    b = reduce_sampled(rows_of, 10)
-    assert counts[0] == 10 and counts[-1] >= 2 * 30 and len(counts) > 1
+    b = reduce_sampled(rows_of, 10)  # each call: the states for the reduction + FRESH_STATES
+    assert counts[0] == 10 + FRESH_STATES and counts[-1] >= 2 * 30 + FRESH_STATES and len(counts) > 1
     assert b.columns == tuple(range(30))
-    np.testing.assert_allclose(b.T[:, 30:], np.round(mix, 11), atol=1e-9)
+    np.testing.assert_allclose(b.T[:, 30:], mix, atol=1e-9)
     # enough rows from the start: one call, the reduction as before
     counts.clear()
-    assert reduce_sampled(rows_of, 200).columns == b.columns and counts == [200]
+    assert reduce_sampled(rows_of, 200).columns == b.columns and counts == [200 + FRESH_STATES]
+
+
+def test_a_dependence_the_samples_made_up_is_caught_at_fresh_states():
+    """A column that equals a combination of others at the sampled states only (here: zero
+    there, not elsewhere) passes the in-sample residual but not the fresh states'."""
+    rng = np.random.default_rng(1)
+    block = rng.normal(size=(100, 6))
+    block[:50, 5] = block[:50, 0] - 2 * block[:50, 1]  # dependent at the first 50 states only
+    b = reduce_columns(block[:50])
+    assert b.columns == (0, 1, 2, 3, 4)
+    with pytest.raises(ArithmeticError, match="fresh states"):
+        reduce_columns(block[:50], fresh=block[50:])

@@ -13,7 +13,8 @@ The samples must have more rows than the block's rank: k generic states give at 
 k (n-m) rows of w1, and a rank found equal to the number of rows says only that the
 samples ran out (every other column is then "a combination" of the kept ones at these
 states and at no others).  ``reduce_sampled`` draws more states until the rows exceed the
-rank found by SPARE_ROWS (docs/performance.md, "Base parameters of long chains").
+rank found twice over (docs/performance.md, "Base parameters of long chains"), and checks
+the reduction at states it did not see.
 """
 from __future__ import annotations
 
@@ -29,6 +30,10 @@ SIGNIFICANT = 12  # digits kept of the combination coefficients
 #: the samples must have at least this many rows beyond the rank found, else more states
 #: are drawn (a rank equal to the rows is the samples' limit, not the regressor's)
 SPARE_ROWS = 8
+#: ... and at least this many times the rank (the least squares of K well determined)
+ROWS_PER_RANK = 2
+#: states beyond the reduction's at which it is checked (reduce_sampled)
+FRESH_STATES = 10
 
 
 class TooFewSamples(ArithmeticError):
@@ -54,8 +59,11 @@ class BaseParameters:
     T: np.ndarray  # (p, 10n): theta = T @ pi
 
 
-def reduce_columns(samples: np.ndarray) -> BaseParameters:
-    """``samples``: the regressor block at many random states stacked row-wise (K x P)."""
+def reduce_columns(samples: np.ndarray, fresh: np.ndarray | None = None) -> BaseParameters:
+    """``samples``: the regressor block at many random states stacked row-wise (K x P);
+    ``fresh``: the block at other states, where the reduction must hold as well (the check
+    that the samples did not make up a dependence).  TooFewSamples when the rows are fewer
+    than ROWS_PER_RANK times the rank found (and SPARE_ROWS more)."""
     scale = np.linalg.norm(samples, axis=0)
     big = scale.max() if scale.size else 0.0
     nz = scale > RANK_TOL * max(big, 1.0)
@@ -69,8 +77,9 @@ def reduce_columns(samples: np.ndarray) -> BaseParameters:
         if r > 1e-7:
             kept.append(int(j))
             q = np.column_stack([q, col / r])
-    if samples.shape[0] < max(len(kept) + SPARE_ROWS, 2 * len(kept)) and samples.shape[0] < samples.shape[1] + SPARE_ROWS:
-        raise TooFewSamples(samples.shape[0], len(kept))
+    rows = samples.shape[0]
+    if rows < max(len(kept) + SPARE_ROWS, ROWS_PER_RANK * len(kept)) and rows < samples.shape[1] + SPARE_ROWS:
+        raise TooFewSamples(rows, len(kept))
     p_all = samples.shape[1]
     T = np.zeros((len(kept), p_all))
     T[np.arange(len(kept)), kept] = 1.0
@@ -82,18 +91,25 @@ def reduce_columns(samples: np.ndarray) -> BaseParameters:
         resid = np.abs(wb @ k - samples[:, others]).max(initial=0.0)
         if resid > 1e-7 * max(np.abs(samples).max(), 1.0):
             raise ArithmeticError(f"base-parameter reduction is not exact (residual {resid:.3g})")
+        if fresh is not None and len(fresh):
+            resid = np.abs(fresh[:, kept] @ k - fresh[:, others]).max(initial=0.0)
+            if resid > 1e-7 * max(np.abs(fresh).max(), 1.0):
+                raise ArithmeticError(f"base-parameter reduction does not hold at fresh states "
+                                      f"(residual {resid:.3g})")
         T[:, others] = k
     return BaseParameters(tuple(kept), T)
 
 
 def reduce_sampled(rows_of: Callable[[int], np.ndarray], count: int) -> BaseParameters:
-    """reduce_columns of ``rows_of(count)`` (the block stacked over ``count`` random states),
-    doubling ``count`` while the samples have fewer than SPARE_ROWS rows beyond the rank
-    they show (ends: once the rows exceed the columns by SPARE_ROWS the rank cannot reach
-    them).  ``rows_of`` must give the same first states for every count, so that a block
-    sampled enough at the first count is reduced exactly as before."""
+    """reduce_columns of the block at the first ``count`` random states, checked at the
+    FRESH_STATES states after them; ``rows_of(k)``: the block stacked over the first k
+    states (the same rows per state; the same first states for every k).  ``count`` is
+    doubled while the samples have too few rows for the rank they show (ends: once the
+    rows exceed the columns by SPARE_ROWS the rank cannot reach them)."""
     while True:
+        rows = rows_of(count + FRESH_STATES)
+        per_state = rows.shape[0] // (count + FRESH_STATES)
         try:
-            return reduce_columns(rows_of(count))
+            return reduce_columns(rows[:count * per_state], fresh=rows[count * per_state:])
         except TooFewSamples:
             count *= 2
