@@ -213,6 +213,10 @@ class SurfaceConstraint(ConstraintForm):
 
     def solve(self, q2, near):
         """Newton on q1 with q2 fixed, from ``near``'s q1 (or the guess)."""
+        return self._solve(q2, near)[0]
+
+    def _solve(self, q2, near):
+        """(q, J1 at q) of ``solve`` (J1 from Newton's last evaluation), (None, None) if none."""
         c, spec = self.spec.constraint, self.spec
         q = np.zeros(spec.n)
         q[list(c.independent)] = q2
@@ -223,12 +227,12 @@ class SurfaceConstraint(ConstraintForm):
         for _ in range(NEWTON_MAX_ITER):
             phi, step, J1 = f(q)
             if not (np.isfinite(phi).all() and np.isfinite(step).all()):
-                return None
+                return None, None
             if np.abs(phi).max() <= NEWTON_TOL and np.abs(step).max() <= 1e-9:
-                return q
+                return q, J1
             q[dep] -= step.ravel()
-        phi = f(q)[0]
-        return q if np.abs(phi).max() <= 1e-10 else None
+        phi, _, J1 = f(q)
+        return (q, J1) if np.abs(phi).max() <= 1e-10 else (None, None)
 
     def desired_configurations(self, t, q2d):
         """Newton continuation along the trajectory from ``guess``: each tick starts from the
@@ -238,17 +242,16 @@ class SurfaceConstraint(ConstraintForm):
         c = spec.constraint
         names = ", ".join(spec.joint_names[j] for j in c.dependent)
         key = "constraint.surface"
-        f = self._newton
         out = np.empty((len(t), spec.n))
         near = None
         smallest = (np.inf, 0.0)
         for k in range(len(t)):
-            q = self.solve(q2d[k], near)
+            q, J1 = self._solve(q2d[k], near)
             if q is None:
                 where = "at t = 0 from constraint.surface.guess" if k == 0 else f"at t = {t[k]:.6g} s"
                 raise InputError(spec.source, key, f"Newton on the dependent joints ({names}) does not "
                                  f"converge {where}: the trajectory leaves the surface's reach, or J1 is singular")
-            J1 = np.atleast_2d(f(q)[2])
+            J1 = np.atleast_2d(J1)  # at q: Newton's last evaluation (no second call)
             # a 1 x 1 J1's singular value is its magnitude (what the SVD returns, without its cost)
             sv = np.abs(J1).ravel() if J1.size == 1 else np.linalg.svd(J1, compute_uv=False)
             if sv.min() < smallest[0]:
