@@ -86,7 +86,8 @@ def base_regressors(cm: ConstrainedModel) -> Regressors:
 
     def rows(block: int, count: int) -> np.ndarray:
         if count > len(values):  # more states for a block whose rank reaches its rows
-            values[:] = [[np.array(x) for x in f(*state)] for state in sample_states(cm, count)]
+            new = sample_states(cm, count)[len(values):]  # the first ones are those already evaluated
+            values.extend([np.array(x) for x in f(*state)] for state in new)
         return np.vstack([v[block] for v in values[:count]])
 
     b1, b2 = (reduce_sampled(lambda count, b=b: rows(b, count), N_SAMPLES) for b in (0, 1))
