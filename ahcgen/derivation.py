@@ -70,7 +70,8 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     path = desired_path(model.ck)
     along = along_trajectory(spec, model, reg, regressors=spec.gains.auto is not None,
                              path=path, finite=False)
-    spec = resolve_gains(spec, model, reg, progress, along=along)  # per-controller and automatic gains (docs/gains.md)
+    # per-controller and automatic gains (docs/gains.md)
+    spec = resolve_gains(spec, model, reg, progress, along=along)
     force = force_law.design(spec, model.ck, model.M, model.q, path=path)
     if force.design:
         progress(f"{spec.name}: {force.design}")
