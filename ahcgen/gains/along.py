@@ -78,7 +78,7 @@ def _mapped(f: ca.Function, args: list[np.ndarray], outputs=None) -> list[np.nda
     return res
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # compared by identity (it holds an array)
 class DesiredPath:
     """The desired configuration at every tick t_k = k dt (N x len(config), a few doubles
     per tick), from the constraint form's ``desired_configurations``."""
