@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import array
 import importlib
+import warnings
 
 import numpy as np
 import pytest
@@ -265,6 +266,27 @@ def test_fallback_without_the_extension(robot, monkeypatch):
     assert ctrl._ext is None
     for x, y in zip(ctrl.step(*args), want):
         assert rel_err(x, y) <= 1e-12
+
+
+def test_a_failed_extension_build_warns_once_and_falls_back(robot, monkeypatch):
+    """A compiler error (here: extension_path raising as _compile does) gives one
+    RuntimeWarning naming the cause and AHCGEN_C_EXTENSION, then ctypes, silently."""
+    b, pkg = robot("planar3")
+    backend = importlib.reload(pkg._cbackend)  # a fresh process's view: nothing loaded yet
+
+    def broken():
+        raise RuntimeError("gcc failed on _planar3_ext.c\nsecond line")
+
+    monkeypatch.setattr(backend, "extension_path", broken)
+    with pytest.warns(RuntimeWarning, match=r"planar3: the C extension .*gcc failed on _planar3_ext\.c; "
+                                            r"set AHCGEN_C_EXTENSION=0") as record:
+        assert backend.extension() is None
+    assert len(record) == 1 and "second line" not in str(record[0].message)
+    assert backend.extension_error().startswith("gcc failed")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the second lookup says nothing
+        assert backend.extension() is None
+    importlib.reload(backend)  # leave a working backend for the tests after this one
 
 
 def test_extension_is_cached_beside_the_library(robot, cache):
