@@ -37,6 +37,7 @@ import subprocess
 import sysconfig
 import tempfile
 import threading
+import warnings
 from pathlib import Path
 
 NAME = "planar3"
@@ -243,7 +244,7 @@ def extension_path():
 def extension():
     """The extension module _planar3_ext, built and loaded once per process; None where it
     is disabled ($AHCGEN_C_EXTENSION=0), Python's headers are missing, or it failed to build
-    or load (extension_error() then says why)."""
+    or load (extension_error() then says why, and a RuntimeWarning said so once)."""
     global _EXTENSION, _EXTENSION_ERROR
     if not extension_enabled():  # read each time: a controller made after setting it obeys
         return None
@@ -259,6 +260,12 @@ def extension():
                 _EXTENSION = module
             except (RuntimeError, OSError, ImportError) as exc:
                 _EXTENSION_ERROR = str(exc)
+                # said once per process: the controllers still work, through ctypes
+                warnings.warn("%s: the C extension module could not be built or loaded, so the C "
+                              "backend calls the library through ctypes (slower): %s; set "
+                              "AHCGEN_C_EXTENSION=0 to use ctypes without trying"
+                              % (NAME, _EXTENSION_ERROR.splitlines()[0] if _EXTENSION_ERROR else type(exc).__name__),
+                              RuntimeWarning, stacklevel=2)
         return _EXTENSION or None
 
 
