@@ -149,18 +149,8 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
             call.append(a)
     gamma_inv, diag = default_gamma_inverse(spec, c)
     # <prefix>_step_batch: one row of the packed input is the step's array signals in order,
-    # one row of the packed output its outputs in order (generic over both lists)
-    sizes = {p.name: p.size for p in c.kernel.inputs}
-    row_inputs, offset = [], 0
-    for s in step_args:
-        if s["pointer"] and s["name"] != "table":
-            row_inputs.append({"name": s["name"], "offset": offset, "size": sizes[s["name"]]})
-            offset += sizes[s["name"]]
-    step_outputs, out_offset = [], 0
-    for o, size in (("tau", spec.n), (estimate_name, sum(c.gamma_blocks)),
-                    *((p.name, p.size) for p in c.kernel.outputs[2:])):
-        step_outputs.append({"name": o, "offset": out_offset, "size": size})
-        out_offset += size
+    # one row of the packed output its outputs in order
+    row_inputs, step_outputs = c_signals(c), c_outputs(spec, c)
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
         "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops_comment(c.kernel),
@@ -171,7 +161,8 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
         "kernel_lines": c_statements(c.kernel, kernel_args, [p.name for p in c.kernel.outputs]),
         "force_outputs": [{"name": p.name, "size": p.size} for p in c.kernel.outputs[2:]],
-        "row_inputs": row_inputs, "row_size": offset, "step_outputs": step_outputs, "out_size": out_offset,
+        "row_inputs": row_inputs, "row_size": row_inputs[-1]["stop"] if row_inputs else 0,
+        "step_outputs": step_outputs, "out_size": step_outputs[-1]["stop"],
     }
 
 
@@ -225,38 +216,45 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "estimate_is_matrix": d.estimate_is_matrix, "estimate_arg": d.estimate, "adaptive": d.adaptive,
         "status_messages": status_context()["status_messages"],
         "c_signals": c_signals(c),
-        "c_outputs": _c_outputs(spec, c, d),
-        "c_row_size": sum(ports[s].size for s in c.signals if s not in d.table_inputs),
-        "c_out_size": spec.n + sum(c.gamma_blocks) + sum(p.size for p in c.kernel.outputs[2:]),
+        "c_outputs": c_outputs(spec, c),
+        "c_row_size": sum(x["size"] for x in c_signals(c)),
+        "c_out_size": c_outputs(spec, c)[-1]["stop"],
     }
+
+
+def _estimate_shape(c: Controller, d: ControllerDef) -> list[int]:
+    """The estimate's Python shape: (n, 10 or 13) for Newton-Euler's m_hat, else (p,)."""
+    return [len(c.gamma_blocks), c.gamma_blocks[0]] if d.estimate_is_matrix else [sum(c.gamma_blocks)]
 
 
 def c_signals(c: Controller) -> list[dict]:
     """The step's array inputs passed to C (the table's signals left out), in <prefix>_step's
-    order, with their Python shapes (the Newton-Euler estimate a matrix)."""
+    order, with their Python shapes and places [start, stop) in the packed input row of
+    <prefix>_step_batch."""
     d = definition(c)
     ports = {p.name: p for p in c.kernel.inputs}
-    return [{"name": s, "size": ports[s].size,
-             "shape": [len(c.gamma_blocks), c.gamma_blocks[0]] if s == d.estimate and d.estimate_is_matrix else [ports[s].size]}
-            for s in c.signals if s not in d.table_inputs]
+    out, start = [], 0
+    for s in c.signals:
+        if s in d.table_inputs:
+            continue
+        size = ports[s].size
+        shape = _estimate_shape(c, d) if s == d.estimate else [size]
+        out.append({"name": s, "size": size, "shape": shape, "start": start, "stop": start + size})
+        start += size
+    return out
 
 
 def c_outputs(spec: RobotSpec, c: Controller) -> list[dict]:
-    """The step's outputs in <prefix>_step's order, with their Python shapes and places in
-    the C output row."""
-    return _c_outputs(spec, c, definition(c))
-
-
-def _c_outputs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[dict]:
-    """The step's outputs in the C output row (<prefix>_step_batch): tau, then d/dt estimate."""
-    p = sum(c.gamma_blocks)
-    est_shape = [len(c.gamma_blocks), c.gamma_blocks[0]] if d.estimate_is_matrix else [p]
-    out = [{"name": "tau", "start": 0, "stop": spec.n, "shape": [spec.n]},
-           {"name": d.estimate_out, "start": spec.n, "stop": spec.n + p, "shape": est_shape}]
-    start = spec.n + p
-    for port in c.kernel.outputs[2:]:  # the force law's dz (docs/theory.md section 9.6)
-        out.append({"name": port.name, "start": start, "stop": start + port.size, "shape": [port.size]})
-        start += port.size
+    """The step's outputs in <prefix>_step's order (tau, d/dt estimate, the force law's dz:
+    docs/theory.md section 9.6), with their Python shapes and places [start, stop) in the
+    packed output row of <prefix>_step_batch."""
+    d = definition(c)
+    sizes = [("tau", spec.n, [spec.n]), (d.estimate_out, sum(c.gamma_blocks), _estimate_shape(c, d))]
+    sizes += [(port.name, port.size, [port.size]) for port in c.kernel.outputs[2:]]
+    out, start = [], 0
+    for name, size, shape in sizes:
+        out.append({"name": name, "start": start, "stop": start + size, "shape": shape})
+        start += size
     return out
 
 
