@@ -126,10 +126,20 @@ def _run_all(commands, cc):
         raise RuntimeError(failure)
 
 
+def _compile_flags(cflags):
+    """The flags of one compile (-c): the link's without -shared."""
+    return [f for f in cflags if f != "-shared"]
+
+
+def _cache_dir(cc, cflags):
+    """The cache directory of the library (and its extension) built by CC with CFLAGS."""
+    return cache_root() / _digest(cc, cflags)
+
+
 def _objects(cc, cflags, work):
     """Compile every library source into WORK (one compiler per source, in parallel: the big
     kernels take seconds each); their paths, in SOURCES' order."""
-    compile_flags = [f for f in cflags if f != "-shared"]
+    compile_flags = _compile_flags(cflags)
     objects = [os.path.join(work, "%d.o" % i) for i in range(len(SOURCES))]
     jobs = [cc + compile_flags + ["-c", str(_HERE / "c" / s), "-o", o] for s, o in zip(SOURCES, objects)]
     _run_all(sorted(jobs, key=lambda cmd: -os.path.getsize(cmd[-3])), cc)  # biggest first
@@ -139,7 +149,7 @@ def _objects(cc, cflags, work):
 def library_path():
     """Path of the compiled shared library, compiling it first if it is not cached yet."""
     cc, cflags = compiler(), flags()
-    target_dir = cache_root() / _digest(cc, cflags)
+    target_dir = _cache_dir(cc, cflags)
     target = target_dir / ("lib%s.so" % NAME)
     if target.is_file():
         return target
@@ -214,7 +224,7 @@ def _extension_target(target_dir):
 def _link_extension(cc, cflags, work, objects, target):
     """Compile the extension's source and link it with the library's OBJECTS into TARGET
     (a temporary name in its directory, then an atomic rename)."""
-    compile_flags = [f for f in cflags if f != "-shared"]
+    compile_flags = _compile_flags(cflags)
     obj = os.path.join(work, "pyext.o")
     _run_all([cc + compile_flags + ["-I" + python_include(), "-I" + _numpy_include(), "-I" + str(_HERE / "c"),
                                     "-c", str(_HERE / EXT_SOURCE), "-o", obj]], cc)
@@ -229,7 +239,7 @@ def extension_path():
     yet.  Call it only where extension_enabled()."""
     library_path()  # builds both when neither is cached
     cc, cflags = compiler(), flags()
-    target_dir = cache_root() / _digest(cc, cflags)
+    target_dir = _cache_dir(cc, cflags)
     target = _extension_target(target_dir)
     if target.is_file():
         return target
