@@ -161,18 +161,85 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
                     *((p.name, p.size) for p in c.kernel.outputs[2:])):
         step_outputs.append({"name": o, "offset": out_offset, "size": size})
         out_offset += size
+    kernel = c.kernel if c.product_kernel is None else c.product_kernel
+    force_outputs = [{"name": p.name, "size": p.size} for p in c.kernel.outputs[2:]]
+    force_names = {o["name"] for o in force_outputs}
+    if c.product_kernel is None:
+        kernel_outputs, kernel_out_call, locals_ = ["tau", "y"], ["tau", "y"], []
+    else:  # the product-free kernel into stack arrays, then the loops (docs/performance.md)
+        kernel_outputs = [p.name for p in kernel.outputs if p.name not in force_names]
+        kernel_out_call = [f"k_{o}" for o in kernel_outputs]
+        locals_ = [{"name": f"k_{p.name}", "size": p.size} for p in kernel.outputs if p.name not in force_names]
+    products = _product_context(spec, c, d)
+    ops = ops_comment(kernel)
+    if products:
+        loops = product_loop_counts(c.products)
+        tot = {k: kernel.op_counts()[k] + loops[k] for k in ("add", "mul", "div", "fun")}
+        ops = (f"operations per call: {tot['add']} add, {tot['mul']} mul, {tot['div']} div, {tot['fun']} fun "
+               f"({sum(tot.values())} total: the kernel's {kernel.op_counts()['total']} and the regressor "
+               f"product loops' {loops['total']}), before Gamma^-1 y")
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
-        "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops_comment(c.kernel),
+        "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops,
+        "kernel_outputs": kernel_outputs, "kernel_out_call": kernel_out_call, "locals": locals_,
+        "products": products, "estimate_in": d.estimate,
         "gains": _gain_entries(spec, c, force), "gamma_blocks": list(c.gamma_blocks),
         "gamma_storage": sum(b * b for b in c.gamma_blocks), "n_estimate": sum(c.gamma_blocks),
         "gamma_inv_default": gamma_inv, "gamma_diagonal_default": diag,
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
-        "kernel_lines": c_statements(c.kernel, kernel_args, [p.name for p in c.kernel.outputs]),
-        "force_outputs": [{"name": p.name, "size": p.size} for p in c.kernel.outputs[2:]],
+        "kernel_lines": c_statements(kernel, kernel_args, [p.name for p in kernel.outputs]),
+        "force_outputs": force_outputs,
         "row_inputs": row_inputs, "row_size": offset, "step_outputs": step_outputs, "out_size": out_offset,
     }
+
+
+def _sum_tree(terms: list[str]) -> str:
+    """A fixed pairwise summation order of the partial sums: ((a0 + a1) + (a2 + a3)) + ..."""
+    if len(terms) == 1:
+        return terms[0]
+    h = (len(terms) + 1) // 2
+    left, right = _sum_tree(terms[:h]), _sum_tree(terms[h:])
+    return f"({left} + {right})"
+
+
+def _product_context(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[dict]:
+    """The loops of the C step (docs/performance.md, "Regressor products as loops"): per
+    product block the matrix's address, its shape, the tau rows, the number of partial sums."""
+    out = []
+    for pr in c.products:
+        r, p = pr.shape
+        if r == 0 or p == 0:
+            continue
+        acc = min(ACCUMULATORS, p)
+        src = (f"row + {spec.name.upper()}_TABLE_{pr.matrix.upper()}" if pr.matrix in d.table_inputs
+               else f"k_{pr.matrix}")
+        out.append({"matrix": pr.matrix, "rows": list(pr.rows), "r": r, "p": p, "acc": acc,
+                    "src": src, "sign": "-" if pr.subtract else "+", "theta0": pr.theta[0],
+                    "sum": _sum_tree([f"acc[{k}]" for k in range(acc)]),
+                    "t": None if pr.t is None else f"k_{pr.t}", "y0": None if pr.y is None else pr.y[0]})
+    return out
+
+
+def product_loop_counts(products) -> dict[str, int]:
+    """Arithmetic of the product loops, from their dimensions: per row of W theta p mul and
+    p - 1 add (the partial sums start from the first products) plus the add with tau_pre; per
+    W' t block r p mul and (r - 1) p add."""
+    add = mul = 0
+    for pr in products:
+        r, p = pr.shape
+        if r == 0 or p == 0:
+            continue
+        mul += r * p
+        add += r * p  # (p - 1) + 1 per row
+        if pr.y is not None:
+            mul += r * p
+            add += (r - 1) * p
+    return {"add": add, "mul": mul, "div": 0, "fun": 0, "total": add + mul}
+
+
+#: partial sums of a W theta row: gcc vectorizes the fixed-count inner loop (docs/performance.md)
+ACCUMULATORS = 8
 
 
 def constructor_arguments(c: Controller) -> list[str]:

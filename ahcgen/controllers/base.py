@@ -7,8 +7,8 @@ from typing import Callable
 
 import casadi as ca
 
-from ..kernel import Kernel
-from ..symbolic.constraint import split_rows
+from ..kernel import Kernel, make_kernel
+from ..symbolic.constraint import assemble, split_rows
 from ..symbolic.reduced import ConstrainedModel
 from . import force_law
 
@@ -51,6 +51,26 @@ class ControllerDef:
 
 
 @dataclass(frozen=True)
+class Product:
+    """One regressor block whose products the generated C step computes as loops after the
+    product-free kernel (docs/performance.md, "Regressor products as loops"):
+
+        tau[rows[i]] = sum_j W[i, j] theta[theta[0] + j]  (+ or -)  tau_pre[rows[i]]
+        y[y[0] + j]  = sum_i W[i, j] t[i]                 (if y is not None)
+
+    W (shape rows x cols, row-major) is an output of ``Controller.product_kernel`` or, for
+    the table controller, a table input of the same name."""
+
+    matrix: str  # "W1" / "W2": a product-kernel output, or a table input
+    shape: tuple[int, int]
+    rows: tuple[int, ...]  # the rows of tau, in W's row order
+    subtract: bool  # tau = W theta - tau_pre (the independent rows (3.6), (3.12)) instead of +
+    theta: tuple[int, int]  # slice of the estimate
+    t: str | None = None  # product-kernel output multiplied by W' into y (None: no adaptation)
+    y: tuple[int, int] | None = None  # slice of y
+
+
+@dataclass(frozen=True)
 class Controller:
     name: str  # the ControllerDef's name
     kernel: Kernel  # outputs: tau (n), y (adaptation before Gamma^{-1})
@@ -64,6 +84,11 @@ class Controller:
     #: operation counter splits the tick by
     inputs: tuple[tuple[str, ca.SX], ...] = ()
     stages: tuple[tuple[str, tuple[ca.SX, ...]], ...] = ()
+    #: the generated C step: this kernel without the regressor products (outputs tau_pre,
+    #: t1, t2, the W it computes, then the force law's), and the products as loops after
+    #: it; None: the C step calls ``kernel`` (Python, flops and everything else read ``kernel``)
+    product_kernel: Kernel | None = None
+    products: tuple[Product, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -139,3 +164,30 @@ def on_model(cm: ConstrainedModel, exprs: list[ca.SX], x: Measured, v: ca.SX, u:
     """Evaluate model expressions in (config, dq2, v, u) at the measured state: the
     configuration the constraint form reads off the measured q, and dq2."""
     return ca.substitute(exprs, [cm.config, cm.dq2, cm.v, cm.u], [cm.ck.config_of(x.q), x.dq2, v, u])
+
+
+def split_products(cm: ConstrainedModel, name: str, doc: str, inputs: list[tuple[str, ca.SX]],
+                   pre: tuple[ca.SX, ca.SX], W: tuple[ca.SX | str, ca.SX | str], theta_sizes: tuple[int, int],
+                   t: tuple[ca.SX, ca.SX] | None, force_outputs) -> tuple[Kernel, tuple[Product, ...]]:
+    """The product-free kernel and the product blocks of a controller whose torque is
+    tau1 = W1 theta1 + pre1 (3.5), (3.11) and tau2 = W2 theta2 - pre2 (3.6), (3.12), and whose
+    adaptation (if ``t``) is y = [W1' t1; W2' t2] (3.7), (3.13).  An entry of ``W`` is either
+    the SX matrix the kernel computes (an output of the same name) or the name of a table
+    input (the loops read the loaded row)."""
+    nd, m = cm.spec.n - cm.spec.m, cm.spec.m
+    dep, ind = cm.spec.constraint.dependent, cm.spec.constraint.independent
+    outputs = [("tau_pre", assemble(cm.spec, pre[0], pre[1]))]
+    if t is not None:
+        outputs += [("t1", t[0]), ("t2", t[1])]
+    names = ("W1", "W2")
+    outputs += [(nm, w) for nm, w in zip(names, W) if not isinstance(w, str)]
+    outputs += list(force_outputs)
+    kernel = make_kernel(name, doc, inputs, outputs, matrices=names)
+    p1, p2 = theta_sizes
+    products = (
+        Product("W1", (nd, p1), tuple(dep), False, (0, p1), "t1" if t is not None else None,
+                (0, p1) if t is not None else None),
+        Product("W2", (m, p2), tuple(ind), True, (p1, p1 + p2), "t2" if t is not None else None,
+                (p1, p1 + p2) if t is not None else None),
+    )
+    return kernel, products

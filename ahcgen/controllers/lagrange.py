@@ -8,7 +8,7 @@ import casadi as ca
 from ..kernel import make_kernel
 from ..symbolic.constraint import assemble
 from ..symbolic.reduced import ConstrainedModel
-from .base import Controller, ControllerDef, Measured, gain_symbols, measured, on_model
+from .base import Controller, ControllerDef, Measured, gain_symbols, measured, on_model, split_products
 from .model import Regressors
 
 
@@ -56,6 +56,18 @@ def certainty_equivalence(cm: ConstrainedModel, reg: Regressors, gain_names: tup
     return ce, y
 
 
+def product_split(cm: ConstrainedModel, ce: CertaintyEquivalence, name: str, doc: str, t):
+    """The C step's kernel without the products W1 theta1, W2 theta2 (and W' t of (3.7) if
+    ``t``), and the product blocks (docs/performance.md, "Regressor products as loops"):
+    tau1 = W1 theta1 + K (3.5), tau2 = W2 theta2 - (E' K + Kv s + Kp q2~) (3.6)."""
+    x = ce.x
+    pre2 = ca.mtimes(ce.E.T, x.K) + ce.feedback[0] + ce.feedback[1]
+    p1, p2 = ce.W1.shape[1], ce.W2.shape[1]
+    return split_products(cm, name, doc + " Without the regressor products (looped in the C step).",
+                          list(ce.signals + ce.gains), (x.K, pre2), (ce.W1, ce.W2), (p1, p2), t,
+                          x.force_outputs())
+
+
 def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     p1, p2 = reg.w1.shape[1], reg.w2.shape[1]
 
@@ -71,8 +83,10 @@ def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
                          list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, x.ddq2r, E)), ("regressor", (W1, W1t, W2t)),
               ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y, *x.force_results())))
+    ns = x.dq2r - x.dq2  # (3.7) as in adaptation()
+    small, products = product_split(cm, ce, "lagrange", kernel.doc, (ca.mtimes(E, ns), ns))
     return Controller("lagrange", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
-                      (p1 + p2,), signals + gains, stages)
+                      (p1 + p2,), signals + gains, stages, small, products)
 
 
 LAGRANGE = ControllerDef(

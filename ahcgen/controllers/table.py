@@ -7,8 +7,8 @@ import casadi as ca
 from ..kernel import make_kernel
 from ..symbolic.constraint import assemble
 from ..symbolic.reduced import ConstrainedModel
-from .base import Controller, ControllerDef, gain_symbols, measured, on_model
-from .model import Regressors, coulomb_online
+from .base import Controller, ControllerDef, gain_symbols, measured, on_model, split_products
+from .model import Regressors, coulomb_online, coulomb_positions
 
 
 def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
@@ -41,8 +41,20 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     # the regressor stage is only the products with the loaded rows: W1, W2 are loads
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, E)), ("regressor", (W1t, W2t)),
               ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y, *x.force_results())))
+    # the C step: the kernel without the products with the loaded row, then the products as
+    # loops over the row (docs/performance.md, "Regressor products as loops"); a robot with
+    # Coulomb columns replaces columns of the row on line (docs/theory.md section 10) and keeps
+    # the single kernel
+    small, products = None, ()
+    if not any(coulomb_positions(cm.spec, b) for b in (reg.base1, reg.base2)):
+        # tau1 = W1 theta1 + K (3.11), tau2 = W2 theta2 - (E' K + Kv s + Kp q2~ + sigma |q2~|^2 s) (3.12)
+        pre2 = ca.mtimes(E.T, x.K) + feedback[0] + feedback[1] + feedback[2]
+        small, products = split_products(
+            cm, "table", kernel.doc + " Without the products with the row (looped in the C step).",
+            list(signals + gains), (x.K, pre2), ("W1", "W2"), (p1, p2),
+            (ca.mtimes(E, ns), ns), x.force_outputs())
     return Controller("table", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
-                      (p1 + p2,), signals + gains, stages)
+                      (p1 + p2,), signals + gains, stages, small, products)
 
 
 TABLE = ControllerDef(
