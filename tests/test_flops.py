@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +15,7 @@ from click.testing import CliRunner
 from ahcgen import flops
 from ahcgen.cli import main
 from ahcgen.description.load import load_robot
+from ahcgen.flops.opcounts import plus
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = {"planar3": ROOT / "examples/planar3.yaml", "scara4": ROOT / "examples/scara4.yaml",
@@ -244,7 +246,14 @@ def test_checked_in_c_agrees_with_manifest(name):
     for f in flops.FORMULATIONS:
         prefix = f"{name}_table_controller" if f == "table" else f"{name}_{f}"
         text = (gen / "c" / f"{prefix}.c").read_text()
-        assert flops.c_kernel_counts(text, prefix) == manifest["operations"][f"controller_{f}"]
+        if "/* product " in text:  # the product-free kernel and the loops (docs/flops.md): the
+            # step's arithmetic as the header's "operations per call" states it
+            step = plus(flops.c_kernel_counts(text, prefix), flops.c_product_counts(text, prefix))
+            header = (gen / "c" / f"{prefix}.h").read_text()
+            stated = re.search(r"operations per call: (\d+) add, (\d+) mul, (\d+) div, (\d+) fun", header)
+            assert tuple(step[k] for k in KEYS[:4]) == tuple(int(v) for v in stated.groups()), f
+        else:
+            assert flops.c_kernel_counts(text, prefix) == manifest["operations"][f"controller_{f}"]
         if f not in flops.SWEEP_FORMULATIONS:  # not adaptive: no Gamma^-1 y loop
             assert "Gamma_diagonal)" not in text.split(f"int {prefix}_step(")[1]
             continue

@@ -14,7 +14,8 @@ Modules, each using only those before it: ``opcounts`` (the count arithmetic, Ga
 kernels, loads, stage split; ``count_spec``), ``families`` (the n-joint chains and the
 sweep), ``fitting`` (exponents, polynomials, crossover), ``report`` (text and plot).
 """
-from .c_crosscheck import c_cross_check, c_gamma_counts, c_kernel_counts, classify_c_expression
+from .c_crosscheck import (c_cross_check, c_gamma_counts, c_kernel_counts, c_product_counts, classify_c_expression,
+                           product_extra_counts)
 from .counting import NOTES, TABLE_ROW, Counts, count_model, count_spec, stage_split, table_loads
 from .families import FAMILIES, by_family, chain, chain_spec, chain_yaml, sweep
 from .fitting import fit
@@ -22,6 +23,6 @@ from .opcounts import FORMULATIONS, KEYS, SWEEP_FORMULATIONS, gamma_counts
 from .report import format_counts, format_sweep, plot
 
 __all__ = ["Counts", "count_spec", "count_model", "stage_split", "gamma_counts", "table_loads",
-           "c_kernel_counts", "c_gamma_counts", "c_cross_check", "classify_c_expression",
+           "c_kernel_counts", "c_product_counts", "product_extra_counts", "c_gamma_counts", "c_cross_check", "classify_c_expression",
            "chain", "chain_yaml", "chain_spec", "sweep", "by_family", "fit", "plot", "format_counts",
            "format_sweep", "FORMULATIONS", "SWEEP_FORMULATIONS", "FAMILIES", "KEYS", "NOTES", "TABLE_ROW"]

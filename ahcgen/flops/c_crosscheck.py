@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import re
 
-from .opcounts import FORMULATIONS, gamma_counts, plus, total, zero
+from .opcounts import FORMULATIONS, gamma_counts, minus, plus, total, zero
 
 _ASSIGN = re.compile(r"^\s*w\d+\s*=\s*(.*);\s*$")
 _W = r"w\d+"
 _NUM = r"-?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?"
+#: a store to an output element: tau[3] = w12;  W2[7] = 0.0;
+_STORE = re.compile(rf"^\s*[A-Za-z_]\w*\[\d+\]\s*=\s*(?:w\d+|{_NUM});\s*$")
+#: the comment heading a product block of the step (docs/performance.md, "Regressor products as loops")
+_PRODUCT = re.compile(r"/\* product (\w+) \((\d+) x (\d+)\): tau = \w+ theta [-+] tau_pre[^;*]*(; y = \w+' t)?")
 
 
 def classify_c_expression(rhs: str) -> str | None:
@@ -58,9 +62,68 @@ def c_kernel_counts(text: str, prefix: str) -> dict[str, int]:
             kind = classify_c_expression(mo.group(1))
             if kind:
                 c[kind] += 1
-        elif "=" in line and not line.strip().startswith(("double ", "(void)", "tau[", "y[")):
+        elif "=" in line and not line.strip().startswith(("double ", "(void)")) \
+                and not _STORE.match(line):
             raise ValueError(f"unrecognised C line in {prefix}_kernel: {line.strip()!r}")
     return total(c)
+
+
+def c_product_counts(text: str, prefix: str) -> dict[str, int]:
+    """Arithmetic of the regressor product loops of ``<prefix>_step`` from their dimensions in
+    the C text: per block ``W`` (r x p), tau = W theta -/+ tau_pre costs r p mul and r p add
+    (p - 1 per row from the partial sums started at the first products, 1 with tau_pre), and
+    y = W' t r p mul and (r - 1) p add.  Zero when the step calls the whole kernel."""
+    body = _function_body(text, f"int {prefix}_step(")
+    c = zero()
+    blocks = _PRODUCT.findall(body)
+    for _, r, p, adapt in blocks:
+        r, p = int(r), int(p)
+        c["mul"] += r * p
+        c["add"] += r * p
+        if adapt:
+            c["mul"] += r * p
+            c["add"] += (r - 1) * p
+    if blocks:  # the loops themselves, not only their comments
+        assert re.search(r"acc\[b\] \+= w\[j \+ b\] \* th\[j \+ b\];", body)
+        if any(a for *_, a in blocks):
+            assert re.search(r"yb\[j\] \+= w\[j\] \* ti;", body)
+    return total(c)
+
+
+def product_extra_counts(c) -> tuple[dict[str, int], dict[str, int]]:
+    """What the C step's loops and product-free kernel execute beyond the full kernel
+    (``Controller.kernel``, which ``ahcgen flops`` counts), from the graphs, in two parts:
+
+    * ``zeros``: the loops multiply every entry of W, also the ones that are the constant 0
+      in the kernel (the graph skips them): per such entry one mul and one add in W theta,
+      and in y = W' t one mul and one add, one add less for a column of zeros only;
+    * ``rest``: the remainder, W entries the full kernel never forms on their own (a
+      negation or doubling casadi folded into the product with theta) and CSE that finds
+      other sharing without the products.  0 for the table controller (W is its input)."""
+    from ..codegen.controllers import product_loop_counts
+
+    if c.product_kernel is None:
+        return total(zero()), total(zero())
+    k = c.product_kernel
+    outs = {p.name: i for i, p in enumerate(k.outputs)}
+    defs = {ins.out: ins for ins in k.body}
+    z = zero()
+    for pr in c.products:
+        r, p = pr.shape
+        if pr.matrix not in outs:
+            continue  # a table input: no structural zeros known
+        res = k.results[outs[pr.matrix]]
+        zero_at = [[res[i * p + j] is None or (defs[res[i * p + j]].op == "const" and defs[res[i * p + j]].value == 0.0)
+                    for j in range(p)] for i in range(r)]
+        nz = sum(map(sum, zero_at))
+        z["mul"] += nz
+        z["add"] += nz
+        if pr.y is not None:
+            z["mul"] += nz
+            z["add"] += nz - sum(1 for j in range(p) if all(zero_at[i][j] for i in range(r)))
+    step = plus(k.op_counts(), product_loop_counts(c.products))
+    rest = minus(minus(step, c.kernel.op_counts()), z)
+    return total(z), rest
 
 
 def c_gamma_counts(text: str, prefix: str, diagonal: bool = True) -> dict[str, int]:
@@ -68,6 +131,7 @@ def c_gamma_counts(text: str, prefix: str, diagonal: bool = True) -> dict[str, i
     ``for (b < NB) for (i < B) d[i] = g[..] * yb[i]`` (diagonal) or
     ``acc += g[..] * yb[j]`` over ``j < B`` (full)."""
     body = _function_body(text, f"int {prefix}_step(")
+    body = body[body.index("d/dt estimate = Gamma^-1 y"):]  # after the product loops, if any
     nb = int(re.search(r"for \(b = 0; b < (\d+); \+\+b\)", body).group(1))
     bs = int(re.search(r"for \(i = 0; i < (\d+); \+\+i\) \{", body).group(1))
     if diagonal:
@@ -89,13 +153,21 @@ def c_cross_check(files: dict[str, bytes], spec, controllers: dict) -> dict[str,
         text = files[f"c/{prefix}.c"]
         text = text.decode() if isinstance(text, bytes) else text
         ck = c_kernel_counts(text, prefix)
+        cp = c_product_counts(text, prefix)
         adaptive = BY_NAME[name].adaptive  # a non-adaptive step writes zeros, no Gamma loop
         cg = c_gamma_counts(text, prefix) if adaptive else total(zero())
-        out[name] = {"c_kernel": ck, "c_gamma": cg, "c_total": plus(ck, cg),
+        zeros, rest = product_extra_counts(c)
+        # the step's arithmetic from the C text, less what it does beyond the full kernel
+        # (from the graphs): equal to the full kernel's count plus Gamma^-1 y exactly when the
+        # C text is the product-free kernel and loops of the graphs
+        c_full = minus(minus(plus(plus(ck, cp), cg), zeros), rest)
+        out[name] = {"c_kernel": ck, "c_products": cp, "c_gamma": cg, "c_step": plus(plus(ck, cp), cg),
+                     "product_zeros": zeros, "product_rest": rest, "c_total": c_full,
                      "graph_kernel": total(c.kernel.op_counts()),
                      "graph_total": plus(c.kernel.op_counts(),
                                          gamma_counts(c.gamma_blocks) if adaptive else total(zero()))}
     return out
 
 
-__all__ = ["classify_c_expression", "c_kernel_counts", "c_gamma_counts", "c_cross_check"]
+__all__ = ["classify_c_expression", "c_kernel_counts", "c_product_counts", "product_extra_counts",
+           "c_gamma_counts", "c_cross_check"]
