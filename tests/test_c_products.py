@@ -1,0 +1,127 @@
+"""The regressor products as loops in the generated C step (docs/performance.md, "Regressor
+products as loops"): the table, Lagrange and computed-torque C steps call a kernel without
+the products W1 theta1, W2 theta2 and y = [W1' E ns; W2' ns] and compute them as loops.
+
+The oracle is the Python backend, which prints the full kernel (Controller.kernel, unchanged):
+the C step equals it to 1e-12 relative on random states, with the paper's force law and the
+integral one, on planar3, ur6 and the Panda (and on planar3_friction, whose table controller
+keeps the single kernel: its Coulomb columns are evaluated on line).  The C text is checked
+to contain the loops, so that a silent fallback to the single kernel is caught."""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from conftest import ALL_EXAMPLES, ROOT, rel_err
+
+from ahcgen import load
+from ahcgen.build import build
+from ahcgen.codegen.c_files import initial_state
+from ahcgen.codegen.controllers import c_prefix, controller_files
+from ahcgen.codegen.render import write_atomically
+from ahcgen.derivation import derive
+from ahcgen.description.load import load_robot, with_force_law
+
+EXAMPLES = {**ALL_EXAMPLES, "planar3_friction": ROOT / "examples" / "planar3_friction.yaml"}
+LOOPED = ("lagrange", "table", "computed_torque")
+CLASSES = {"lagrange": "LagrangeController", "table": "TableController",
+           "computed_torque": "ComputedTorqueController"}
+
+
+@pytest.fixture(scope="module")
+def robot(tmp_path_factory, monkeypatch_module):
+    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("products_cache")))
+    out = tmp_path_factory.mktemp("products_pkgs")
+    got = {}
+
+    def get(key):
+        if key not in got:
+            name, integral = key.removesuffix("_integral"), key.endswith("_integral")
+            spec = load_robot(EXAMPLES[name])
+            if integral:
+                spec = with_force_law(spec, "integral")
+            b = build(spec, table_dir=out / key)
+            write_atomically(b.files, out / key / spec.name)
+            got[key] = (b, load(out / key / spec.name))
+        return got[key]
+
+    return get
+
+
+def _states(b, pkg, ctrl, count, seed):
+    """Step arguments near the desired trajectory at t = 0, theta scattered by 30 %, the
+    independent rates and the force off their desired values (so s, K and y are not 0)."""
+    rng = np.random.default_rng(seed)
+    st = initial_state(b)
+    md = pkg.model
+    n, m = md.N_JOINTS, md.N_INDEPENDENT
+    integral = "Ki" in md.DEFAULT_GAINS
+    out = []
+    for _ in range(count):
+        q = st["q"] + 0.01 * rng.standard_normal(n)
+        dq = st["dq"] + 0.2 * rng.standard_normal(n)
+        lam = st["lam"] + rng.standard_normal(n - m)
+        theta = st["theta"] * (1 + 0.3 * rng.standard_normal(st["theta"].size))
+        z = [0.05 * rng.standard_normal(n - m)] if integral else []
+        if ctrl == "table":
+            out.append((int(rng.integers(0, 200)), q, dq, lam, theta, *z))
+        else:
+            out.append((q, dq, lam, st["q2d"], st["dq2d"] + 0.1 * rng.standard_normal(m),
+                        st["ddq2d"] + rng.standard_normal(m), st["lam_d"], theta, *z))
+    return out
+
+
+#: ur6's and the Panda's C take a minute each to compile: slow
+KEYS = ["planar3", "planar3_integral", "planar3_friction",
+        *(pytest.param(k, marks=pytest.mark.slow) for k in ("ur6", "ur6_integral", "panda", "panda_integral"))]
+
+
+@pytest.mark.parametrize("key", KEYS)
+@pytest.mark.parametrize("ctrl", LOOPED)
+def test_c_step_with_product_loops_equals_python(robot, key, ctrl):
+    b, pkg = robot(key)
+    cls = getattr(pkg, CLASSES[ctrl])
+    cc, py = cls(backend="c"), cls(backend="python")
+    worst = 0.0
+    for args in _states(b, pkg, ctrl, 8, seed=len(key) + len(ctrl)):
+        a, p = cc.step(*args), py.step(*args)
+        assert len(a) == len(p) == (3 if key.endswith("_integral") else 2)
+        for x, y in zip(a, p):
+            assert x.shape == y.shape
+            worst = max(worst, rel_err(x, y))
+        if ctrl != "computed_torque":
+            assert np.abs(p[1]).max() > 0.0  # the adaptation is exercised
+    assert worst <= 1e-12, f"{key} {ctrl}: C and Python differ by {worst:.3g}"
+
+
+@pytest.mark.parametrize("name", ["planar3", "ur6", "panda", "planar3_friction"])
+def test_generated_c_has_the_product_loops(name):
+    """Every looped controller's C step has the two product blocks with their loops and no
+    regressor product left in its kernel; the table of a robot with Coulomb columns keeps the
+    single kernel (docs/performance.md)."""
+    spec = load_robot(EXAMPLES[name])
+    d = derive(spec)
+    files = controller_files(spec, d.regressors, d.controllers, d.force)
+    for ctrl in LOOPED:
+        c = d.controllers[ctrl]
+        prefix = c_prefix(spec, c)
+        text = files[f"c/{prefix}.c"].decode()
+        step = text[text.index(f"int {prefix}_step("):]
+        if name == "planar3_friction" and ctrl == "table":
+            assert c.product_kernel is None and "/* product " not in step
+            assert re.search(rf"{prefix}_kernel\([^;]*tau, y\);", step)
+            continue
+        assert c.product_kernel is not None
+        blocks = re.findall(r"/\* product (W[12]) \((\d+) x (\d+)\)", step)
+        p1, p2 = d.regressors.w1.shape[1], d.regressors.w2.shape[1]
+        assert blocks == [("W1", str(spec.n - spec.m), str(p1)), ("W2", str(spec.m), str(p2))]
+        assert step.count("acc[b] += w[j + b] * th[j + b];") == 4  # 2 blocks x (body, tail)
+        assert step.count("yb[j] += w[j] * ti;") == (2 if ctrl != "computed_torque" else 0)
+        # the kernel writes tau_pre, no tau and no y
+        kernel = text[text.index(f"static void {prefix}_kernel("):text.index(f"void {prefix}_gains_default")]
+        assert "tau_pre[0] = " in kernel and not re.search(r"\b(tau|y)\[\d+\] = ", kernel)
+        # the product-free kernel is smaller than the full one by at least the products' multiplications
+        full, small = c.kernel.op_counts()["mul"], c.product_kernel.op_counts()["mul"]
+        assert full - small >= (spec.n - spec.m) * p1 // 2 + spec.m * p2 // 2, (ctrl, full, small)
