@@ -1,6 +1,7 @@
 """The regressor products as loops in the generated C step (docs/performance.md, "Regressor
-products as loops"): the table, Lagrange and computed-torque C steps call a kernel without
-the products W1 theta1, W2 theta2 and y = [W1' E ns; W2' ns] and compute them as loops.
+products as loops"): the table C step (and, with controllers.base.LOOP_PRODUCTS widened as
+here, the Lagrange and computed-torque steps) calls a kernel without the products W1 theta1,
+W2 theta2 and y = [W1' E ns; W2' ns] and computes them as loops.
 
 The oracle is the Python backend, which prints the full kernel (Controller.kernel, unchanged):
 the C step equals it to 1e-12 relative on random states, with the paper's force law and the
@@ -19,6 +20,7 @@ from conftest import ALL_EXAMPLES, ROOT, rel_err
 from ahcgen import load
 from ahcgen.build import build
 from ahcgen.codegen.c_files import initial_state
+from ahcgen.controllers import base as controllers_base
 from ahcgen.codegen.controllers import c_prefix, controller_files
 from ahcgen.codegen.render import write_atomically
 from ahcgen.derivation import derive
@@ -26,13 +28,18 @@ from ahcgen.description.load import load_robot, with_force_law
 
 EXAMPLES = {**ALL_EXAMPLES, "planar3_friction": ROOT / "examples" / "planar3_friction.yaml"}
 LOOPED = ("lagrange", "table", "computed_torque")
+#: the shipped default, read before any fixture widens it
+DEFAULT_LOOPED = controllers_base.LOOP_PRODUCTS
 CLASSES = {"lagrange": "LagrangeController", "table": "TableController",
            "computed_torque": "ComputedTorqueController"}
 
 
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory, monkeypatch_module):
+    """Packages built with the product loops in all three controllers (the shipped default
+    loops the table's only: base.LOOP_PRODUCTS, docs/performance.md)."""
     monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("products_cache")))
+    monkeypatch_module.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED))
     out = tmp_path_factory.mktemp("products_pkgs")
     got = {}
 
@@ -96,11 +103,14 @@ def test_c_step_with_product_loops_equals_python(robot, key, ctrl):
     assert worst <= 1e-12, f"{key} {ctrl}: C and Python differ by {worst:.3g}"
 
 
+@pytest.mark.parametrize("looped", [False, True])
 @pytest.mark.parametrize("name", ["planar3", "ur6", "panda", "planar3_friction"])
-def test_generated_c_has_the_product_loops(name):
+def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
     """Every looped controller's C step has the two product blocks with their loops and no
     regressor product left in its kernel; the table of a robot with Coulomb columns keeps the
-    single kernel (docs/performance.md)."""
+    single kernel (docs/performance.md).  By default (looped False) only the table loops."""
+    assert DEFAULT_LOOPED == frozenset({"table"})
+    monkeypatch.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED) if looped else DEFAULT_LOOPED)
     spec = load_robot(EXAMPLES[name])
     d = derive(spec)
     files = controller_files(spec, d.regressors, d.controllers, d.force)
@@ -109,7 +119,7 @@ def test_generated_c_has_the_product_loops(name):
         prefix = c_prefix(spec, c)
         text = files[f"c/{prefix}.c"].decode()
         step = text[text.index(f"int {prefix}_step("):]
-        if name == "planar3_friction" and ctrl == "table":
+        if (name == "planar3_friction" and ctrl == "table") or (ctrl != "table" and not looped):
             assert c.product_kernel is None and "/* product " not in step
             assert re.search(rf"{prefix}_kernel\([^;]*tau, y\);", step)
             continue

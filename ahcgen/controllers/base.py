@@ -50,6 +50,15 @@ class ControllerDef:
         return self.estimate == "m_hat"
 
 
+#: the controllers whose generated C step computes the regressor products as loops after a
+#: product-free kernel (docs/performance.md, "Regressor products as loops"). Measured in the
+#: one-binary benchmark, the Lagrange and computed-torque steps were slower that way (their
+#: W is computed on line: it goes through memory, and the loops multiply its zeros), so
+#: they keep the single kernel; their split is built and tested (tests/test_c_products.py)
+#: with this set widened.
+LOOP_PRODUCTS = frozenset({"table"})
+
+
 @dataclass(frozen=True)
 class Product:
     """One regressor block whose products the generated C step computes as loops after the

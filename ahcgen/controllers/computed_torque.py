@@ -8,6 +8,7 @@ import casadi as ca
 
 from ..kernel import make_kernel
 from ..symbolic.reduced import ConstrainedModel
+from . import base
 from .base import Controller, ControllerDef
 from .lagrange import certainty_equivalence, product_split
 from .model import Regressors
@@ -23,7 +24,9 @@ def computed_torque_controller(cm: ConstrainedModel, reg: Regressors) -> Control
                          "theta: tau, and y = 0 (no adaptation).", list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, x.ddq2r, E)), ("regressor", (W1, W1t, W2t)),
               ("feedback", feedback), ("force", (tau, y, *x.force_results())))
-    small, products = product_split(cm, ce, "computed_torque", kernel.doc, None)  # W theta only
+    small, products = None, ()
+    if "computed_torque" in base.LOOP_PRODUCTS:  # read at call time (docs/performance.md)
+        small, products = product_split(cm, ce, "computed_torque", kernel.doc, None)  # W theta only
     return Controller("computed_torque", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
                       (p1 + p2,), signals + gains, stages, small, products)
 

@@ -8,6 +8,7 @@ import casadi as ca
 from ..kernel import make_kernel
 from ..symbolic.constraint import assemble
 from ..symbolic.reduced import ConstrainedModel
+from . import base
 from .base import Controller, ControllerDef, Measured, gain_symbols, measured, on_model, split_products
 from .model import Regressors
 
@@ -83,8 +84,10 @@ def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
                          list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, x.ddq2r, E)), ("regressor", (W1, W1t, W2t)),
               ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y, *x.force_results())))
-    ns = x.dq2r - x.dq2  # (3.7) as in adaptation()
-    small, products = product_split(cm, ce, "lagrange", kernel.doc, (ca.mtimes(E, ns), ns))
+    small, products = None, ()
+    if "lagrange" in base.LOOP_PRODUCTS:  # read at call time (docs/performance.md)
+        ns = x.dq2r - x.dq2  # (3.7) as in adaptation()
+        small, products = product_split(cm, ce, "lagrange", kernel.doc, (ca.mtimes(E, ns), ns))
     return Controller("lagrange", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
                       (p1 + p2,), signals + gains, stages, small, products)
 

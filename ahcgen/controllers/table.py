@@ -7,6 +7,7 @@ import casadi as ca
 from ..kernel import make_kernel
 from ..symbolic.constraint import assemble
 from ..symbolic.reduced import ConstrainedModel
+from . import base
 from .base import Controller, ControllerDef, gain_symbols, measured, on_model, split_products
 from .model import Regressors, coulomb_online, coulomb_positions
 
@@ -46,7 +47,7 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     # Coulomb columns replaces columns of the row on line (docs/theory.md section 10) and keeps
     # the single kernel
     small, products = None, ()
-    if not any(coulomb_positions(cm.spec, b) for b in (reg.base1, reg.base2)):
+    if "table" in base.LOOP_PRODUCTS and not any(coulomb_positions(cm.spec, b) for b in (reg.base1, reg.base2)):
         # tau1 = W1 theta1 + K (3.11), tau2 = W2 theta2 - (E' K + Kv s + Kp q2~ + sigma |q2~|^2 s) (3.12)
         pre2 = ca.mtimes(E.T, x.K) + feedback[0] + feedback[1] + feedback[2]
         small, products = split_products(
