@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PANDA_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see panda_common.h). No allocation: the caller owns all memory.
- * operations per call: 1482 add, 1990 mul, 8 div, 12 fun (3492 total: the kernel's 2419 and the regressor product loops' 1073), before Gamma^-1 y
+ * operations per call: 1293 add, 1794 mul, 8 div, 12 fun (3107 total)
  */
 #ifndef PANDA_LAGRANGE_H
 #define PANDA_LAGRANGE_H

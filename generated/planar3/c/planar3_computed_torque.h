@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 103 add, 135 mul, 3 div, 10 fun (251 total: the kernel's 209 and the regressor product loops' 42), before Gamma^-1 y
+ * operations per call: 99 add, 130 mul, 3 div, 10 fun (242 total)
  */
 #ifndef PLANAR3_COMPUTED_TORQUE_H
 #define PLANAR3_COMPUTED_TORQUE_H

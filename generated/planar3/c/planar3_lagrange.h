@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 115 add, 158 mul, 3 div, 10 fun (286 total: the kernel's 214 and the regressor product loops' 72), before Gamma^-1 y
+ * operations per call: 109 add, 150 mul, 3 div, 10 fun (272 total)
  */
 #ifndef PLANAR3_LAGRANGE_H
 #define PLANAR3_LAGRANGE_H

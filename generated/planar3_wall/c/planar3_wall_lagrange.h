@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_WALL_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_wall_common.h). No allocation: the caller owns all memory.
- * operations per call: 144 add, 206 mul, 4 div, 6 fun (360 total: the kernel's 288 and the regressor product loops' 72), before Gamma^-1 y
+ * operations per call: 140 add, 198 mul, 4 div, 6 fun (348 total)
  */
 #ifndef PLANAR3_WALL_LAGRANGE_H
 #define PLANAR3_WALL_LAGRANGE_H

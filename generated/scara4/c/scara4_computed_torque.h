@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 99 add, 115 mul, 0 div, 8 fun (222 total: the kernel's 178 and the regressor product loops' 44), before Gamma^-1 y
+ * operations per call: 91 add, 107 mul, 0 div, 8 fun (206 total)
  */
 #ifndef SCARA4_COMPUTED_TORQUE_H
 #define SCARA4_COMPUTED_TORQUE_H
