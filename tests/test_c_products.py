@@ -1,7 +1,8 @@
 """The regressor products as loops in the generated C step (docs/performance.md, "Regressor
-products as loops"): the table C step (and, with controllers.base.LOOP_PRODUCTS widened as
-here, the Lagrange and computed-torque steps) calls a kernel without the products W1 theta1,
-W2 theta2 and y = [W1' E ns; W2' ns] and computes them as loops.
+products as loops"): with controllers.base.LOOP_PRODUCTS widened as here (the shipped
+default is empty: measured slower), the table, Lagrange and computed-torque C steps call a
+kernel without the products W1 theta1, W2 theta2 and y = [W1' E ns; W2' ns] and compute them
+as loops.
 
 The oracle is the Python backend, which prints the full kernel (Controller.kernel, unchanged):
 the C step equals it to 1e-12 relative on random states, with the paper's force law and the
@@ -108,8 +109,8 @@ def test_c_step_with_product_loops_equals_python(robot, key, ctrl):
 def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
     """Every looped controller's C step has the two product blocks with their loops and no
     regressor product left in its kernel; the table of a robot with Coulomb columns keeps the
-    single kernel (docs/performance.md).  By default (looped False) only the table loops."""
-    assert DEFAULT_LOOPED == frozenset({"table"})
+    single kernel (docs/performance.md).  By default (looped False) none loops."""
+    assert DEFAULT_LOOPED == frozenset()
     monkeypatch.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED) if looped else DEFAULT_LOOPED)
     spec = load_robot(EXAMPLES[name])
     d = derive(spec)
@@ -119,7 +120,7 @@ def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
         prefix = c_prefix(spec, c)
         text = files[f"c/{prefix}.c"].decode()
         step = text[text.index(f"int {prefix}_step("):]
-        if (name == "planar3_friction" and ctrl == "table") or (ctrl != "table" and not looped):
+        if (name == "planar3_friction" and ctrl == "table") or not looped:
             assert c.product_kernel is None and "/* product " not in step
             assert re.search(rf"{prefix}_kernel\([^;]*tau, y\);", step)
             continue
@@ -135,3 +136,22 @@ def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
         # the product-free kernel is smaller than the full one by at least the products' multiplications
         full, small = c.kernel.op_counts()["mul"], c.product_kernel.op_counts()["mul"]
         assert full - small >= (spec.n - spec.m) * p1 // 2 + spec.m * p2 // 2, (ctrl, full, small)
+
+
+@pytest.mark.parametrize("name", ["planar3", "ur6"])
+def test_cross_check_counts_the_loops(name, monkeypatch):
+    """docs/flops.md: the C text of the looped steps (product-free kernel + loops + Gamma^-1 y),
+    less the structural zeros and the rest computed from the graphs, is exactly the full
+    kernel's count plus Gamma^-1 y; the table's loops multiply no zero (W is its input)."""
+    from ahcgen.flops import c_cross_check
+
+    monkeypatch.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED))
+    spec = load_robot(EXAMPLES[name])
+    d = derive(spec)
+    check = c_cross_check(controller_files(spec, d.regressors, d.controllers, d.force), spec, d.controllers)
+    for ctrl in LOOPED:
+        v = check[ctrl]
+        assert v["c_products"]["total"] > 0 and v["c_total"] == v["graph_total"], ctrl
+        assert v["c_kernel"] == d.controllers[ctrl].product_kernel.op_counts(), ctrl
+    assert check["table"]["product_zeros"]["total"] == check["table"]["product_rest"]["total"] == 0
+    assert check["lagrange"]["product_zeros"]["total"] > 0  # W2's zeros, multiplied by the loops

@@ -52,11 +52,11 @@ class ControllerDef:
 
 #: the controllers whose generated C step computes the regressor products as loops after a
 #: product-free kernel (docs/performance.md, "Regressor products as loops"). Measured in the
-#: one-binary benchmark, the Lagrange and computed-torque steps were slower that way (their
-#: W is computed on line: it goes through memory, and the loops multiply its zeros), so
-#: they keep the single kernel; their split is built and tested (tests/test_c_products.py)
-#: with this set widened.
-LOOP_PRODUCTS = frozenset({"table"})
+#: one-binary benchmark, every step was slower that way (table 3-5 %, computed torque about
+#: 10 %, Lagrange 10-25 %: W goes through memory, and the loops multiply its zeros), so by
+#: default none is looped; the split of all three is built and tested (tests/test_c_products.py)
+#: with this set widened to ("lagrange", "table", "computed_torque").
+LOOP_PRODUCTS: frozenset[str] = frozenset()
 
 
 @dataclass(frozen=True)
