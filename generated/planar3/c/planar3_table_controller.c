@@ -4,8 +4,8 @@
 
 #include "planar3_table_controller.h"
 
-/* operations per call: 55 add, 65 mul, 1 div, 5 fun (126 total: the kernel's 54 and the regressor product loops' 72), before Gamma^-1 y */
-static void planar3_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
+/* operations per call: 55 add, 65 mul, 1 div, 5 fun (126 total) */
+static void planar3_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau, double *y)
 {
     (void)q;
     (void)dq;
@@ -28,89 +28,212 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
     double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
     double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75;
-    w0 = -1.0;
-    w1 = 1.0;
-    w2 = 3.1666666666666665;
-    w3 = -1.3333333333333335;
-    w4 = q[0];
-    w5 = q[1];
-    w6 = w4 + w5;
-    w7 = cos(w6);
-    w8 = w3 * w7;
-    w9 = w2 + w8;
-    w10 = -1.6666666666666667;
-    w11 = cos(w4);
-    w12 = w10 * w11;
-    w13 = w9 + w12;
-    w14 = w13*w13;
-    w15 = w1 - w14;
-    w16 = sqrt(w15);
-    w17 = w0 / w16;
-    w18 = sin(w6);
-    w19 = w3 * w18;
-    w20 = sin(w4);
-    w21 = w10 * w20;
-    w22 = w19 + w21;
-    w23 = w17 * w22;
-    w24 = w0 - w23;
-    w25 = Kf[0];
-    w26 = lam[0];
-    w27 = lam_d[0];
-    w28 = w26 - w27;
-    w29 = w25 * w28;
-    w30 = w29 - w26;
-    w31 = w24 * w30;
-    w32 = Kv[0];
-    w33 = dq[0];
-    w34 = dq2d[0];
-    w35 = kr[0];
-    w36 = q2d[0];
-    w37 = w4 - w36;
-    w38 = w35 * w37;
-    w39 = w34 - w38;
-    w40 = w33 - w39;
-    w41 = w32 * w40;
-    w42 = w31 + w41;
-    w43 = Kp[0];
-    w44 = w43 * w37;
-    w45 = w42 + w44;
-    w46 = sigma[0];
-    w47 = w37*w37;
-    w48 = q2d[1];
-    w49 = w5 - w48;
-    w50 = w49*w49;
-    w51 = w47 + w50;
-    w52 = w46 * w51;
-    w53 = w52 * w40;
-    w54 = w45 + w53;
-    w55 = w17 * w19;
-    w56 = w0 - w55;
-    w57 = w56 * w30;
-    w58 = Kv[1];
-    w59 = dq[1];
-    w60 = dq2d[1];
-    w61 = w35 * w49;
-    w62 = w60 - w61;
-    w63 = w59 - w62;
-    w64 = w58 * w63;
-    w65 = w57 + w64;
-    w66 = Kp[1];
-    w67 = w66 * w49;
-    w68 = w65 + w67;
-    w69 = w52 * w63;
-    w70 = w68 + w69;
-    w71 = w39 - w33;
-    w72 = w24 * w71;
-    w73 = w62 - w59;
-    w74 = w56 * w73;
-    w75 = w72 + w74;
-    tau_pre[0] = w54;
-    tau_pre[1] = w70;
-    tau_pre[2] = w30;
-    t1[0] = w75;
-    t2[0] = w71;
-    t2[1] = w73;
+    double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
+    double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
+    double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
+    double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
+    double w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
+    double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
+    double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
+    double w156, w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167;
+    double w168, w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179;
+    double w180;
+    w0 = W2[0];
+    w1 = theta[3];
+    w2 = w0 * w1;
+    w3 = W2[1];
+    w4 = theta[4];
+    w5 = w3 * w4;
+    w6 = w2 + w5;
+    w7 = W2[2];
+    w8 = theta[5];
+    w9 = w7 * w8;
+    w10 = w6 + w9;
+    w11 = W2[3];
+    w12 = theta[6];
+    w13 = w11 * w12;
+    w14 = w10 + w13;
+    w15 = W2[4];
+    w16 = theta[7];
+    w17 = w15 * w16;
+    w18 = w14 + w17;
+    w19 = W2[5];
+    w20 = theta[8];
+    w21 = w19 * w20;
+    w22 = w18 + w21;
+    w23 = W2[6];
+    w24 = theta[9];
+    w25 = w23 * w24;
+    w26 = w22 + w25;
+    w27 = W2[7];
+    w28 = theta[10];
+    w29 = w27 * w28;
+    w30 = w26 + w29;
+    w31 = W2[8];
+    w32 = theta[11];
+    w33 = w31 * w32;
+    w34 = w30 + w33;
+    w35 = -1.0;
+    w36 = 1.0;
+    w37 = 3.1666666666666665;
+    w38 = -1.3333333333333335;
+    w39 = q[0];
+    w40 = q[1];
+    w41 = w39 + w40;
+    w42 = cos(w41);
+    w43 = w38 * w42;
+    w44 = w37 + w43;
+    w45 = -1.6666666666666667;
+    w46 = cos(w39);
+    w47 = w45 * w46;
+    w48 = w44 + w47;
+    w49 = w48*w48;
+    w50 = w36 - w49;
+    w51 = sqrt(w50);
+    w52 = w35 / w51;
+    w53 = sin(w41);
+    w54 = w38 * w53;
+    w55 = sin(w39);
+    w56 = w45 * w55;
+    w57 = w54 + w56;
+    w58 = w52 * w57;
+    w59 = w35 - w58;
+    w60 = Kf[0];
+    w61 = lam[0];
+    w62 = lam_d[0];
+    w63 = w61 - w62;
+    w64 = w60 * w63;
+    w65 = w64 - w61;
+    w66 = w59 * w65;
+    w67 = w34 - w66;
+    w68 = Kv[0];
+    w69 = dq[0];
+    w70 = dq2d[0];
+    w71 = kr[0];
+    w72 = q2d[0];
+    w73 = w39 - w72;
+    w74 = w71 * w73;
+    w75 = w70 - w74;
+    w76 = w69 - w75;
+    w77 = w68 * w76;
+    w78 = w67 - w77;
+    w79 = Kp[0];
+    w80 = w79 * w73;
+    w81 = w78 - w80;
+    w82 = sigma[0];
+    w83 = w73*w73;
+    w84 = q2d[1];
+    w85 = w40 - w84;
+    w86 = w85*w85;
+    w87 = w83 + w86;
+    w88 = w82 * w87;
+    w89 = w88 * w76;
+    w90 = w81 - w89;
+    w91 = W2[9];
+    w92 = w91 * w1;
+    w93 = W2[10];
+    w94 = w93 * w4;
+    w95 = w92 + w94;
+    w96 = W2[11];
+    w97 = w96 * w8;
+    w98 = w95 + w97;
+    w99 = W2[12];
+    w100 = w99 * w12;
+    w101 = w98 + w100;
+    w102 = W2[13];
+    w103 = w102 * w16;
+    w104 = w101 + w103;
+    w105 = W2[14];
+    w106 = w105 * w20;
+    w107 = w104 + w106;
+    w108 = W2[15];
+    w109 = w108 * w24;
+    w110 = w107 + w109;
+    w111 = W2[16];
+    w112 = w111 * w28;
+    w113 = w110 + w112;
+    w114 = W2[17];
+    w115 = w114 * w32;
+    w116 = w113 + w115;
+    w117 = w52 * w54;
+    w118 = w35 - w117;
+    w119 = w118 * w65;
+    w120 = w116 - w119;
+    w121 = Kv[1];
+    w122 = dq[1];
+    w123 = dq2d[1];
+    w124 = w71 * w85;
+    w125 = w123 - w124;
+    w126 = w122 - w125;
+    w127 = w121 * w126;
+    w128 = w120 - w127;
+    w129 = Kp[1];
+    w130 = w129 * w85;
+    w131 = w128 - w130;
+    w132 = w88 * w126;
+    w133 = w131 - w132;
+    w134 = W1[0];
+    w135 = theta[0];
+    w136 = w134 * w135;
+    w137 = W1[1];
+    w138 = theta[1];
+    w139 = w137 * w138;
+    w140 = w136 + w139;
+    w141 = W1[2];
+    w142 = theta[2];
+    w143 = w141 * w142;
+    w144 = w140 + w143;
+    w145 = w144 + w65;
+    w146 = w75 - w69;
+    w147 = w59 * w146;
+    w148 = w125 - w122;
+    w149 = w118 * w148;
+    w150 = w147 + w149;
+    w151 = w134 * w150;
+    w152 = w137 * w150;
+    w153 = w141 * w150;
+    w154 = w0 * w146;
+    w155 = w91 * w148;
+    w156 = w154 + w155;
+    w157 = w3 * w146;
+    w158 = w93 * w148;
+    w159 = w157 + w158;
+    w160 = w7 * w146;
+    w161 = w96 * w148;
+    w162 = w160 + w161;
+    w163 = w11 * w146;
+    w164 = w99 * w148;
+    w165 = w163 + w164;
+    w166 = w15 * w146;
+    w167 = w102 * w148;
+    w168 = w166 + w167;
+    w169 = w19 * w146;
+    w170 = w105 * w148;
+    w171 = w169 + w170;
+    w172 = w23 * w146;
+    w173 = w108 * w148;
+    w174 = w172 + w173;
+    w175 = w27 * w146;
+    w176 = w111 * w148;
+    w177 = w175 + w176;
+    w178 = w31 * w146;
+    w179 = w114 * w148;
+    w180 = w178 + w179;
+    tau[0] = w90;
+    tau[1] = w133;
+    tau[2] = w145;
+    y[0] = w151;
+    y[1] = w152;
+    y[2] = w153;
+    y[3] = w156;
+    y[4] = w159;
+    y[5] = w162;
+    y[6] = w165;
+    y[7] = w168;
+    y[8] = w171;
+    y[9] = w174;
+    y[10] = w177;
+    y[11] = w180;
 }
 
 void planar3_table_controller_gains_default(planar3_table_controller_gains *gains)
@@ -298,9 +421,6 @@ int planar3_table_controller_step(const planar3_table_controller_gains *gains,
                     double *tau, double *dtheta)
 {
     double y[12];
-    double k_tau_pre[3];
-    double k_t1[1];
-    double k_t2[2];
     int i, j, b;
     const double *row = NULL;
     int status;
@@ -308,57 +428,7 @@ int planar3_table_controller_step(const planar3_table_controller_gains *gains,
         return PLANAR3_ERR_NULL;
     status = planar3_table_row(table, k, &row);
     if (status != PLANAR3_OK) return status;
-    planar3_table_controller_kernel(q, dq, lam, theta, row + PLANAR3_TABLE_Q2D, row + PLANAR3_TABLE_DQ2D, row + PLANAR3_TABLE_DDQ2D, row + PLANAR3_TABLE_LAM_D, row + PLANAR3_TABLE_W1, row + PLANAR3_TABLE_W2, &gains->kr, gains->Kv, gains->Kp, gains->Kf, &gains->sigma, k_tau_pre, k_t1, k_t2);
-    /* product W1 (1 x 3): tau = W1 theta + tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W1' t (3.7), (3.13) */
-    {
-        static const int rows[1] = { 2 };
-        const double *restrict W = row + PLANAR3_TABLE_W1;
-        const double *restrict th = theta + 0;
-        for (i = 0; i < 1; ++i) {
-            const double *restrict w = W + i * 3;
-            double acc[3];
-            for (b = 0; b < 3; ++b) acc[b] = w[b] * th[b];
-            for (j = 3; j + 3 <= 3; j += 3)
-                for (b = 0; b < 3; ++b) acc[b] += w[j + b] * th[j + b];
-            for (b = 0; j + b < 3; ++b) acc[b] += w[j + b] * th[j + b];
-            tau[rows[i]] = ((acc[0] + acc[1]) + acc[2]) + k_tau_pre[rows[i]];
-        }
-        {
-            double *restrict yb = y + 0;
-            const double *restrict t = k_t1;
-            for (j = 0; j < 3; ++j) yb[j] = W[j] * t[0];
-            for (i = 1; i < 1; ++i) {
-                const double ti = t[i];
-                const double *restrict w = W + i * 3;
-                for (j = 0; j < 3; ++j) yb[j] += w[j] * ti;
-            }
-        }
-    }
-    /* product W2 (2 x 9): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
-    {
-        static const int rows[2] = { 0, 1 };
-        const double *restrict W = row + PLANAR3_TABLE_W2;
-        const double *restrict th = theta + 3;
-        for (i = 0; i < 2; ++i) {
-            const double *restrict w = W + i * 9;
-            double acc[8];
-            for (b = 0; b < 8; ++b) acc[b] = w[b] * th[b];
-            for (j = 8; j + 8 <= 9; j += 8)
-                for (b = 0; b < 8; ++b) acc[b] += w[j + b] * th[j + b];
-            for (b = 0; j + b < 9; ++b) acc[b] += w[j + b] * th[j + b];
-            tau[rows[i]] = (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) - k_tau_pre[rows[i]];
-        }
-        {
-            double *restrict yb = y + 3;
-            const double *restrict t = k_t2;
-            for (j = 0; j < 9; ++j) yb[j] = W[j] * t[0];
-            for (i = 1; i < 2; ++i) {
-                const double ti = t[i];
-                const double *restrict w = W + i * 9;
-                for (j = 0; j < 9; ++j) yb[j] += w[j] * ti;
-            }
-        }
-    }
+    planar3_table_controller_kernel(q, dq, lam, theta, row + PLANAR3_TABLE_Q2D, row + PLANAR3_TABLE_DQ2D, row + PLANAR3_TABLE_DDQ2D, row + PLANAR3_TABLE_LAM_D, row + PLANAR3_TABLE_W1, row + PLANAR3_TABLE_W2, &gains->kr, gains->Kv, gains->Kp, gains->Kf, &gains->sigma, tau, y);
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */
     for (b = 0; b < 1; ++b) {
         const double *g = gains->Gamma_inv + b * 144;

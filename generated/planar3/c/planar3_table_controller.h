@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 55 add, 65 mul, 1 div, 5 fun (126 total: the kernel's 54 and the regressor product loops' 72), before Gamma^-1 y
+ * operations per call: 55 add, 65 mul, 1 div, 5 fun (126 total)
  */
 #ifndef PLANAR3_TABLE_CONTROLLER_H
 #define PLANAR3_TABLE_CONTROLLER_H

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_WALL_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_wall_common.h). No allocation: the caller owns all memory.
- * operations per call: 60 add, 81 mul, 2 div, 6 fun (149 total: the kernel's 77 and the regressor product loops' 72), before Gamma^-1 y
+ * operations per call: 62 add, 81 mul, 2 div, 6 fun (151 total)
  */
 #ifndef PLANAR3_WALL_TABLE_CONTROLLER_H
 #define PLANAR3_WALL_TABLE_CONTROLLER_H

@@ -4,8 +4,8 @@
 
 #include "scara4_table_controller.h"
 
-/* operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total: the kernel's 53 and the regressor product loops' 80), before Gamma^-1 y */
-static void scara4_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
+/* operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total) */
+static void scara4_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau, double *y)
 {
     (void)q;
     (void)dq;
@@ -28,93 +28,216 @@ static void scara4_table_controller_kernel(const double *q, const double *dq, co
     double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
     double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
     double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75, w76, w77;
-    w0 = Kv[0];
-    w1 = dq[0];
-    w2 = dq2d[0];
-    w3 = kr[0];
-    w4 = q[0];
-    w5 = q2d[0];
-    w6 = w4 - w5;
-    w7 = w3 * w6;
-    w8 = w2 - w7;
-    w9 = w1 - w8;
-    w10 = w0 * w9;
-    w11 = -0.035;
-    w12 = sin(w4);
+    double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
+    double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
+    double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
+    double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
+    double w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
+    double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
+    double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
+    double w156, w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167;
+    double w168, w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179;
+    double w180, w181, w182, w183, w184, w185, w186, w187;
+    w0 = W2[0];
+    w1 = theta[1];
+    w2 = w0 * w1;
+    w3 = W2[1];
+    w4 = theta[2];
+    w5 = w3 * w4;
+    w6 = w2 + w5;
+    w7 = W2[2];
+    w8 = theta[3];
+    w9 = w7 * w8;
+    w10 = w6 + w9;
+    w11 = W2[3];
+    w12 = theta[4];
     w13 = w11 * w12;
-    w14 = -0.025;
-    w15 = q[1];
-    w16 = w4 + w15;
-    w17 = sin(w16);
-    w18 = w14 * w17;
-    w19 = w13 + w18;
-    w20 = Kf[0];
-    w21 = lam[0];
-    w22 = lam_d[0];
-    w23 = w21 - w22;
-    w24 = w20 * w23;
-    w25 = w24 - w21;
-    w26 = w19 * w25;
-    w27 = w10 - w26;
-    w28 = Kp[0];
-    w29 = w28 * w6;
-    w30 = w27 + w29;
-    w31 = sigma[0];
-    w32 = w6*w6;
-    w33 = q2d[1];
-    w34 = w15 - w33;
-    w35 = w34*w34;
-    w36 = w32 + w35;
-    w37 = q[3];
-    w38 = q2d[2];
-    w39 = w37 - w38;
-    w40 = w39*w39;
-    w41 = w36 + w40;
-    w42 = w31 * w41;
-    w43 = w42 * w9;
-    w44 = w30 + w43;
-    w45 = Kv[1];
-    w46 = dq[1];
-    w47 = dq2d[1];
-    w48 = w3 * w34;
-    w49 = w47 - w48;
-    w50 = w46 - w49;
-    w51 = w45 * w50;
-    w52 = w18 * w25;
-    w53 = w51 - w52;
-    w54 = Kp[1];
-    w55 = w54 * w34;
-    w56 = w53 + w55;
-    w57 = w42 * w50;
-    w58 = w56 + w57;
-    w59 = Kv[2];
-    w60 = dq[3];
-    w61 = dq2d[2];
-    w62 = w3 * w39;
-    w63 = w61 - w62;
-    w64 = w60 - w63;
-    w65 = w59 * w64;
-    w66 = Kp[2];
-    w67 = w66 * w39;
-    w68 = w65 + w67;
-    w69 = w42 * w64;
-    w70 = w68 + w69;
-    w71 = w8 - w1;
-    w72 = w19 * w71;
-    w73 = w49 - w46;
-    w74 = w18 * w73;
-    w75 = w72 + w74;
-    w76 = -w75;
-    w77 = w63 - w60;
-    tau_pre[0] = w44;
-    tau_pre[1] = w58;
-    tau_pre[2] = w25;
-    tau_pre[3] = w70;
-    t1[0] = w76;
-    t2[0] = w71;
-    t2[1] = w73;
-    t2[2] = w77;
+    w14 = w10 + w13;
+    w15 = W2[4];
+    w16 = theta[5];
+    w17 = w15 * w16;
+    w18 = w14 + w17;
+    w19 = W2[5];
+    w20 = theta[6];
+    w21 = w19 * w20;
+    w22 = w18 + w21;
+    w23 = W2[6];
+    w24 = theta[7];
+    w25 = w23 * w24;
+    w26 = w22 + w25;
+    w27 = -0.035;
+    w28 = q[0];
+    w29 = sin(w28);
+    w30 = w27 * w29;
+    w31 = -0.025;
+    w32 = q[1];
+    w33 = w28 + w32;
+    w34 = sin(w33);
+    w35 = w31 * w34;
+    w36 = w30 + w35;
+    w37 = Kf[0];
+    w38 = lam[0];
+    w39 = lam_d[0];
+    w40 = w38 - w39;
+    w41 = w37 * w40;
+    w42 = w41 - w38;
+    w43 = w36 * w42;
+    w44 = w26 + w43;
+    w45 = Kv[0];
+    w46 = dq[0];
+    w47 = dq2d[0];
+    w48 = kr[0];
+    w49 = q2d[0];
+    w50 = w28 - w49;
+    w51 = w48 * w50;
+    w52 = w47 - w51;
+    w53 = w46 - w52;
+    w54 = w45 * w53;
+    w55 = w44 - w54;
+    w56 = Kp[0];
+    w57 = w56 * w50;
+    w58 = w55 - w57;
+    w59 = sigma[0];
+    w60 = w50*w50;
+    w61 = q2d[1];
+    w62 = w32 - w61;
+    w63 = w62*w62;
+    w64 = w60 + w63;
+    w65 = q[3];
+    w66 = q2d[2];
+    w67 = w65 - w66;
+    w68 = w67*w67;
+    w69 = w64 + w68;
+    w70 = w59 * w69;
+    w71 = w70 * w53;
+    w72 = w58 - w71;
+    w73 = W2[7];
+    w74 = w73 * w1;
+    w75 = W2[8];
+    w76 = w75 * w4;
+    w77 = w74 + w76;
+    w78 = W2[9];
+    w79 = w78 * w8;
+    w80 = w77 + w79;
+    w81 = W2[10];
+    w82 = w81 * w12;
+    w83 = w80 + w82;
+    w84 = W2[11];
+    w85 = w84 * w16;
+    w86 = w83 + w85;
+    w87 = W2[12];
+    w88 = w87 * w20;
+    w89 = w86 + w88;
+    w90 = W2[13];
+    w91 = w90 * w24;
+    w92 = w89 + w91;
+    w93 = w35 * w42;
+    w94 = w92 + w93;
+    w95 = Kv[1];
+    w96 = dq[1];
+    w97 = dq2d[1];
+    w98 = w48 * w62;
+    w99 = w97 - w98;
+    w100 = w96 - w99;
+    w101 = w95 * w100;
+    w102 = w94 - w101;
+    w103 = Kp[1];
+    w104 = w103 * w62;
+    w105 = w102 - w104;
+    w106 = w70 * w100;
+    w107 = w105 - w106;
+    w108 = W1[0];
+    w109 = theta[0];
+    w110 = w108 * w109;
+    w111 = w110 + w42;
+    w112 = W2[14];
+    w113 = w112 * w1;
+    w114 = W2[15];
+    w115 = w114 * w4;
+    w116 = w113 + w115;
+    w117 = W2[16];
+    w118 = w117 * w8;
+    w119 = w116 + w118;
+    w120 = W2[17];
+    w121 = w120 * w12;
+    w122 = w119 + w121;
+    w123 = W2[18];
+    w124 = w123 * w16;
+    w125 = w122 + w124;
+    w126 = W2[19];
+    w127 = w126 * w20;
+    w128 = w125 + w127;
+    w129 = W2[20];
+    w130 = w129 * w24;
+    w131 = w128 + w130;
+    w132 = Kv[2];
+    w133 = dq[3];
+    w134 = dq2d[2];
+    w135 = w48 * w67;
+    w136 = w134 - w135;
+    w137 = w133 - w136;
+    w138 = w132 * w137;
+    w139 = w131 - w138;
+    w140 = Kp[2];
+    w141 = w140 * w67;
+    w142 = w139 - w141;
+    w143 = w70 * w137;
+    w144 = w142 - w143;
+    w145 = w52 - w46;
+    w146 = w36 * w145;
+    w147 = w99 - w96;
+    w148 = w35 * w147;
+    w149 = w146 + w148;
+    w150 = w108 * w149;
+    w151 = -w150;
+    w152 = w0 * w145;
+    w153 = w73 * w147;
+    w154 = w152 + w153;
+    w155 = w136 - w133;
+    w156 = w112 * w155;
+    w157 = w154 + w156;
+    w158 = w3 * w145;
+    w159 = w75 * w147;
+    w160 = w158 + w159;
+    w161 = w114 * w155;
+    w162 = w160 + w161;
+    w163 = w7 * w145;
+    w164 = w78 * w147;
+    w165 = w163 + w164;
+    w166 = w117 * w155;
+    w167 = w165 + w166;
+    w168 = w11 * w145;
+    w169 = w81 * w147;
+    w170 = w168 + w169;
+    w171 = w120 * w155;
+    w172 = w170 + w171;
+    w173 = w15 * w145;
+    w174 = w84 * w147;
+    w175 = w173 + w174;
+    w176 = w123 * w155;
+    w177 = w175 + w176;
+    w178 = w19 * w145;
+    w179 = w87 * w147;
+    w180 = w178 + w179;
+    w181 = w126 * w155;
+    w182 = w180 + w181;
+    w183 = w23 * w145;
+    w184 = w90 * w147;
+    w185 = w183 + w184;
+    w186 = w129 * w155;
+    w187 = w185 + w186;
+    tau[0] = w72;
+    tau[1] = w107;
+    tau[2] = w111;
+    tau[3] = w144;
+    y[0] = w151;
+    y[1] = w157;
+    y[2] = w162;
+    y[3] = w167;
+    y[4] = w172;
+    y[5] = w177;
+    y[6] = w182;
+    y[7] = w187;
 }
 
 void scara4_table_controller_gains_default(scara4_table_controller_gains *gains)
@@ -224,9 +347,6 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
                     double *tau, double *dtheta)
 {
     double y[8];
-    double k_tau_pre[4];
-    double k_t1[1];
-    double k_t2[3];
     int i, j, b;
     const double *row = NULL;
     int status;
@@ -234,57 +354,7 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
         return SCARA4_ERR_NULL;
     status = scara4_table_row(table, k, &row);
     if (status != SCARA4_OK) return status;
-    scara4_table_controller_kernel(q, dq, lam, theta, row + SCARA4_TABLE_Q2D, row + SCARA4_TABLE_DQ2D, row + SCARA4_TABLE_DDQ2D, row + SCARA4_TABLE_LAM_D, row + SCARA4_TABLE_W1, row + SCARA4_TABLE_W2, &gains->kr, gains->Kv, gains->Kp, gains->Kf, &gains->sigma, k_tau_pre, k_t1, k_t2);
-    /* product W1 (1 x 1): tau = W1 theta + tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W1' t (3.7), (3.13) */
-    {
-        static const int rows[1] = { 2 };
-        const double *restrict W = row + SCARA4_TABLE_W1;
-        const double *restrict th = theta + 0;
-        for (i = 0; i < 1; ++i) {
-            const double *restrict w = W + i * 1;
-            double acc[1];
-            for (b = 0; b < 1; ++b) acc[b] = w[b] * th[b];
-            for (j = 1; j + 1 <= 1; j += 1)
-                for (b = 0; b < 1; ++b) acc[b] += w[j + b] * th[j + b];
-            for (b = 0; j + b < 1; ++b) acc[b] += w[j + b] * th[j + b];
-            tau[rows[i]] = acc[0] + k_tau_pre[rows[i]];
-        }
-        {
-            double *restrict yb = y + 0;
-            const double *restrict t = k_t1;
-            for (j = 0; j < 1; ++j) yb[j] = W[j] * t[0];
-            for (i = 1; i < 1; ++i) {
-                const double ti = t[i];
-                const double *restrict w = W + i * 1;
-                for (j = 0; j < 1; ++j) yb[j] += w[j] * ti;
-            }
-        }
-    }
-    /* product W2 (3 x 7): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
-    {
-        static const int rows[3] = { 0, 1, 3 };
-        const double *restrict W = row + SCARA4_TABLE_W2;
-        const double *restrict th = theta + 1;
-        for (i = 0; i < 3; ++i) {
-            const double *restrict w = W + i * 7;
-            double acc[7];
-            for (b = 0; b < 7; ++b) acc[b] = w[b] * th[b];
-            for (j = 7; j + 7 <= 7; j += 7)
-                for (b = 0; b < 7; ++b) acc[b] += w[j + b] * th[j + b];
-            for (b = 0; j + b < 7; ++b) acc[b] += w[j + b] * th[j + b];
-            tau[rows[i]] = (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + acc[6])) - k_tau_pre[rows[i]];
-        }
-        {
-            double *restrict yb = y + 1;
-            const double *restrict t = k_t2;
-            for (j = 0; j < 7; ++j) yb[j] = W[j] * t[0];
-            for (i = 1; i < 3; ++i) {
-                const double ti = t[i];
-                const double *restrict w = W + i * 7;
-                for (j = 0; j < 7; ++j) yb[j] += w[j] * ti;
-            }
-        }
-    }
+    scara4_table_controller_kernel(q, dq, lam, theta, row + SCARA4_TABLE_Q2D, row + SCARA4_TABLE_DQ2D, row + SCARA4_TABLE_DDQ2D, row + SCARA4_TABLE_LAM_D, row + SCARA4_TABLE_W1, row + SCARA4_TABLE_W2, &gains->kr, gains->Kv, gains->Kp, gains->Kf, &gains->sigma, tau, y);
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */
     for (b = 0; b < 1; ++b) {
         const double *g = gains->Gamma_inv + b * 64;
