@@ -2,11 +2,17 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define PLANAR3_WALL_TABLE_CONTROLLER_SIMD 1
+#else
+#define PLANAR3_WALL_TABLE_CONTROLLER_SIMD 0
+#endif
 
 #include "planar3_wall_table_controller.h"
 
-/* operations per call: 62 add, 81 mul, 2 div, 6 fun (151 total) */
-static void planar3_wall_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau, double *y)
+/* operations per call: 60 add, 81 mul, 2 div, 6 fun (149 total: the kernel's 77 and the regressor product loops' 72), before Gamma^-1 y */
+static void planar3_wall_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
     (void)q;
     (void)dq;
@@ -31,237 +37,112 @@ static void planar3_wall_table_controller_kernel(const double *q, const double *
     double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
     double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
     double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-    double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
-    double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
-    double w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-    double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
-    double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
-    double w156, w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167;
-    double w168, w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179;
-    double w180, w181, w182, w183, w184, w185, w186, w187, w188, w189, w190, w191;
-    double w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202, w203;
-    double w204, w205;
-    w0 = W2[0];
-    w1 = theta[3];
-    w2 = w0 * w1;
-    w3 = W2[1];
-    w4 = theta[4];
-    w5 = w3 * w4;
-    w6 = w2 + w5;
-    w7 = W2[2];
-    w8 = theta[5];
-    w9 = w7 * w8;
-    w10 = w6 + w9;
-    w11 = W2[3];
-    w12 = theta[6];
-    w13 = w11 * w12;
-    w14 = w10 + w13;
-    w15 = W2[4];
-    w16 = theta[7];
-    w17 = w15 * w16;
-    w18 = w14 + w17;
-    w19 = W2[5];
-    w20 = theta[8];
-    w21 = w19 * w20;
-    w22 = w18 + w21;
-    w23 = W2[6];
-    w24 = theta[9];
-    w25 = w23 * w24;
-    w26 = w22 + w25;
-    w27 = W2[7];
-    w28 = theta[10];
-    w29 = w27 * w28;
-    w30 = w26 + w29;
-    w31 = W2[8];
-    w32 = theta[11];
-    w33 = w31 * w32;
-    w34 = w30 + w33;
-    w35 = q[0];
-    w36 = cos(w35);
-    w37 = q[1];
-    w38 = cos(w37);
-    w39 = 0.3;
-    w40 = q[2];
-    w41 = sin(w40);
-    w42 = w39 * w41;
-    w43 = w38 * w42;
-    w44 = sin(w37);
-    w45 = -0.3;
-    w46 = cos(w40);
-    w47 = w45 * w46;
-    w48 = -0.4;
-    w49 = w47 + w48;
-    w50 = w44 * w49;
-    w51 = w43 - w50;
-    w52 = w36 * w51;
-    w53 = sin(w35);
-    w54 = w44 * w42;
-    w55 = w38 * w49;
-    w56 = w54 + w55;
-    w57 = -0.5;
-    w58 = w56 + w57;
-    w59 = w53 * w58;
-    w60 = w52 - w59;
-    w61 = w36 * w44;
-    w62 = w53 * w38;
-    w63 = w61 + w62;
-    w64 = w39 * w63;
-    w65 = w46 * w64;
-    w66 = w36 * w38;
-    w67 = w53 * w44;
-    w68 = w66 - w67;
-    w69 = w45 * w68;
-    w70 = w41 * w69;
-    w71 = w65 - w70;
-    w72 = w60 / w71;
-    w73 = Kf[0];
-    w74 = lam[0];
-    w75 = lam_d[0];
-    w76 = w74 - w75;
-    w77 = w73 * w76;
-    w78 = w77 - w74;
-    w79 = w71 * w78;
-    w80 = w72 * w79;
-    w81 = w34 + w80;
-    w82 = Kv[0];
-    w83 = dq[0];
-    w84 = dq2d[0];
-    w85 = kr[0];
-    w86 = q2d[0];
-    w87 = w35 - w86;
-    w88 = w85 * w87;
-    w89 = w84 - w88;
-    w90 = w83 - w89;
-    w91 = w82 * w90;
-    w92 = w81 - w91;
-    w93 = Kp[0];
-    w94 = w93 * w87;
-    w95 = w92 - w94;
-    w96 = sigma[0];
-    w97 = w87*w87;
-    w98 = q2d[1];
-    w99 = w37 - w98;
-    w100 = w99*w99;
-    w101 = w97 + w100;
-    w102 = w96 * w101;
-    w103 = w102 * w90;
-    w104 = w95 - w103;
-    w105 = W2[9];
-    w106 = w105 * w1;
-    w107 = W2[10];
-    w108 = w107 * w4;
-    w109 = w106 + w108;
-    w110 = W2[11];
-    w111 = w110 * w8;
-    w112 = w109 + w111;
-    w113 = W2[12];
-    w114 = w113 * w12;
-    w115 = w112 + w114;
-    w116 = W2[13];
-    w117 = w116 * w16;
-    w118 = w115 + w117;
-    w119 = W2[14];
-    w120 = w119 * w20;
-    w121 = w118 + w120;
-    w122 = W2[15];
-    w123 = w122 * w24;
-    w124 = w121 + w123;
-    w125 = W2[16];
-    w126 = w125 * w28;
-    w127 = w124 + w126;
-    w128 = W2[17];
-    w129 = w128 * w32;
-    w130 = w127 + w129;
-    w131 = w36 * w42;
-    w132 = w53 * w49;
-    w133 = w131 - w132;
-    w134 = w38 * w133;
-    w135 = w53 * w42;
-    w136 = w36 * w49;
-    w137 = w135 + w136;
-    w138 = w44 * w137;
-    w139 = w134 - w138;
-    w140 = w139 / w71;
-    w141 = w140 * w79;
-    w142 = w130 + w141;
-    w143 = Kv[1];
-    w144 = dq[1];
-    w145 = dq2d[1];
-    w146 = w85 * w99;
-    w147 = w145 - w146;
-    w148 = w144 - w147;
-    w149 = w143 * w148;
-    w150 = w142 - w149;
-    w151 = Kp[1];
-    w152 = w151 * w99;
-    w153 = w150 - w152;
-    w154 = w102 * w148;
-    w155 = w153 - w154;
-    w156 = W1[0];
-    w157 = theta[0];
-    w158 = w156 * w157;
-    w159 = W1[1];
-    w160 = theta[1];
-    w161 = w159 * w160;
-    w162 = w158 + w161;
-    w163 = W1[2];
-    w164 = theta[2];
-    w165 = w163 * w164;
-    w166 = w162 + w165;
-    w167 = w166 + w79;
-    w168 = w89 - w83;
-    w169 = w72 * w168;
-    w170 = w147 - w144;
-    w171 = w140 * w170;
-    w172 = w169 + w171;
-    w173 = w156 * w172;
-    w174 = -w173;
-    w175 = w159 * w172;
-    w176 = -w175;
-    w177 = w163 * w172;
-    w178 = -w177;
-    w179 = w0 * w168;
-    w180 = w105 * w170;
-    w181 = w179 + w180;
-    w182 = w3 * w168;
-    w183 = w107 * w170;
-    w184 = w182 + w183;
-    w185 = w7 * w168;
-    w186 = w110 * w170;
-    w187 = w185 + w186;
-    w188 = w11 * w168;
-    w189 = w113 * w170;
-    w190 = w188 + w189;
-    w191 = w15 * w168;
-    w192 = w116 * w170;
-    w193 = w191 + w192;
-    w194 = w19 * w168;
-    w195 = w119 * w170;
-    w196 = w194 + w195;
-    w197 = w23 * w168;
-    w198 = w122 * w170;
-    w199 = w197 + w198;
-    w200 = w27 * w168;
-    w201 = w125 * w170;
-    w202 = w200 + w201;
-    w203 = w31 * w168;
-    w204 = w128 * w170;
-    w205 = w203 + w204;
-    tau[0] = w104;
-    tau[1] = w155;
-    tau[2] = w167;
-    y[0] = w174;
-    y[1] = w176;
-    y[2] = w178;
-    y[3] = w181;
-    y[4] = w184;
-    y[5] = w187;
-    y[6] = w190;
-    y[7] = w193;
-    y[8] = w196;
-    y[9] = w199;
-    y[10] = w202;
-    y[11] = w205;
+    double w96, w97, w98;
+    w0 = Kv[0];
+    w1 = dq[0];
+    w2 = dq2d[0];
+    w3 = kr[0];
+    w4 = q[0];
+    w5 = q2d[0];
+    w6 = w4 - w5;
+    w7 = w3 * w6;
+    w8 = w2 - w7;
+    w9 = w1 - w8;
+    w10 = w0 * w9;
+    w11 = cos(w4);
+    w12 = q[1];
+    w13 = cos(w12);
+    w14 = 0.3;
+    w15 = q[2];
+    w16 = sin(w15);
+    w17 = w14 * w16;
+    w18 = w13 * w17;
+    w19 = sin(w12);
+    w20 = -0.3;
+    w21 = cos(w15);
+    w22 = w20 * w21;
+    w23 = -0.4;
+    w24 = w22 + w23;
+    w25 = w19 * w24;
+    w26 = w18 - w25;
+    w27 = w11 * w26;
+    w28 = sin(w4);
+    w29 = w19 * w17;
+    w30 = w13 * w24;
+    w31 = w29 + w30;
+    w32 = -0.5;
+    w33 = w31 + w32;
+    w34 = w28 * w33;
+    w35 = w27 - w34;
+    w36 = w11 * w19;
+    w37 = w28 * w13;
+    w38 = w36 + w37;
+    w39 = w14 * w38;
+    w40 = w21 * w39;
+    w41 = w11 * w13;
+    w42 = w28 * w19;
+    w43 = w41 - w42;
+    w44 = w20 * w43;
+    w45 = w16 * w44;
+    w46 = w40 - w45;
+    w47 = w35 / w46;
+    w48 = Kf[0];
+    w49 = lam[0];
+    w50 = lam_d[0];
+    w51 = w49 - w50;
+    w52 = w48 * w51;
+    w53 = w52 - w49;
+    w54 = w46 * w53;
+    w55 = w47 * w54;
+    w56 = w10 - w55;
+    w57 = Kp[0];
+    w58 = w57 * w6;
+    w59 = w56 + w58;
+    w60 = sigma[0];
+    w61 = w6*w6;
+    w62 = q2d[1];
+    w63 = w12 - w62;
+    w64 = w63*w63;
+    w65 = w61 + w64;
+    w66 = w60 * w65;
+    w67 = w66 * w9;
+    w68 = w59 + w67;
+    w69 = Kv[1];
+    w70 = dq[1];
+    w71 = dq2d[1];
+    w72 = w3 * w63;
+    w73 = w71 - w72;
+    w74 = w70 - w73;
+    w75 = w69 * w74;
+    w76 = w11 * w17;
+    w77 = w28 * w24;
+    w78 = w76 - w77;
+    w79 = w13 * w78;
+    w80 = w28 * w17;
+    w81 = w11 * w24;
+    w82 = w80 + w81;
+    w83 = w19 * w82;
+    w84 = w79 - w83;
+    w85 = w84 / w46;
+    w86 = w85 * w54;
+    w87 = w75 - w86;
+    w88 = Kp[1];
+    w89 = w88 * w63;
+    w90 = w87 + w89;
+    w91 = w66 * w74;
+    w92 = w90 + w91;
+    w93 = w8 - w1;
+    w94 = w47 * w93;
+    w95 = w73 - w70;
+    w96 = w85 * w95;
+    w97 = w94 + w96;
+    w98 = -w97;
+    tau_pre[0] = w68;
+    tau_pre[1] = w92;
+    tau_pre[2] = w54;
+    t1[0] = w98;
+    t2[0] = w93;
+    t2[1] = w95;
 }
 
 void planar3_wall_table_controller_gains_default(planar3_wall_table_controller_gains *gains)
@@ -449,6 +330,51 @@ static int planar3_wall_table_controller_finite(const double *x, int count)
     return !bad;
 }
 
+/* The regressor products of one block W (R x P, row-major, R <= 2):
+ * dot[r] = W[r, :] th and, when t is not NULL, y = W' t (docs/performance.md, "Regressor
+ * products with SIMD").  Where the compiler targets AVX2 with FMA (-march=native on most
+ * x86-64 machines) four columns at a time in fused multiply-adds, each entry of W loaded once
+ * for both products; elsewhere plain loops in the same order of columns. */
+static void planar3_wall_table_controller_products(const double *W, int R, int P, const double *th, const double *t,
+                                  double *dot, double *y)
+{
+    int r, j = 0;
+#if PLANAR3_WALL_TABLE_CONTROLLER_SIMD
+    __m256d acc[2];
+    for (r = 0; r < R; ++r) acc[r] = _mm256_setzero_pd();
+    for (; j + 4 <= P; j += 4) {
+        const __m256d th4 = _mm256_loadu_pd(th + j);
+        __m256d y4 = _mm256_setzero_pd();
+        for (r = 0; r < R; ++r) {
+            const __m256d w4 = _mm256_loadu_pd(W + r * P + j);
+            acc[r] = _mm256_fmadd_pd(w4, th4, acc[r]);
+            if (t != NULL) y4 = _mm256_fmadd_pd(w4, _mm256_set1_pd(t[r]), y4);
+        }
+        if (t != NULL) _mm256_storeu_pd(y + j, y4);
+    }
+    for (r = 0; r < R; ++r) {
+        double lane[4];
+        _mm256_storeu_pd(lane, acc[r]);
+        dot[r] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
+    }
+#else
+    for (r = 0; r < R; ++r) dot[r] = W[r * P] * th[0];
+    if (t != NULL) {
+        y[0] = W[0] * t[0];
+        for (r = 1; r < R; ++r) y[0] += W[r * P] * t[r];
+    }
+    j = 1;
+#endif
+    for (; j < P; ++j) {
+        for (r = 0; r < R; ++r) dot[r] += W[r * P + j] * th[j];
+        if (t != NULL) {
+            double yj = W[j] * t[0];
+            for (r = 1; r < R; ++r) yj += W[r * P + j] * t[r];
+            y[j] = yj;
+        }
+    }
+}
+
 int planar3_wall_table_controller_step(const planar3_wall_table_controller_gains *gains,
                     const planar3_wall_table *table,
                     const long k,
@@ -459,6 +385,9 @@ int planar3_wall_table_controller_step(const planar3_wall_table_controller_gains
                     double *tau, double *dtheta)
 {
     double y[12];
+    double k_tau_pre[3];
+    double k_t1[1];
+    double k_t2[2];
     int i, j, b;
     const double *row = NULL;
     int status;
@@ -466,7 +395,21 @@ int planar3_wall_table_controller_step(const planar3_wall_table_controller_gains
         return PLANAR3_WALL_ERR_NULL;
     status = planar3_wall_table_row(table, k, &row);
     if (status != PLANAR3_WALL_OK) return status;
-    planar3_wall_table_controller_kernel(q, dq, lam, theta, row + PLANAR3_WALL_TABLE_Q2D, row + PLANAR3_WALL_TABLE_DQ2D, row + PLANAR3_WALL_TABLE_DDQ2D, row + PLANAR3_WALL_TABLE_LAM_D, row + PLANAR3_WALL_TABLE_W1, row + PLANAR3_WALL_TABLE_W2, &gains->kr, gains->Kv, gains->Kp, gains->Kf, &gains->sigma, tau, y);
+    planar3_wall_table_controller_kernel(q, dq, lam, theta, row + PLANAR3_WALL_TABLE_Q2D, row + PLANAR3_WALL_TABLE_DQ2D, row + PLANAR3_WALL_TABLE_DDQ2D, row + PLANAR3_WALL_TABLE_LAM_D, row + PLANAR3_WALL_TABLE_W1, row + PLANAR3_WALL_TABLE_W2, &gains->kr, gains->Kv, gains->Kp, gains->Kf, &gains->sigma, k_tau_pre, k_t1, k_t2);
+    /* product W1 (1 x 3): tau = W1 theta + tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W1' t (3.7), (3.13) */
+    {
+        static const int rows[1] = { 2 };
+        double dot[1];
+        planar3_wall_table_controller_products(row + PLANAR3_WALL_TABLE_W1, 1, 3, theta + 0, k_t1, dot, y + 0);
+        for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
+    }
+    /* product W2 (2 x 9): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
+    {
+        static const int rows[2] = { 0, 1 };
+        double dot[2];
+        planar3_wall_table_controller_products(row + PLANAR3_WALL_TABLE_W2, 2, 9, theta + 3, k_t2, dot, y + 3);
+        for (i = 0; i < 2; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
+    }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */
     for (b = 0; b < 1; ++b) {
         const double *g = gains->Gamma_inv + b * 144;
