@@ -184,8 +184,9 @@ pickle.dump(out, open(sys.argv[3], "wb"))
 @pytest.mark.skipif(not _native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")
 @pytest.mark.parametrize("key", ["planar3", "planar3_integral", pytest.param("ur6", marks=pytest.mark.slow)])
 def test_simd_path_equals_python(robot, key, tmp_path):
-    """The AVX2/FMA path of <prefix>_products equals the Python backend to 1e-12, for every
-    looped controller.  The C library is built with AHCGEN_CFLAGS=-march=native (a library of
+    """The AVX2/FMA path of <prefix>_products and the kernels' fused multiply-adds
+    (<PREFIX>_MULADD with FP_FAST_FMA) equal the Python backend to 1e-12, for every controller
+    (the three looped ones and Newton-Euler).  The C library is built with AHCGEN_CFLAGS=-march=native (a library of
     its own in the cache) and called in a child process, since a process keeps the library it
     loaded first; the default flags compile the portable loops, which the tests above check.
     The FMAs round differently from Python's multiply-then-add, so a result bit-identical to
@@ -197,6 +198,11 @@ def test_simd_path_equals_python(robot, key, tmp_path):
 
     b, pkg = robot(key)
     calls = {CLASSES[ctrl]: _states(b, pkg, ctrl, 8, seed=3 + len(ctrl)) for ctrl in LOOPED}
+    # the Newton-Euler step has no products but its kernel's multiply-adds take the same path
+    m_hat = initial_state(b)["m_hat"].reshape(b.spec.n, -1)
+    scatter = np.random.default_rng(9)
+    calls["NewtonEulerController"] = [(*args[:7], m_hat * (1 + 0.3 * scatter.standard_normal(m_hat.shape)), *args[8:])
+                                      for args in _states(b, pkg, "lagrange", 8, seed=11)]
     (tmp_path / "calls.pkl").write_bytes(pickle.dumps(calls))
     env = dict(os.environ, AHCGEN_CFLAGS="-march=native", PYTHONPATH=str(ROOT))
     r = subprocess.run([sys.executable, "-c", _SIMD_CHILD, str(Path(pkg.__file__).parent), str(tmp_path / "calls.pkl"),

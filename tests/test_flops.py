@@ -268,7 +268,9 @@ def test_checked_in_c_agrees_with_manifest(name):
 def test_classify_c_expressions():
     cases = {"q[3]": None, "-1.0": None, "3.25e-05": None, "-w3": "add", "w1 + w2": "add",
              "w1 - w2": "add", "w1 * w2": "mul", "w4*w4": "mul", "2.0*w4": "mul", "w1 / w2": "div",
-             "1.0/w7": "div", "sin(w2)": "fun", "atan2(w1, w2)": "fun", "pow(w1, w2)": "fun"}
+             "1.0/w7": "div", "sin(w2)": "fun", "atan2(w1, w2)": "fun", "pow(w1, w2)": "fun",
+             "UR6_LAGRANGE_MULADD(w1, w2, w3)": "muladd", "UR6_LAGRANGE_MULADD(-w1, w2, w3)": "muladd",
+             "UR6_LAGRANGE_MULADD(w1, w2, -w3)": "muladd"}
     for rhs, kind in cases.items():
         assert flops.classify_c_expression(rhs) == kind, rhs
     with pytest.raises(ValueError, match=r"unrecognised C expression: 'w1 \+ w2 \* w3'"):

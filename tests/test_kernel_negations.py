@@ -87,3 +87,48 @@ def test_random_expressions_evaluate_identically(seed):
         assert np.array_equal(got == 0.0, want == 0.0) and np.array_equal(got, want)
     ref = ca.Function("g", [x], [ca.cse(outs)])
     assert negations(k) <= sum(ref.instruction_id(i) == ca.OP_NEG for i in range(ref.n_instructions()))
+
+
+def test_multiply_adds_are_the_same_doubles_unfused():
+    """codegen.printers.multiply_adds: every fused sum is a * b + c with the negations moved
+    into a or c, the same double as the unfused x -/+ p*q (negation is exact); a product read
+    twice, or an output, is never fused away; the C lines call the macro and drop the product."""
+    import random
+
+    from ahcgen.codegen.printers import c_statements, multiply_adds
+
+    x = ca.SX.sym("x", 4)
+    p = x[0] * x[1]
+    shared = x[2] * x[3]
+    outs = [x[3] - p, shared + x[0], shared - x[1], x[0] * x[2] - x[3], x[1] * x[3]]
+    k = make_kernel("k", "", [("x", x)], [("o", ca.vertcat(*outs))])
+    fused = multiply_adds(k)
+    values = {}
+    rng = random.Random(3)
+    xs = [rng.uniform(-2, 2) for _ in range(4)]
+    for ins in k.body:  # evaluate the SSA body in Python doubles
+        a = [values[w] for w in ins.args]
+        if ins.op == "input":
+            values[ins.out] = xs[ins.input[1]]
+        elif ins.op == "const":
+            values[ins.out] = ins.value
+        elif ins.op == "neg":
+            values[ins.out] = -a[0]
+        else:
+            values[ins.out] = {"+": lambda u, v: u + v, "-": lambda u, v: u - v, "*": lambda u, v: u * v}[ins.symbol](*a)
+
+    def term(t):
+        return -values[int(t[2:])] if t.startswith("-") else values[int(t[1:])]
+
+    for slot, (a, b, c, prod) in fused.items():
+        assert term(a) * term(b) + term(c) == values[slot]
+    products = {f[3] for f in fused.values()}
+    # the shared product (two readers) and the output product are not fused away
+    for slot in products:
+        assert sum(slot in ins.args for ins in k.body) == 1
+        assert all(slot not in r for r in k.results)
+    assert len(fused) == 2, fused  # x3 - x0 x1 and x0 x2 - x3; x2 x3 is read twice
+    lines = c_statements(k, ["x"], ["o"], muladd="K_MULADD")
+    assert sum("K_MULADD(" in ln for ln in lines) == 2
+    assert not any(ln.startswith(tuple(f"w{s} =" for s in products)) for ln in lines)
+    assert c_statements(k, ["x"], ["o"]) == c_statements(k, ["x"], ["o"], muladd=None)

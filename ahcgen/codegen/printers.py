@@ -2,6 +2,8 @@
 C99 statements.  Templates only lay out what is printed here."""
 from __future__ import annotations
 
+from collections import Counter
+
 from ..functions import CALLS, MATH_NAMES
 from ..kernel import Instr, Kernel
 
@@ -37,20 +39,20 @@ def _expr(ins: Instr, lang: str) -> str:
     raise ValueError(ins.op)
 
 
+def _assignment(ins: Instr, input_names: list[str], lang: str) -> str:
+    """One instruction; input element e of input i is read as ``input_names[i][e]``."""
+    if ins.op == "input":
+        i, e = ins.input
+        rhs = f"{input_names[i]}[{e}]"
+    elif ins.op == "const":
+        rhs = literal(ins.value)
+    else:
+        rhs = _expr(ins, lang)
+    return f"w{ins.out} = {rhs}{';' if lang == 'c' else ''}"
+
+
 def _assignments(kernel: Kernel, input_names: list[str], lang: str) -> list[str]:
-    """One line per instruction; input element e of input i is read as ``input_names[i][e]``."""
-    end = ";" if lang == "c" else ""
-    lines = []
-    for ins in kernel.body:
-        if ins.op == "input":
-            i, e = ins.input
-            rhs = f"{input_names[i]}[{e}]"
-        elif ins.op == "const":
-            rhs = literal(ins.value)
-        else:
-            rhs = _expr(ins, lang)
-        lines.append(f"w{ins.out} = {rhs}{end}")
-    return lines
+    return [_assignment(ins, input_names, lang) for ins in kernel.body]
 
 
 def python_statements(kernel: Kernel, input_names: list[str]) -> list[str]:
@@ -75,14 +77,57 @@ def python_result(kernel: Kernel, o: int) -> str:
     return f"_np.array([{body}])"
 
 
-def c_statements(kernel: Kernel, input_names: list[str], output_names: list[str]) -> list[str]:
+def multiply_adds(kernel: Kernel) -> dict[int, tuple[str, str, str, int]]:
+    """The additions and subtractions of the body that take a product read nowhere else:
+    slot of the sum -> (a, b, c, slot of the product) with the sum equal to a * b + c, the
+    negations written into a or c (``x - p*q`` is ``(-p) * q + x``, ``p*q - x`` is
+    ``p * q + (-x)``: exactly the same doubles unfused, since negation is exact).  The C
+    printer writes these as one multiply-add (docs/performance.md, "Multiply-adds")."""
+    uses = Counter(a for ins in kernel.body for a in ins.args)
+    uses.update(w for r in kernel.results for w in r if w is not None)
+    defs = {ins.out: ins for ins in kernel.body}
+    taken: set[int] = set()
+    out = {}
+
+    def product(w):
+        d = defs[w]
+        return d.op == "binop" and d.symbol == "*" and uses[w] == 1 and w not in taken
+
+    for ins in kernel.body:
+        if ins.op != "binop" or ins.symbol not in "+-" or ins.args[0] == ins.args[1]:
+            continue
+        x, y = ins.args
+        if product(y):  # x + p*q, x - p*q
+            p, q = defs[y].args
+            out[ins.out] = (f"w{p}" if ins.symbol == "+" else f"-w{p}", f"w{q}", f"w{x}", y)
+            taken.add(y)
+        elif product(x):  # p*q + y, p*q - y
+            p, q = defs[x].args
+            out[ins.out] = (f"w{p}", f"w{q}", f"w{y}" if ins.symbol == "+" else f"-w{y}", x)
+            taken.add(x)
+    return out
+
+
+def c_statements(kernel: Kernel, input_names: list[str], output_names: list[str],
+                 muladd: str | None = None) -> list[str]:
     """C99 body: declarations of the work slots, the assignments, the stores to outputs
-    (row-major).  Inputs and outputs are ``const double*`` / ``double*`` named as given."""
-    slots = sorted({ins.out for ins in kernel.body})
+    (row-major).  Inputs and outputs are ``const double*`` / ``double*`` named as given.
+    With ``muladd`` (the name of a macro ``M(a, b, c)`` for a * b + c), every sum of
+    :func:`multiply_adds` is one ``M(a, b, c)`` and its product is not written on its own."""
+    fused = multiply_adds(kernel) if muladd else {}
+    products = {f[3] for f in fused.values()}
+    slots = sorted({ins.out for ins in kernel.body} - products)
     lines = []
     for k in range(0, len(slots), 12):
         lines.append("double " + ", ".join(f"w{s}" for s in slots[k:k + 12]) + ";")
-    lines += _assignments(kernel, input_names, "c")
+    for ins in kernel.body:
+        if ins.out in products:
+            continue
+        if ins.out in fused:
+            a, b, c, _ = fused[ins.out]
+            lines.append(f"w{ins.out} = {muladd}({a}, {b}, {c});")
+        else:
+            lines.append(_assignment(ins, input_names, "c"))
     for o, port in enumerate(kernel.outputs):
         for e in range(port.size):
             lines.append(f"{output_names[o]}[{e}] = {result_ref(kernel, o, e)};")

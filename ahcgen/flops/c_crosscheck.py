@@ -17,7 +17,8 @@ _PRODUCT = re.compile(r"/\* product (\w+) \((\d+) x (\d+)\): tau = \w+ theta [-+
 
 def classify_c_expression(rhs: str) -> str | None:
     """The counter class of the right-hand side of one ``wN = ...;`` line, or None if it is
-    free (an input read ``q[3]`` or a constant)."""
+    free (an input read ``q[3]`` or a constant); "muladd" for the printer's multiply-add
+    macro, which counts one mul and one add."""
     rhs = rhs.strip()
     if re.fullmatch(r"[A-Za-z_]\w*\[\d+\]", rhs) or re.fullmatch(_NUM, rhs):
         return None
@@ -33,6 +34,8 @@ def classify_c_expression(rhs: str) -> str | None:
     mo = re.fullmatch(rf"{_W} ([-+*/]) {_W}", rhs)
     if mo:
         return {"+": "add", "-": "add", "*": "mul", "/": "div"}[mo.group(1)]
+    if re.fullmatch(rf"[A-Z][A-Z0-9_]*_MULADD\(-?{_W}, {_W}, -?{_W}\)", rhs):
+        return "muladd"  # a * b + c: one mul and one add (docs/flops.md)
     if re.fullmatch(rf"[a-z][a-z0-9]*\({_W}(, {_W})?\)", rhs):
         return "fun"
     raise ValueError(f"unrecognised C expression: {rhs!r}")
@@ -60,8 +63,8 @@ def c_kernel_counts(text: str, prefix: str) -> dict[str, int]:
         mo = _ASSIGN.match(line)
         if mo:
             kind = classify_c_expression(mo.group(1))
-            if kind:
-                c[kind] += 1
+            for k in (("mul", "add") if kind == "muladd" else (kind,) if kind else ()):
+                c[k] += 1
         elif "=" in line and not line.strip().startswith(("double ", "(void)")) \
                 and not _STORE.match(line):
             raise ValueError(f"unrecognised C line in {prefix}_kernel: {line.strip()!r}")

@@ -11,6 +11,16 @@
 
 #include "planar3_table_controller.h"
 
+/* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
+ * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
+ * aarch64), else the plain expression, which is the same double as the unfused code
+ * (docs/performance.md, "Multiply-adds"). */
+#ifdef FP_FAST_FMA
+#define PLANAR3_TABLE_CONTROLLER_MULADD(a, b, c) fma(a, b, c)
+#else
+#define PLANAR3_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
+#endif
+
 /* operations per call: 55 add, 65 mul, 1 div, 5 fun (126 total: the kernel's 54 and the regressor product loops' 72), before Gamma^-1 y */
 static void planar3_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
@@ -29,13 +39,12 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     (void)Kp;
     (void)Kf;
     (void)sigma;
-    double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-    double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-    double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-    double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75;
+    double w0, w1, w2, w3, w4, w5, w6, w7, w9, w10, w11, w13;
+    double w14, w15, w16, w17, w18, w19, w20, w22, w24, w25, w26, w27;
+    double w28, w30, w31, w32, w33, w34, w35, w36, w37, w39, w40, w42;
+    double w43, w45, w46, w47, w48, w49, w50, w51, w52, w54, w56, w57;
+    double w58, w59, w60, w62, w63, w65, w66, w68, w70, w71, w72, w73;
+    double w75;
     w0 = -1.0;
     w1 = 1.0;
     w2 = 3.1666666666666665;
@@ -44,12 +53,10 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     w5 = q[1];
     w6 = w4 + w5;
     w7 = cos(w6);
-    w8 = w3 * w7;
-    w9 = w2 + w8;
+    w9 = PLANAR3_TABLE_CONTROLLER_MULADD(w3, w7, w2);
     w10 = -1.6666666666666667;
     w11 = cos(w4);
-    w12 = w10 * w11;
-    w13 = w9 + w12;
+    w13 = PLANAR3_TABLE_CONTROLLER_MULADD(w10, w11, w9);
     w14 = w13*w13;
     w15 = w1 - w14;
     w16 = sqrt(w15);
@@ -57,16 +64,13 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     w18 = sin(w6);
     w19 = w3 * w18;
     w20 = sin(w4);
-    w21 = w10 * w20;
-    w22 = w19 + w21;
-    w23 = w17 * w22;
-    w24 = w0 - w23;
+    w22 = PLANAR3_TABLE_CONTROLLER_MULADD(w10, w20, w19);
+    w24 = PLANAR3_TABLE_CONTROLLER_MULADD(-w17, w22, w0);
     w25 = Kf[0];
     w26 = lam[0];
     w27 = lam_d[0];
     w28 = w26 - w27;
-    w29 = w25 * w28;
-    w30 = w29 - w26;
+    w30 = PLANAR3_TABLE_CONTROLLER_MULADD(w25, w28, -w26);
     w31 = w24 * w30;
     w32 = Kv[0];
     w33 = dq[0];
@@ -74,14 +78,11 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     w35 = kr[0];
     w36 = q2d[0];
     w37 = w4 - w36;
-    w38 = w35 * w37;
-    w39 = w34 - w38;
+    w39 = PLANAR3_TABLE_CONTROLLER_MULADD(-w35, w37, w34);
     w40 = w33 - w39;
-    w41 = w32 * w40;
-    w42 = w31 + w41;
+    w42 = PLANAR3_TABLE_CONTROLLER_MULADD(w32, w40, w31);
     w43 = Kp[0];
-    w44 = w43 * w37;
-    w45 = w42 + w44;
+    w45 = PLANAR3_TABLE_CONTROLLER_MULADD(w43, w37, w42);
     w46 = sigma[0];
     w47 = w37*w37;
     w48 = q2d[1];
@@ -89,29 +90,22 @@ static void planar3_table_controller_kernel(const double *q, const double *dq, c
     w50 = w49*w49;
     w51 = w47 + w50;
     w52 = w46 * w51;
-    w53 = w52 * w40;
-    w54 = w45 + w53;
-    w55 = w17 * w19;
-    w56 = w0 - w55;
+    w54 = PLANAR3_TABLE_CONTROLLER_MULADD(w52, w40, w45);
+    w56 = PLANAR3_TABLE_CONTROLLER_MULADD(-w17, w19, w0);
     w57 = w56 * w30;
     w58 = Kv[1];
     w59 = dq[1];
     w60 = dq2d[1];
-    w61 = w35 * w49;
-    w62 = w60 - w61;
+    w62 = PLANAR3_TABLE_CONTROLLER_MULADD(-w35, w49, w60);
     w63 = w59 - w62;
-    w64 = w58 * w63;
-    w65 = w57 + w64;
+    w65 = PLANAR3_TABLE_CONTROLLER_MULADD(w58, w63, w57);
     w66 = Kp[1];
-    w67 = w66 * w49;
-    w68 = w65 + w67;
-    w69 = w52 * w63;
-    w70 = w68 + w69;
+    w68 = PLANAR3_TABLE_CONTROLLER_MULADD(w66, w49, w65);
+    w70 = PLANAR3_TABLE_CONTROLLER_MULADD(w52, w63, w68);
     w71 = w39 - w33;
     w72 = w24 * w71;
     w73 = w62 - w59;
-    w74 = w56 * w73;
-    w75 = w72 + w74;
+    w75 = PLANAR3_TABLE_CONTROLLER_MULADD(w56, w73, w72);
     tau_pre[0] = w54;
     tau_pre[1] = w70;
     tau_pre[2] = w30;

@@ -11,6 +11,16 @@
 
 #include "planar3_wall_table_controller.h"
 
+/* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
+ * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
+ * aarch64), else the plain expression, which is the same double as the unfused code
+ * (docs/performance.md, "Multiply-adds"). */
+#ifdef FP_FAST_FMA
+#define PLANAR3_WALL_TABLE_CONTROLLER_MULADD(a, b, c) fma(a, b, c)
+#else
+#define PLANAR3_WALL_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
+#endif
+
 /* operations per call: 60 add, 81 mul, 2 div, 6 fun (149 total: the kernel's 77 and the regressor product loops' 72), before Gamma^-1 y */
 static void planar3_wall_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
@@ -29,15 +39,13 @@ static void planar3_wall_table_controller_kernel(const double *q, const double *
     (void)Kp;
     (void)Kf;
     (void)sigma;
-    double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-    double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-    double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-    double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-    double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-    double w96, w97, w98;
+    double w0, w1, w2, w3, w4, w5, w6, w8, w9, w10, w11, w12;
+    double w13, w14, w15, w16, w17, w18, w19, w20, w21, w23, w24, w26;
+    double w27, w28, w29, w31, w32, w33, w35, w36, w38, w39, w40, w41;
+    double w43, w44, w46, w47, w48, w49, w50, w51, w53, w54, w56, w57;
+    double w59, w60, w61, w62, w63, w64, w65, w66, w68, w69, w70, w71;
+    double w73, w74, w75, w76, w78, w79, w80, w82, w84, w85, w87, w88;
+    double w90, w92, w93, w94, w95, w97, w98;
     w0 = Kv[0];
     w1 = dq[0];
     w2 = dq2d[0];
@@ -45,8 +53,7 @@ static void planar3_wall_table_controller_kernel(const double *q, const double *
     w4 = q[0];
     w5 = q2d[0];
     w6 = w4 - w5;
-    w7 = w3 * w6;
-    w8 = w2 - w7;
+    w8 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w3, w6, w2);
     w9 = w1 - w8;
     w10 = w0 * w9;
     w11 = cos(w4);
@@ -60,44 +67,34 @@ static void planar3_wall_table_controller_kernel(const double *q, const double *
     w19 = sin(w12);
     w20 = -0.3;
     w21 = cos(w15);
-    w22 = w20 * w21;
     w23 = -0.4;
-    w24 = w22 + w23;
-    w25 = w19 * w24;
-    w26 = w18 - w25;
+    w24 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w20, w21, w23);
+    w26 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w19, w24, w18);
     w27 = w11 * w26;
     w28 = sin(w4);
     w29 = w19 * w17;
-    w30 = w13 * w24;
-    w31 = w29 + w30;
+    w31 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w13, w24, w29);
     w32 = -0.5;
     w33 = w31 + w32;
-    w34 = w28 * w33;
-    w35 = w27 - w34;
+    w35 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w28, w33, w27);
     w36 = w11 * w19;
-    w37 = w28 * w13;
-    w38 = w36 + w37;
+    w38 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w28, w13, w36);
     w39 = w14 * w38;
     w40 = w21 * w39;
     w41 = w11 * w13;
-    w42 = w28 * w19;
-    w43 = w41 - w42;
+    w43 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w28, w19, w41);
     w44 = w20 * w43;
-    w45 = w16 * w44;
-    w46 = w40 - w45;
+    w46 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w16, w44, w40);
     w47 = w35 / w46;
     w48 = Kf[0];
     w49 = lam[0];
     w50 = lam_d[0];
     w51 = w49 - w50;
-    w52 = w48 * w51;
-    w53 = w52 - w49;
+    w53 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w48, w51, -w49);
     w54 = w46 * w53;
-    w55 = w47 * w54;
-    w56 = w10 - w55;
+    w56 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w47, w54, w10);
     w57 = Kp[0];
-    w58 = w57 * w6;
-    w59 = w56 + w58;
+    w59 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w57, w6, w56);
     w60 = sigma[0];
     w61 = w6*w6;
     w62 = q2d[1];
@@ -105,37 +102,28 @@ static void planar3_wall_table_controller_kernel(const double *q, const double *
     w64 = w63*w63;
     w65 = w61 + w64;
     w66 = w60 * w65;
-    w67 = w66 * w9;
-    w68 = w59 + w67;
+    w68 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w66, w9, w59);
     w69 = Kv[1];
     w70 = dq[1];
     w71 = dq2d[1];
-    w72 = w3 * w63;
-    w73 = w71 - w72;
+    w73 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w3, w63, w71);
     w74 = w70 - w73;
     w75 = w69 * w74;
     w76 = w11 * w17;
-    w77 = w28 * w24;
-    w78 = w76 - w77;
+    w78 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w28, w24, w76);
     w79 = w13 * w78;
     w80 = w28 * w17;
-    w81 = w11 * w24;
-    w82 = w80 + w81;
-    w83 = w19 * w82;
-    w84 = w79 - w83;
+    w82 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w11, w24, w80);
+    w84 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w19, w82, w79);
     w85 = w84 / w46;
-    w86 = w85 * w54;
-    w87 = w75 - w86;
+    w87 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(-w85, w54, w75);
     w88 = Kp[1];
-    w89 = w88 * w63;
-    w90 = w87 + w89;
-    w91 = w66 * w74;
-    w92 = w90 + w91;
+    w90 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w88, w63, w87);
+    w92 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w66, w74, w90);
     w93 = w8 - w1;
     w94 = w47 * w93;
     w95 = w73 - w70;
-    w96 = w85 * w95;
-    w97 = w94 + w96;
+    w97 = PLANAR3_WALL_TABLE_CONTROLLER_MULADD(w85, w95, w94);
     w98 = -w97;
     tau_pre[0] = w68;
     tau_pre[1] = w92;

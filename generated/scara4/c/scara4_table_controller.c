@@ -11,6 +11,16 @@
 
 #include "scara4_table_controller.h"
 
+/* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
+ * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
+ * aarch64), else the plain expression, which is the same double as the unfused code
+ * (docs/performance.md, "Multiply-adds"). */
+#ifdef FP_FAST_FMA
+#define SCARA4_TABLE_CONTROLLER_MULADD(a, b, c) fma(a, b, c)
+#else
+#define SCARA4_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
+#endif
+
 /* operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total: the kernel's 53 and the regressor product loops' 80), before Gamma^-1 y */
 static void scara4_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
@@ -29,13 +39,12 @@ static void scara4_table_controller_kernel(const double *q, const double *dq, co
     (void)Kp;
     (void)Kf;
     (void)sigma;
-    double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-    double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-    double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-    double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75, w76, w77;
+    double w0, w1, w2, w3, w4, w5, w6, w8, w9, w10, w11, w12;
+    double w14, w15, w16, w17, w18, w19, w20, w21, w22, w23, w25, w27;
+    double w28, w30, w31, w32, w33, w34, w35, w36, w37, w38, w39, w40;
+    double w41, w42, w44, w45, w46, w47, w49, w50, w51, w53, w54, w56;
+    double w58, w59, w60, w61, w63, w64, w65, w66, w68, w70, w71, w72;
+    double w73, w75, w76, w77;
     w0 = Kv[0];
     w1 = dq[0];
     w2 = dq2d[0];
@@ -43,30 +52,25 @@ static void scara4_table_controller_kernel(const double *q, const double *dq, co
     w4 = q[0];
     w5 = q2d[0];
     w6 = w4 - w5;
-    w7 = w3 * w6;
-    w8 = w2 - w7;
+    w8 = SCARA4_TABLE_CONTROLLER_MULADD(-w3, w6, w2);
     w9 = w1 - w8;
     w10 = w0 * w9;
     w11 = -0.035;
     w12 = sin(w4);
-    w13 = w11 * w12;
     w14 = -0.025;
     w15 = q[1];
     w16 = w4 + w15;
     w17 = sin(w16);
     w18 = w14 * w17;
-    w19 = w13 + w18;
+    w19 = SCARA4_TABLE_CONTROLLER_MULADD(w11, w12, w18);
     w20 = Kf[0];
     w21 = lam[0];
     w22 = lam_d[0];
     w23 = w21 - w22;
-    w24 = w20 * w23;
-    w25 = w24 - w21;
-    w26 = w19 * w25;
-    w27 = w10 - w26;
+    w25 = SCARA4_TABLE_CONTROLLER_MULADD(w20, w23, -w21);
+    w27 = SCARA4_TABLE_CONTROLLER_MULADD(-w19, w25, w10);
     w28 = Kp[0];
-    w29 = w28 * w6;
-    w30 = w27 + w29;
+    w30 = SCARA4_TABLE_CONTROLLER_MULADD(w28, w6, w27);
     w31 = sigma[0];
     w32 = w6*w6;
     w33 = q2d[1];
@@ -79,39 +83,30 @@ static void scara4_table_controller_kernel(const double *q, const double *dq, co
     w40 = w39*w39;
     w41 = w36 + w40;
     w42 = w31 * w41;
-    w43 = w42 * w9;
-    w44 = w30 + w43;
+    w44 = SCARA4_TABLE_CONTROLLER_MULADD(w42, w9, w30);
     w45 = Kv[1];
     w46 = dq[1];
     w47 = dq2d[1];
-    w48 = w3 * w34;
-    w49 = w47 - w48;
+    w49 = SCARA4_TABLE_CONTROLLER_MULADD(-w3, w34, w47);
     w50 = w46 - w49;
     w51 = w45 * w50;
-    w52 = w18 * w25;
-    w53 = w51 - w52;
+    w53 = SCARA4_TABLE_CONTROLLER_MULADD(-w18, w25, w51);
     w54 = Kp[1];
-    w55 = w54 * w34;
-    w56 = w53 + w55;
-    w57 = w42 * w50;
-    w58 = w56 + w57;
+    w56 = SCARA4_TABLE_CONTROLLER_MULADD(w54, w34, w53);
+    w58 = SCARA4_TABLE_CONTROLLER_MULADD(w42, w50, w56);
     w59 = Kv[2];
     w60 = dq[3];
     w61 = dq2d[2];
-    w62 = w3 * w39;
-    w63 = w61 - w62;
+    w63 = SCARA4_TABLE_CONTROLLER_MULADD(-w3, w39, w61);
     w64 = w60 - w63;
     w65 = w59 * w64;
     w66 = Kp[2];
-    w67 = w66 * w39;
-    w68 = w65 + w67;
-    w69 = w42 * w64;
-    w70 = w68 + w69;
+    w68 = SCARA4_TABLE_CONTROLLER_MULADD(w66, w39, w65);
+    w70 = SCARA4_TABLE_CONTROLLER_MULADD(w42, w64, w68);
     w71 = w8 - w1;
     w72 = w19 * w71;
     w73 = w49 - w46;
-    w74 = w18 * w73;
-    w75 = w72 + w74;
+    w75 = SCARA4_TABLE_CONTROLLER_MULADD(w18, w73, w72);
     w76 = -w75;
     w77 = w63 - w60;
     tau_pre[0] = w44;

@@ -11,6 +11,16 @@
 
 #include "ur6_table_controller.h"
 
+/* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
+ * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
+ * aarch64), else the plain expression, which is the same double as the unfused code
+ * (docs/performance.md, "Multiply-adds"). */
+#ifdef FP_FAST_FMA
+#define UR6_TABLE_CONTROLLER_MULADD(a, b, c) fma(a, b, c)
+#else
+#define UR6_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
+#endif
+
 /* operations per call: 376 add, 418 mul, 0 div, 1 fun (795 total: the kernel's 69 and the regressor product loops' 726), before Gamma^-1 y */
 static void ur6_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
@@ -29,15 +39,14 @@ static void ur6_table_controller_kernel(const double *q, const double *dq, const
     (void)Kp;
     (void)Kf;
     (void)sigma;
-    double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-    double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-    double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-    double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-    double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-    double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-    double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-    double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-    double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105;
+    double w0, w1, w2, w3, w4, w5, w6, w8, w9, w10, w11, w13;
+    double w14, w15, w16, w17, w18, w19, w20, w21, w22, w23, w24, w25;
+    double w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36, w38;
+    double w39, w40, w41, w43, w44, w45, w46, w48, w50, w51, w52, w53;
+    double w55, w56, w57, w58, w60, w62, w63, w64, w65, w67, w68, w69;
+    double w70, w71, w73, w74, w75, w76, w77, w79, w80, w82, w83, w85;
+    double w87, w88, w89, w90, w92, w93, w94, w95, w97, w99, w100, w101;
+    double w102, w103, w104, w105;
     w0 = Kv[0];
     w1 = dq[0];
     w2 = dq2d[0];
@@ -45,13 +54,11 @@ static void ur6_table_controller_kernel(const double *q, const double *dq, const
     w4 = q[0];
     w5 = q2d[0];
     w6 = w4 - w5;
-    w7 = w3 * w6;
-    w8 = w2 - w7;
+    w8 = UR6_TABLE_CONTROLLER_MULADD(-w3, w6, w2);
     w9 = w1 - w8;
     w10 = w0 * w9;
     w11 = Kp[0];
-    w12 = w11 * w6;
-    w13 = w10 + w12;
+    w13 = UR6_TABLE_CONTROLLER_MULADD(w11, w6, w10);
     w14 = sigma[0];
     w15 = w6*w6;
     w16 = q[1];
@@ -75,69 +82,53 @@ static void ur6_table_controller_kernel(const double *q, const double *dq, const
     w34 = w33*w33;
     w35 = w30 + w34;
     w36 = w14 * w35;
-    w37 = w36 * w9;
-    w38 = w13 + w37;
+    w38 = UR6_TABLE_CONTROLLER_MULADD(w36, w9, w13);
     w39 = Kv[1];
     w40 = dq[1];
     w41 = dq2d[1];
-    w42 = w3 * w18;
-    w43 = w41 - w42;
+    w43 = UR6_TABLE_CONTROLLER_MULADD(-w3, w18, w41);
     w44 = w40 - w43;
     w45 = w39 * w44;
     w46 = Kp[1];
-    w47 = w46 * w18;
-    w48 = w45 + w47;
-    w49 = w36 * w44;
-    w50 = w48 + w49;
+    w48 = UR6_TABLE_CONTROLLER_MULADD(w46, w18, w45);
+    w50 = UR6_TABLE_CONTROLLER_MULADD(w36, w44, w48);
     w51 = Kv[2];
     w52 = dq[2];
     w53 = dq2d[2];
-    w54 = w3 * w23;
-    w55 = w53 - w54;
+    w55 = UR6_TABLE_CONTROLLER_MULADD(-w3, w23, w53);
     w56 = w52 - w55;
     w57 = w51 * w56;
     w58 = Kp[2];
-    w59 = w58 * w23;
-    w60 = w57 + w59;
-    w61 = w36 * w56;
-    w62 = w60 + w61;
+    w60 = UR6_TABLE_CONTROLLER_MULADD(w58, w23, w57);
+    w62 = UR6_TABLE_CONTROLLER_MULADD(w36, w56, w60);
     w63 = 0.5;
     w64 = 0.2;
     w65 = cos(w26);
-    w66 = w64 * w65;
-    w67 = w63 + w66;
+    w67 = UR6_TABLE_CONTROLLER_MULADD(w64, w65, w63);
     w68 = Kf[0];
     w69 = lam[0];
     w70 = lam_d[0];
     w71 = w69 - w70;
-    w72 = w68 * w71;
-    w73 = w72 - w69;
+    w73 = UR6_TABLE_CONTROLLER_MULADD(w68, w71, -w69);
     w74 = w67 * w73;
     w75 = Kv[3];
     w76 = dq[3];
     w77 = dq2d[3];
-    w78 = w3 * w28;
-    w79 = w77 - w78;
+    w79 = UR6_TABLE_CONTROLLER_MULADD(-w3, w28, w77);
     w80 = w76 - w79;
-    w81 = w75 * w80;
-    w82 = w74 + w81;
+    w82 = UR6_TABLE_CONTROLLER_MULADD(w75, w80, w74);
     w83 = Kp[3];
-    w84 = w83 * w28;
-    w85 = w82 + w84;
-    w86 = w36 * w80;
-    w87 = w85 + w86;
+    w85 = UR6_TABLE_CONTROLLER_MULADD(w83, w28, w82);
+    w87 = UR6_TABLE_CONTROLLER_MULADD(w36, w80, w85);
     w88 = Kv[4];
     w89 = dq[5];
     w90 = dq2d[4];
-    w91 = w3 * w33;
-    w92 = w90 - w91;
+    w92 = UR6_TABLE_CONTROLLER_MULADD(-w3, w33, w90);
     w93 = w89 - w92;
     w94 = w88 * w93;
     w95 = Kp[4];
-    w96 = w95 * w33;
-    w97 = w94 + w96;
-    w98 = w36 * w93;
-    w99 = w97 + w98;
+    w97 = UR6_TABLE_CONTROLLER_MULADD(w95, w33, w94);
+    w99 = UR6_TABLE_CONTROLLER_MULADD(w36, w93, w97);
     w100 = w79 - w76;
     w101 = w67 * w100;
     w102 = w8 - w1;
