@@ -70,6 +70,30 @@ def built(tmp_path_factory):
     return get
 
 
+def package_builder(out: Path, examples: dict):
+    """key -> (Build, loaded package) for key = an example's name, or its name + "_integral"
+    for the integral force law; built into OUT with its own table, once per key."""
+    from ahcgen import load
+    from ahcgen.build import build
+    from ahcgen.codegen.render import write_atomically
+    from ahcgen.description.load import load_robot, with_force_law
+
+    got = {}
+
+    def get(key):
+        if key not in got:
+            name, integral = key.removesuffix("_integral"), key.endswith("_integral")
+            spec = load_robot(examples[name])
+            if integral:
+                spec = with_force_law(spec, "integral")
+            b = build(spec, table_dir=out / key)
+            write_atomically(b.files, out / key / spec.name)
+            got[key] = (b, load(out / key / spec.name))
+        return got[key]
+
+    return get
+
+
 def rel_err(a, b) -> float:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     assert a.shape == b.shape, (a.shape, b.shape)

@@ -15,13 +15,9 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES, rel_err
+from conftest import ALL_EXAMPLES, package_builder, rel_err
 
-from ahcgen import load
-from ahcgen.build import build
 from ahcgen.codegen.c_files import initial_state
-from ahcgen.codegen.render import write_atomically
-from ahcgen.description.load import load_robot, with_force_law
 
 CONTROLLERS = ("LagrangeController", "TableController", "NewtonEulerController", "ComputedTorqueController")
 
@@ -38,21 +34,7 @@ def cache(tmp_path_factory, monkeypatch_module):
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory, cache):
     """name or name + "_integral" -> (Build, package), built once per module."""
-    out = tmp_path_factory.mktemp("ext_pkgs")
-    got = {}
-
-    def get(key):
-        if key not in got:
-            name, integral = key.removesuffix("_integral"), key.endswith("_integral")
-            spec = load_robot(ALL_EXAMPLES[name])
-            if integral:
-                spec = with_force_law(spec, "integral")
-            b = build(spec, table_dir=out / key)
-            write_atomically(b.files, out / key / spec.name)
-            got[key] = (b, load(out / key / spec.name))
-        return got[key]
-
-    return get
+    return package_builder(tmp_path_factory.mktemp("ext_pkgs"), ALL_EXAMPLES)
 
 
 def controllers(pkg, cls_name, monkeypatch):

@@ -19,16 +19,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES, ROOT, rel_err
+from conftest import ALL_EXAMPLES, ROOT, package_builder, rel_err
 
-from ahcgen import load
-from ahcgen.build import build
 from ahcgen.codegen.c_files import initial_state
 from ahcgen.controllers import base as controllers_base
 from ahcgen.codegen.controllers import c_prefix, controller_files
-from ahcgen.codegen.render import write_atomically
 from ahcgen.derivation import derive
-from ahcgen.description.load import load_robot, with_force_law
+from ahcgen.description.load import load_robot
 
 EXAMPLES = {**ALL_EXAMPLES, "planar3_friction": ROOT / "examples" / "planar3_friction.yaml"}
 LOOPED = ("lagrange", "table", "computed_torque")
@@ -44,21 +41,7 @@ def robot(tmp_path_factory, monkeypatch_module):
     loops the table's only: base.LOOP_PRODUCTS, docs/performance.md)."""
     monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("products_cache")))
     monkeypatch_module.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED))
-    out = tmp_path_factory.mktemp("products_pkgs")
-    got = {}
-
-    def get(key):
-        if key not in got:
-            name, integral = key.removesuffix("_integral"), key.endswith("_integral")
-            spec = load_robot(EXAMPLES[name])
-            if integral:
-                spec = with_force_law(spec, "integral")
-            b = build(spec, table_dir=out / key)
-            write_atomically(b.files, out / key / spec.name)
-            got[key] = (b, load(out / key / spec.name))
-        return got[key]
-
-    return get
+    return package_builder(tmp_path_factory.mktemp("products_pkgs"), EXAMPLES)
 
 
 def _states(b, pkg, ctrl, count, seed):
