@@ -6,7 +6,7 @@ W2 theta2 and y = [W1' E ns; W2' ns] and compute them in ``<prefix>_products``.
 
 The oracle is the Python backend, which prints the full kernel (Controller.kernel, unchanged):
 the C step equals it to 1e-12 relative on random states, with the paper's force law and the
-integral one, on planar3, ur6 and the Panda (and on planar3_friction, whose table controller
+integral one on planar3, the paper's on ur6 (and on planar3_friction, whose table controller
 keeps the single kernel: its Coulomb columns are evaluated on line), through the portable
 loops (the C backend's default flags) and through the AVX2/FMA path (-march=native, where the
 machine has it).  The C text is checked to contain the products, so that a silent fallback to
@@ -67,9 +67,10 @@ def _states(b, pkg, ctrl, count, seed):
     return out
 
 
-#: ur6's and the Panda's C take a minute each to compile: slow
-KEYS = ["planar3", "planar3_integral", "planar3_friction",
-        *(pytest.param(k, marks=pytest.mark.slow) for k in ("ur6", "ur6_integral", "panda", "panda_integral"))]
+#: ur6's C takes half a minute to compile: slow.  The split Lagrange and computed-torque
+#: steps are not shipped (LOOP_PRODUCTS), so one 6-joint arm checks them; the shipped table
+#: split of ur6 and the Panda under both force laws is checked by tests/test_c_extension.py
+KEYS = ["planar3", "planar3_integral", "planar3_friction", pytest.param("ur6", marks=pytest.mark.slow)]
 
 
 @pytest.mark.parametrize("key", KEYS)
