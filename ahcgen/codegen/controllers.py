@@ -204,21 +204,27 @@ def _product_context(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[d
     return out
 
 
+def product_block_counts(r: int, p: int, adaptive: bool) -> dict[str, int]:
+    """Arithmetic of one product block W (r x p) in the portable loops of <prefix>_products:
+    tau = W theta -/+ tau_pre costs r p mul and r p add (p - 1 per row, the sums started at
+    the first products, and 1 with tau_pre); y = W' t (if ``adaptive``) r p mul and (r - 1) p add."""
+    mul, add = r * p, r * p
+    if adaptive:
+        mul += r * p
+        add += (r - 1) * p
+    return {"add": add, "mul": mul, "div": 0, "fun": 0, "total": add + mul}
+
+
 def product_loop_counts(products) -> dict[str, int]:
-    """Arithmetic of the product loops, from their dimensions: per row of W theta p mul and
-    p - 1 add (the partial sums start from the first products) plus the add with tau_pre; per
-    W' t block r p mul and (r - 1) p add."""
-    add = mul = 0
+    """Arithmetic of all the product blocks of a step (:func:`product_block_counts`)."""
+    out = {"add": 0, "mul": 0, "div": 0, "fun": 0, "total": 0}
     for pr in products:
         r, p = pr.shape
         if r == 0 or p == 0:
             continue
-        mul += r * p
-        add += r * p  # (p - 1) + 1 per row
-        if pr.y is not None:
-            mul += r * p
-            add += (r - 1) * p
-    return {"add": add, "mul": mul, "div": 0, "fun": 0, "total": add + mul}
+        for k, v in product_block_counts(r, p, pr.y is not None).items():
+            out[k] += v
+    return out
 
 
 def constructor_arguments(c: Controller) -> list[str]:

@@ -80,16 +80,13 @@ def c_product_counts(text: str, prefix: str) -> dict[str, int]:
     sums started at zero: 4 more additions per row of W theta (p >= 4), 1 more per column of y
     in the four-column steps (docs/flops.md).
     Zero when the step calls the whole kernel."""
+    from ..codegen.controllers import product_block_counts
+
     body = _function_body(text, f"int {prefix}_step(")
     c = zero()
     blocks = _PRODUCT.findall(body)
-    for _, r, p, adapt in blocks:
-        r, p = int(r), int(p)
-        c["mul"] += r * p
-        c["add"] += r * p
-        if adapt:
-            c["mul"] += r * p
-            c["add"] += (r - 1) * p
+    for _, r, p, adapt in blocks:  # the dimensions read off the C text
+        c = plus(c, product_block_counts(int(r), int(p), bool(adapt)))
     if blocks:  # the loops themselves, not only their comments
         helper = _function_body(text, f"static void {prefix}_products(")
         assert "dot[r] += W[r * P + j] * th[j];" in helper and "yj += W[r * P + j] * t[r];" in helper
