@@ -11,7 +11,7 @@ from ..controllers.base import Controller, ControllerDef
 from ..controllers.force_law import ForceGains
 from ..description.schema import RobotSpec, gain_matrix
 from ..errors import InputError
-from .printers import c_statements, literal, ops_comment
+from .printers import c_statements, literal, ops_comment, trig_batches
 from .render import render
 from .status import status_context
 from .python import function_context, math_imports
@@ -180,7 +180,8 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
         "kernel_lines": c_statements(kernel, kernel_args, [p.name for p in kernel.outputs],
-                                     muladd=f"{prefix.upper()}_MULADD"),
+                                     muladd=f"{prefix.upper()}_MULADD", sincos=f"{prefix}_sincos"),
+        "trig": bool(trig_batches(kernel)),
         "force_outputs": force_outputs,
         "row_inputs": row_inputs, "row_size": row_inputs[-1]["stop"] if row_inputs else 0,
         "step_outputs": step_outputs, "out_size": step_outputs[-1]["stop"],

@@ -2,7 +2,9 @@
 C99 statements.  Templates only lay out what is printed here."""
 from __future__ import annotations
 
+import heapq
 from collections import Counter
+from dataclasses import dataclass
 
 from ..functions import CALLS, MATH_NAMES
 from ..kernel import Instr, Kernel
@@ -108,22 +110,134 @@ def multiply_adds(kernel: Kernel) -> dict[int, tuple[str, str, str, int]]:
     return out
 
 
+#: functions evaluated together by the C helper ``<prefix>_sincos`` (docs/performance.md,
+#: "Sines and cosines, four at a time"), lanes per SIMD step
+TRIG = ("sin", "cos")
+TRIG_LANES = 4
+
+
+@dataclass(frozen=True)
+class TrigBatch:
+    """The sines and cosines of the kernel whose arguments are ready at the same time: per
+    argument slot the slots receiving sin and cos (None where the kernel takes only one)."""
+
+    index: int
+    args: tuple[int, ...]
+    sin: tuple[int | None, ...]
+    cos: tuple[int | None, ...]
+
+    @property
+    def padded(self) -> int:
+        return -(-len(self.args) // TRIG_LANES) * TRIG_LANES
+
+    @property
+    def outs(self) -> tuple[int, ...]:
+        return tuple(w for w in self.sin + self.cos if w is not None)
+
+
+def trig_batches(kernel: Kernel) -> list[TrigBatch]:
+    """Group the kernel's sin and cos calls by depth: an argument's depth is the number of
+    sin and cos calls on its longest path from the inputs, so the arguments of one depth
+    never depend on each other's results (ur6: the four measured joint angles, then the
+    cam-law angle computed from a sine).  A depth with a single argument stays as it is
+    (gcc already makes one ``sincos`` of a sin and a cos)."""
+    depth: dict[int, int] = {}
+    calls: dict[int, dict[str, int]] = {}
+    for ins in kernel.body:
+        if ins.op == "call" and ins.symbol in TRIG:
+            calls.setdefault(ins.args[0], {})[ins.symbol] = ins.out
+            depth[ins.out] = depth.get(ins.args[0], 0) + 1
+        else:
+            depth[ins.out] = max((depth.get(a, 0) for a in ins.args), default=0)
+    groups: dict[int, list[int]] = {}
+    for arg in calls:  # first appearance order
+        groups.setdefault(depth.get(arg, 0), []).append(arg)
+    batches = []
+    for d in sorted(groups):
+        args = groups[d]
+        if len(args) < 2:
+            continue
+        batches.append(TrigBatch(len(batches), tuple(args), tuple(calls[a].get("sin") for a in args),
+                                 tuple(calls[a].get("cos") for a in args)))
+    return batches
+
+
+def _schedule(kernel: Kernel, batches: list[TrigBatch]) -> list[Instr | TrigBatch]:
+    """The body in an order where each batch is one step: a stable topological order (the
+    kernel's own order, except that a batch's arguments and what they need come as early
+    as its first call did, and the batch right after them)."""
+    batched = {w: b for b in batches for w in b.outs}
+    items: list[Instr | TrigBatch] = [ins for ins in kernel.body if ins.out not in batched] + batches
+    position = {ins.out: k for k, ins in enumerate(kernel.body)}
+    producer: dict[int, int] = {}
+    for k, it in enumerate(items):
+        for w in (it.outs if isinstance(it, TrigBatch) else (it.out,)):
+            producer[w] = k
+    deps = [sorted({producer[a] for a in it.args}) for it in items]
+    prio = [min(position[w] for w in it.outs) if isinstance(it, TrigBatch) else position[it.out]
+            for it in items]
+    for k in range(len(items) - len(batches), len(items)):  # pull each batch's inputs forward
+        stack = list(deps[k])
+        while stack:
+            j = stack.pop()
+            if prio[j] > prio[k]:
+                prio[j] = prio[k]
+                stack.extend(deps[j])
+    users: list[list[int]] = [[] for _ in items]
+    waiting = [len(d) for d in deps]
+    for k, d in enumerate(deps):
+        for j in d:
+            users[j].append(k)
+    ready = [(prio[k], k) for k in range(len(items)) if waiting[k] == 0]
+    heapq.heapify(ready)
+    order = []
+    while ready:
+        _, k = heapq.heappop(ready)
+        order.append(items[k])
+        for u in users[k]:
+            waiting[u] -= 1
+            if waiting[u] == 0:
+                heapq.heappush(ready, (prio[u], u))
+    assert len(order) == len(items), "kernel body is not acyclic"
+    return order
+
+
+def _trig_lines(b: TrigBatch, helper: str) -> list[str]:
+    x, s, c = (f"trig_{v}{b.index}" for v in "xsc")
+    lines = [f"{x}[{k}] = w{a};" for k, a in enumerate(b.args)]
+    lines.append(f"{helper}({x}, {s}, {c}, {len(b.args)});")
+    for k in range(len(b.args)):
+        lines += [f"w{w} = {arr}[{k}];" for w, arr in ((b.sin[k], s), (b.cos[k], c)) if w is not None]
+    return lines
+
+
 def c_statements(kernel: Kernel, input_names: list[str], output_names: list[str],
-                 muladd: str | None = None) -> list[str]:
+                 muladd: str | None = None, sincos: str | None = None) -> list[str]:
     """C99 body: declarations of the work slots, the assignments, the stores to outputs
     (row-major).  Inputs and outputs are ``const double*`` / ``double*`` named as given.
     With ``muladd`` (the name of a macro ``M(a, b, c)`` for a * b + c), every sum of
-    :func:`multiply_adds` is one ``M(a, b, c)`` and its product is not written on its own."""
+    :func:`multiply_adds` is one ``M(a, b, c)`` and its product is not written on its own.
+    With ``sincos`` (the name of a function ``f(x, s, c, count)``), every batch of
+    :func:`trig_batches` is one call of it, through arrays ``trig_x<k>``, ``trig_s<k>``,
+    ``trig_c<k>`` padded to a multiple of four lanes (the padding zeros)."""
     fused = multiply_adds(kernel) if muladd else {}
     products = {f[3] for f in fused.values()}
+    batches = trig_batches(kernel) if sincos else []
+    body = _schedule(kernel, batches) if batches else list(kernel.body)
+    batched = {w for b in batches for w in b.outs}
     slots = sorted({ins.out for ins in kernel.body} - products)
     lines = []
     for k in range(0, len(slots), 12):
         lines.append("double " + ", ".join(f"w{s}" for s in slots[k:k + 12]) + ";")
-    for ins in kernel.body:
-        if ins.out in products:
+    for b in batches:
+        lines.append(f"double trig_x{b.index}[{b.padded}] = {{0.0}}, trig_s{b.index}[{b.padded}], "
+                     f"trig_c{b.index}[{b.padded}];")
+    for ins in body:
+        if isinstance(ins, TrigBatch):
+            lines += _trig_lines(ins, sincos)
+        elif ins.out in products or ins.out in batched:
             continue
-        if ins.out in fused:
+        elif ins.out in fused:
             a, b, c, _ = fused[ins.out]
             lines.append(f"w{ins.out} = {muladd}({a}, {b}, {c});")
         else:

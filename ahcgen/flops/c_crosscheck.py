@@ -20,6 +20,8 @@ def classify_c_expression(rhs: str) -> str | None:
     free (an input read ``q[3]`` or a constant); "muladd" for the printer's multiply-add
     macro, which counts one mul and one add."""
     rhs = rhs.strip()
+    if re.fullmatch(r"trig_[sc]\d+\[\d+\]", rhs):
+        return "fun"  # a sine or cosine read from its batch (docs/flops.md)
     if re.fullmatch(r"[A-Za-z_]\w*\[\d+\]", rhs) or re.fullmatch(_NUM, rhs):
         return None
     if re.fullmatch(rf"-{_W}", rhs):
@@ -59,9 +61,18 @@ def c_kernel_counts(text: str, prefix: str) -> dict[str, int]:
     """Operators of ``static void <prefix>_kernel(...)`` in a rendered c/<prefix>.c."""
     body = _function_body(text, f"static void {prefix}_kernel(")
     c = zero()
+    called: dict[str, int] = {}  # trig batch -> lanes its call computed, so far
+    batch_call = re.compile(rf"^\s*{prefix}_sincos\(trig_x(\d+), trig_s\1, trig_c\1, (\d+)\);\s*$")
     for line in body.splitlines():
         mo = _ASSIGN.match(line)
-        if mo:
+        call = batch_call.match(line)
+        if call:  # the sines and cosines are counted where they are read, one fun each
+            _function_body(text, f"static void {prefix}_sincos(")
+            called[call.group(1)] = int(call.group(2))
+        elif mo:
+            read = re.fullmatch(r"trig_[sc](\d+)\[(\d+)\]", mo.group(1).strip())
+            if read and int(read.group(2)) >= called.get(read.group(1), 0):
+                raise ValueError(f"{prefix}_kernel reads {mo.group(1).strip()} before its batch computed it")
             kind = classify_c_expression(mo.group(1))
             for k in (("mul", "add") if kind == "muladd" else (kind,) if kind else ()):
                 c[k] += 1

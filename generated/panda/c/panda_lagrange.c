@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define PANDA_LAGRANGE_SIMD 1
+#else
+#define PANDA_LAGRANGE_SIMD 0
+#endif
 
 #include "panda_lagrange.h"
 
@@ -14,6 +20,63 @@
 #else
 #define PANDA_LAGRANGE_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void panda_lagrange_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if PANDA_LAGRANGE_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 1293 add, 1794 mul, 8 div, 12 fun (3107 total) */
 static void panda_lagrange_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
@@ -214,6 +277,7 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
     double w3171, w3173, w3175, w3177, w3179, w3180, w3182, w3184, w3186, w3188, w3190, w3191;
     double w3193, w3195, w3197, w3199, w3201, w3202, w3204, w3206, w3208, w3210, w3212, w3213;
     double w3215, w3217, w3219, w3221, w3223, w3224, w3226, w3228, w3230, w3232, w3234;
+    double trig_x0[8] = {0.0}, trig_s0[8], trig_c0[8];
     w0 = ddq2d[0];
     w1 = kr[0];
     w2 = dq[0];
@@ -223,10 +287,32 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
     w7 = theta[28];
     w8 = w6 * w7;
     w9 = q[1];
-    w10 = sin(w9);
+    w108 = q[2];
+    w366 = q[3];
+    w378 = q[4];
+    w381 = q[5];
+    w1829 = q[6];
+    trig_x0[0] = w9;
+    trig_x0[1] = w108;
+    trig_x0[2] = w366;
+    trig_x0[3] = w378;
+    trig_x0[4] = w381;
+    trig_x0[5] = w1829;
+    panda_lagrange_sincos(trig_x0, trig_s0, trig_c0, 6);
+    w10 = trig_s0[0];
+    w13 = trig_c0[0];
+    w109 = trig_s0[1];
+    w116 = trig_c0[1];
+    w367 = trig_s0[2];
+    w368 = trig_c0[2];
+    w379 = trig_s0[3];
+    w397 = trig_c0[3];
+    w382 = trig_s0[4];
+    w385 = trig_c0[4];
+    w1832 = trig_s0[5];
+    w1830 = trig_c0[5];
     w11 = w10 * w6;
     w12 = 0.5;
-    w13 = cos(w9);
     w14 = w13 * w2;
     w15 = dq2d[1];
     w16 = q2d[1];
@@ -299,14 +385,11 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
     w104 = PANDA_LAGRANGE_MULADD(-w13, w53, w102);
     w105 = theta[35];
     w107 = PANDA_LAGRANGE_MULADD(w104, w105, w101);
-    w108 = q[2];
-    w109 = sin(w108);
     w110 = 9.81;
     w111 = w110 * w10;
     w112 = -0.316;
     w114 = PANDA_LAGRANGE_MULADD(w112, w65, w111);
     w115 = w109 * w114;
-    w116 = cos(w108);
     w117 = w112 * w31;
     w119 = PANDA_LAGRANGE_MULADD(-w116, w117, w115);
     w120 = w112 * w27;
@@ -488,23 +571,15 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
     w362 = PANDA_LAGRANGE_MULADD(-w10, w360, w357);
     w363 = theta[42];
     w365 = PANDA_LAGRANGE_MULADD(w362, w363, w356);
-    w366 = q[3];
-    w367 = sin(w366);
-    w368 = cos(w366);
     w369 = w368 * w143;
     w371 = PANDA_LAGRANGE_MULADD(-w367, w173, w369);
     w372 = w367 * w135;
     w373 = 0.0825;
     w374 = w373 * w161;
     w376 = PANDA_LAGRANGE_MULADD(-w368, w374, w372);
-    w378 = q[4];
-    w379 = sin(w378);
     w380 = 0.2104;
-    w381 = q[5];
-    w382 = sin(w381);
     w383 = w380 * w382;
     w384 = 0.088;
-    w385 = cos(w381);
     w387 = PANDA_LAGRANGE_MULADD(w384, w385, w383);
     w388 = w379 * w387;
     w389 = w109 * w388;
@@ -514,7 +589,6 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
     w394 = 0.384;
     w395 = w393 + w394;
     w396 = w367 * w395;
-    w397 = cos(w378);
     w399 = -0.0825;
     w400 = PANDA_LAGRANGE_MULADD(w397, w387, w399);
     w402 = PANDA_LAGRANGE_MULADD(-w368, w400, w396);
@@ -1514,10 +1588,7 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
     w1825 = PANDA_LAGRANGE_MULADD(-w10, w1823, w1814);
     w1826 = theta[63];
     w1828 = PANDA_LAGRANGE_MULADD(w1825, w1826, w1801);
-    w1829 = q[6];
-    w1830 = cos(w1829);
     w1831 = w1830 * w1394;
-    w1832 = sin(w1829);
     w1834 = PANDA_LAGRANGE_MULADD(-w1832, w1424, w1831);
     w1836 = PANDA_LAGRANGE_MULADD(-w384, w1402, w990);
     w1837 = w1830 * w1836;

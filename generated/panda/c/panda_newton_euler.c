@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define PANDA_NEWTON_EULER_SIMD 1
+#else
+#define PANDA_NEWTON_EULER_SIMD 0
+#endif
 
 #include "panda_newton_euler.h"
 
@@ -14,6 +20,63 @@
 #else
 #define PANDA_NEWTON_EULER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void panda_newton_euler_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if PANDA_NEWTON_EULER_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 907 add, 1129 mul, 8 div, 12 fun (2056 total) */
 static void panda_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
@@ -156,6 +219,7 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
     double w2166, w2167, w2169, w2170, w2171, w2173, w2174, w2176, w2177, w2178, w2181, w2182;
     double w2184, w2186, w2187, w2189, w2190, w2193, w2194, w2196, w2198, w2199, w2201, w2202;
     double w2204, w2206, w2207, w2209, w2210, w2213, w2214;
+    double trig_x0[8] = {0.0}, trig_s0[8], trig_c0[8];
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -171,7 +235,30 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
     w14 = rho[0];
     w16 = PANDA_NEWTON_EULER_MULADD(-w13, w14, w7);
     w18 = q[1];
-    w19 = sin(w18);
+    w80 = q[2];
+    w199 = q[3];
+    w209 = q[4];
+    w212 = q[5];
+    w865 = q[6];
+    trig_x0[0] = w18;
+    trig_x0[1] = w80;
+    trig_x0[2] = w199;
+    trig_x0[3] = w209;
+    trig_x0[4] = w212;
+    trig_x0[5] = w865;
+    panda_newton_euler_sincos(trig_x0, trig_s0, trig_c0, 6);
+    w19 = trig_s0[0];
+    w28 = trig_c0[0];
+    w83 = trig_s0[1];
+    w81 = trig_c0[1];
+    w203 = trig_s0[2];
+    w200 = trig_c0[2];
+    w210 = trig_s0[3];
+    w228 = trig_c0[3];
+    w213 = trig_s0[4];
+    w216 = trig_c0[4];
+    w869 = trig_s0[5];
+    w866 = trig_c0[5];
     w20 = m_hat[15];
     w21 = w19 * w3;
     w22 = dq2d[1];
@@ -179,7 +266,6 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
     w24 = w18 - w23;
     w26 = PANDA_NEWTON_EULER_MULADD(-w2, w24, w22);
     w27 = w21 * w26;
-    w28 = cos(w18);
     w30 = PANDA_NEWTON_EULER_MULADD(-w28, w7, w27);
     w31 = w28 * w12;
     w32 = w28 * w3;
@@ -217,10 +303,7 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
     w76 = PANDA_NEWTON_EULER_MULADD(w66, w26, -w75);
     w78 = PANDA_NEWTON_EULER_MULADD(w49, w76, w70);
     w79 = w62 - w78;
-    w80 = q[2];
-    w81 = cos(w80);
     w82 = m_hat[24];
-    w83 = sin(w80);
     w84 = w83 * w52;
     w86 = PANDA_NEWTON_EULER_MULADD(-w81, w40, w84);
     w87 = w83 * w21;
@@ -303,22 +386,14 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
     w195 = PANDA_NEWTON_EULER_MULADD(-w135, w102, w193);
     w197 = PANDA_NEWTON_EULER_MULADD(-w155, w195, w192);
     w198 = w166 + w197;
-    w199 = q[3];
-    w200 = cos(w199);
     w201 = m_hat[34];
     w202 = w200 * w96;
-    w203 = sin(w199);
     w205 = PANDA_NEWTON_EULER_MULADD(w203, w127, w202);
     w206 = w200 * w128;
     w208 = PANDA_NEWTON_EULER_MULADD(-w203, w99, w206);
-    w209 = q[4];
-    w210 = sin(w209);
     w211 = 0.2104;
-    w212 = q[5];
-    w213 = sin(w212);
     w214 = w211 * w213;
     w215 = 0.088;
-    w216 = cos(w212);
     w218 = PANDA_NEWTON_EULER_MULADD(w215, w216, w214);
     w219 = w210 * w218;
     w220 = w83 * w219;
@@ -328,7 +403,6 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
     w225 = 0.384;
     w226 = w224 + w225;
     w227 = w203 * w226;
-    w228 = cos(w209);
     w230 = -0.0825;
     w231 = PANDA_NEWTON_EULER_MULADD(w228, w218, w230);
     w233 = PANDA_NEWTON_EULER_MULADD(-w200, w231, w227);
@@ -772,11 +846,8 @@ static void panda_newton_euler_kernel(const double *q, const double *dq, const d
     w862 = PANDA_NEWTON_EULER_MULADD(-w697, w860, w855);
     w863 = w848 + w862;
     w864 = w820 + w863;
-    w865 = q[6];
-    w866 = cos(w865);
     w867 = m_hat[64];
     w868 = w866 * w756;
-    w869 = sin(w865);
     w871 = PANDA_NEWTON_EULER_MULADD(w869, w782, w868);
     w872 = w866 * w783;
     w874 = PANDA_NEWTON_EULER_MULADD(-w869, w759, w872);

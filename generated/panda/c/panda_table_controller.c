@@ -21,6 +21,63 @@
 #define PANDA_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
 
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void panda_table_controller_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if PANDA_TABLE_CONTROLLER_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
+
 /* operations per call: 573 add, 655 mul, 4 div, 10 fun (1242 total: the kernel's 169 and the regressor product loops' 1073), before Gamma^-1 y */
 static void panda_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
@@ -54,6 +111,7 @@ static void panda_table_controller_kernel(const double *q, const double *dq, con
     double w177, w178, w180, w182, w183, w185, w186, w188, w190, w191, w192, w193;
     double w195, w196, w197, w198, w200, w202, w203, w204, w205, w207, w208, w210;
     double w211, w213, w214, w215, w216;
+    double trig_x0[8] = {0.0}, trig_s0[8], trig_c0[8];
     w0 = Kv[0];
     w1 = dq[0];
     w2 = dq2d[0];
@@ -101,35 +159,41 @@ static void panda_table_controller_kernel(const double *q, const double *dq, con
     w48 = PANDA_TABLE_CONTROLLER_MULADD(-w3, w18, w46);
     w49 = w45 - w48;
     w50 = w44 * w49;
-    w51 = cos(w16);
-    w52 = sin(w21);
-    w53 = sin(w26);
+    w64 = q[3];
+    trig_x0[0] = w16;
+    trig_x0[1] = w21;
+    trig_x0[2] = w26;
+    trig_x0[3] = w31;
+    trig_x0[4] = w64;
+    panda_table_controller_sincos(trig_x0, trig_s0, trig_c0, 5);
+    w84 = trig_s0[0];
+    w51 = trig_c0[0];
+    w52 = trig_s0[1];
+    w63 = trig_c0[1];
+    w53 = trig_s0[2];
+    w74 = trig_c0[2];
+    w55 = trig_s0[3];
+    w58 = trig_c0[3];
+    w65 = trig_s0[4];
+    w73 = trig_c0[4];
     w54 = 0.2104;
-    w55 = sin(w31);
     w56 = w54 * w55;
     w57 = 0.088;
-    w58 = cos(w31);
     w60 = PANDA_TABLE_CONTROLLER_MULADD(w57, w58, w56);
     w61 = w53 * w60;
     w62 = w52 * w61;
-    w63 = cos(w21);
-    w64 = q[3];
-    w65 = sin(w64);
     w66 = -0.2104;
     w67 = w66 * w58;
     w69 = PANDA_TABLE_CONTROLLER_MULADD(w57, w55, w67);
     w70 = 0.384;
     w71 = w69 + w70;
     w72 = w65 * w71;
-    w73 = cos(w64);
-    w74 = cos(w26);
     w76 = -0.0825;
     w77 = PANDA_TABLE_CONTROLLER_MULADD(w74, w60, w76);
     w79 = PANDA_TABLE_CONTROLLER_MULADD(-w73, w77, w72);
     w80 = w79 + w76;
     w82 = PANDA_TABLE_CONTROLLER_MULADD(w63, w80, w62);
     w83 = w51 * w82;
-    w84 = sin(w16);
     w85 = w73 * w71;
     w87 = PANDA_TABLE_CONTROLLER_MULADD(w65, w77, w85);
     w88 = 0.316;

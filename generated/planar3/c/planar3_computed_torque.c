@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define PLANAR3_COMPUTED_TORQUE_SIMD 1
+#else
+#define PLANAR3_COMPUTED_TORQUE_SIMD 0
+#endif
 
 #include "planar3_computed_torque.h"
 
@@ -14,6 +20,63 @@
 #else
 #define PLANAR3_COMPUTED_TORQUE_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void planar3_computed_torque_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if PLANAR3_COMPUTED_TORQUE_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 99 add, 130 mul, 3 div, 10 fun (242 total) */
 static void planar3_computed_torque_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
@@ -48,13 +111,24 @@ static void planar3_computed_torque_kernel(const double *q, const double *dq, co
     double w241, w243, w245, w246, w247, w249, w250, w252, w253, w255, w256, w258;
     double w260, w261, w263, w264, w265, w267, w268, w270, w271, w272, w273, w275;
     double w276, w278, w279, w280;
+    double trig_x0[4] = {0.0}, trig_s0[4], trig_c0[4];
     w0 = 9.81;
     w1 = q[0];
-    w2 = cos(w1);
+    w21 = q[1];
+    w98 = w1 + w21;
+    trig_x0[0] = w1;
+    trig_x0[1] = w21;
+    trig_x0[2] = w98;
+    planar3_computed_torque_sincos(trig_x0, trig_s0, trig_c0, 3);
+    w6 = trig_s0[0];
+    w2 = trig_c0[0];
+    w27 = trig_s0[1];
+    w22 = trig_c0[1];
+    w126 = trig_s0[2];
+    w99 = trig_c0[2];
     w3 = w0 * w2;
     w4 = theta[3];
     w5 = w3 * w4;
-    w6 = sin(w1);
     w7 = w0 * w6;
     w8 = theta[4];
     w10 = PLANAR3_COMPUTED_TORQUE_MULADD(-w7, w8, w5);
@@ -66,12 +140,9 @@ static void planar3_computed_torque_kernel(const double *q, const double *dq, co
     w17 = PLANAR3_COMPUTED_TORQUE_MULADD(-w12, w15, w11);
     w18 = theta[5];
     w20 = PLANAR3_COMPUTED_TORQUE_MULADD(w17, w18, w10);
-    w21 = q[1];
-    w22 = cos(w21);
     w23 = 0.5;
     w25 = PLANAR3_COMPUTED_TORQUE_MULADD(w23, w17, w3);
     w26 = w22 * w25;
-    w27 = sin(w21);
     w29 = PLANAR3_COMPUTED_TORQUE_MULADD(-w27, w7, w26);
     w30 = w23 * w13;
     w31 = w27 * w30;
@@ -123,8 +194,6 @@ static void planar3_computed_torque_kernel(const double *q, const double *dq, co
     w95 = w92 + w94;
     w96 = 3.1666666666666665;
     w97 = -1.3333333333333335;
-    w98 = w1 + w21;
-    w99 = cos(w98);
     w101 = PLANAR3_COMPUTED_TORQUE_MULADD(w97, w99, w96);
     w102 = -1.6666666666666667;
     w104 = PLANAR3_COMPUTED_TORQUE_MULADD(w102, w2, w101);
@@ -145,7 +214,6 @@ static void planar3_computed_torque_kernel(const double *q, const double *dq, co
     w123 = w121 - w122;
     w124 = sqrt(w123);
     w125 = w120 / w124;
-    w126 = sin(w98);
     w127 = w97 * w126;
     w129 = PLANAR3_COMPUTED_TORQUE_MULADD(w102, w6, w127);
     w131 = PLANAR3_COMPUTED_TORQUE_MULADD(-w125, w129, w120);

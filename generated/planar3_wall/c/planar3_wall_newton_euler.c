@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define PLANAR3_WALL_NEWTON_EULER_SIMD 1
+#else
+#define PLANAR3_WALL_NEWTON_EULER_SIMD 0
+#endif
 
 #include "planar3_wall_newton_euler.h"
 
@@ -14,6 +20,63 @@
 #else
 #define PLANAR3_WALL_NEWTON_EULER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void planar3_wall_newton_euler_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if PLANAR3_WALL_NEWTON_EULER_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 147 add, 199 mul, 4 div, 6 fun (356 total) */
 static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
@@ -53,6 +116,7 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     double w341, w343, w344, w346, w347, w348, w350, w352, w353, w355, w357, w359;
     double w362, w364, w365, w367, w368, w369, w371, w372, w374, w375, w376, w378;
     double w380, w381, w383, w385, w387, w390, w392, w393, w395, w396;
+    double trig_x0[4] = {0.0}, trig_s0[4], trig_c0[4];
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -69,11 +133,21 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     w16 = PLANAR3_WALL_NEWTON_EULER_MULADD(-w13, w14, w7);
     w18 = m_hat[1];
     w19 = 9.81;
-    w20 = cos(w8);
+    w38 = q[1];
+    w98 = q[2];
+    trig_x0[0] = w8;
+    trig_x0[1] = w38;
+    trig_x0[2] = w98;
+    planar3_wall_newton_euler_sincos(trig_x0, trig_s0, trig_c0, 3);
+    w24 = trig_s0[0];
+    w20 = trig_c0[0];
+    w54 = trig_s0[1];
+    w49 = trig_c0[1];
+    w99 = trig_s0[2];
+    w103 = trig_c0[2];
     w21 = w19 * w20;
     w22 = w18 * w21;
     w23 = m_hat[2];
-    w24 = sin(w8);
     w25 = w19 * w24;
     w27 = PLANAR3_WALL_NEWTON_EULER_MULADD(-w23, w25, w22);
     w28 = PLANAR3_WALL_NEWTON_EULER_MULADD(w0, w16, w27);
@@ -85,7 +159,6 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     w35 = PLANAR3_WALL_NEWTON_EULER_MULADD(-w2, w33, w30);
     w36 = w7 + w35;
     w37 = w3 + w31;
-    w38 = q[1];
     w39 = q2d[1];
     w40 = w38 - w39;
     w42 = PLANAR3_WALL_NEWTON_EULER_MULADD(-w2, w40, w32);
@@ -93,11 +166,9 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     w44 = w37 - w43;
     w46 = PLANAR3_WALL_NEWTON_EULER_MULADD(-w44, w14, w36);
     w48 = m_hat[11];
-    w49 = cos(w38);
     w50 = 0.5;
     w52 = PLANAR3_WALL_NEWTON_EULER_MULADD(w50, w7, w21);
     w53 = w49 * w52;
-    w54 = sin(w38);
     w56 = PLANAR3_WALL_NEWTON_EULER_MULADD(-w54, w25, w53);
     w57 = w50 * w3;
     w58 = w54 * w57;
@@ -130,12 +201,9 @@ static void planar3_wall_newton_euler_kernel(const double *q, const double *dq, 
     w94 = w20 * w54;
     w96 = PLANAR3_WALL_NEWTON_EULER_MULADD(w24, w49, w94);
     w97 = w93 * w96;
-    w98 = q[2];
-    w99 = sin(w98);
     w100 = w93 * w99;
     w101 = w49 * w100;
     w102 = -0.3;
-    w103 = cos(w98);
     w105 = -0.4;
     w106 = PLANAR3_WALL_NEWTON_EULER_MULADD(w102, w103, w105);
     w108 = PLANAR3_WALL_NEWTON_EULER_MULADD(-w54, w106, w101);

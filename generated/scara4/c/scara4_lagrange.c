@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define SCARA4_LAGRANGE_SIMD 1
+#else
+#define SCARA4_LAGRANGE_SIMD 0
+#endif
 
 #include "scara4_lagrange.h"
 
@@ -14,6 +20,63 @@
 #else
 #define SCARA4_LAGRANGE_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void scara4_lagrange_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if SCARA4_LAGRANGE_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 105 add, 126 mul, 0 div, 8 fun (239 total) */
 static void scara4_lagrange_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
@@ -48,6 +111,7 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     double w242, w244, w245, w246, w247, w249, w250, w251, w252, w253, w255, w256;
     double w258, w259, w261, w262, w264, w266, w267, w268, w270, w272, w274, w276;
     double w277;
+    double trig_x0[4] = {0.0}, trig_s0[4], trig_c0[4];
     w0 = ddq2d[0];
     w1 = kr[0];
     w2 = dq[0];
@@ -57,12 +121,26 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     w7 = theta[1];
     w8 = w6 * w7;
     w9 = q[1];
-    w10 = cos(w9);
+    w24 = q[0];
+    w81 = q[3];
+    w178 = w24 + w9;
+    trig_x0[0] = w9;
+    trig_x0[1] = w81;
+    trig_x0[2] = w24;
+    trig_x0[3] = w178;
+    scara4_lagrange_sincos(trig_x0, trig_s0, trig_c0, 4);
+    w15 = trig_s0[0];
+    w10 = trig_c0[0];
+    w84 = trig_s0[1];
+    w82 = trig_c0[1];
+    w175 = trig_s0[2];
+    w219 = trig_c0[2];
+    w179 = trig_s0[3];
+    w222 = trig_c0[3];
     w11 = 0.35;
     w12 = w11 * w6;
     w13 = w10 * w12;
     w14 = 0.5;
-    w15 = sin(w9);
     w16 = w11 * w2;
     w17 = w15 * w16;
     w18 = dq2d[1];
@@ -70,7 +148,6 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     w20 = w9 - w19;
     w22 = SCARA4_LAGRANGE_MULADD(-w1, w20, w18);
     w23 = w17 * w22;
-    w24 = q[0];
     w25 = q2d[0];
     w26 = w24 - w25;
     w28 = SCARA4_LAGRANGE_MULADD(-w1, w26, w3);
@@ -111,10 +188,7 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     w78 = theta[4];
     w79 = w47 * w78;
     w80 = w77 + w79;
-    w81 = q[3];
-    w82 = cos(w81);
     w83 = w82 * w17;
-    w84 = sin(w81);
     w85 = 0.25;
     w87 = SCARA4_LAGRANGE_MULADD(w85, w38, w57);
     w89 = SCARA4_LAGRANGE_MULADD(-w84, w87, w83);
@@ -178,10 +252,7 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     w172 = w122 * w171;
     w173 = w170 - w172;
     w174 = -0.035;
-    w175 = sin(w24);
     w177 = -0.025;
-    w178 = w24 + w9;
-    w179 = sin(w178);
     w180 = w177 * w179;
     w181 = SCARA4_LAGRANGE_MULADD(w174, w175, w180);
     w182 = Kf[0];
@@ -210,9 +281,7 @@ static void scara4_lagrange_kernel(const double *q, const double *dq, const doub
     w215 = -9.81;
     w216 = w181 * w6;
     w218 = SCARA4_LAGRANGE_MULADD(w180, w46, w216);
-    w219 = cos(w24);
     w220 = w219 * w2;
-    w222 = cos(w178);
     w223 = w222 * w38;
     w224 = w177 * w223;
     w225 = SCARA4_LAGRANGE_MULADD(w174, w220, w224);

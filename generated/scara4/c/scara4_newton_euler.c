@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define SCARA4_NEWTON_EULER_SIMD 1
+#else
+#define SCARA4_NEWTON_EULER_SIMD 0
+#endif
 
 #include "scara4_newton_euler.h"
 
@@ -14,6 +20,63 @@
 #else
 #define SCARA4_NEWTON_EULER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void scara4_newton_euler_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if SCARA4_NEWTON_EULER_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 140 add, 162 mul, 0 div, 8 fun (310 total) */
 static void scara4_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
@@ -51,6 +114,7 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     double w316, w318, w320, w321, w323, w325, w327, w329, w330, w331, w332, w334;
     double w335, w336, w338, w340, w341, w343, w345, w347, w349, w351, w353, w354;
     double w355;
+    double trig_x0[4] = {0.0}, trig_s0[4], trig_c0[4];
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -81,11 +145,24 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w33 = w26 - w32;
     w35 = SCARA4_NEWTON_EULER_MULADD(-w33, w14, w25);
     w37 = m_hat[11];
-    w38 = cos(w27);
+    w117 = q[3];
+    w228 = w8 + w27;
+    trig_x0[0] = w27;
+    trig_x0[1] = w117;
+    trig_x0[2] = w8;
+    trig_x0[3] = w228;
+    scara4_newton_euler_sincos(trig_x0, trig_s0, trig_c0, 4);
+    w42 = trig_s0[0];
+    w38 = trig_c0[0];
+    w128 = trig_s0[1];
+    w130 = trig_c0[1];
+    w225 = trig_s0[2];
+    w246 = trig_c0[2];
+    w229 = trig_s0[3];
+    w249 = trig_c0[3];
     w39 = 0.35;
     w40 = w39 * w7;
     w41 = w38 * w40;
-    w42 = sin(w27);
     w43 = w39 * w3;
     w44 = w42 * w43;
     w46 = SCARA4_NEWTON_EULER_MULADD(-w44, w31, w41);
@@ -141,7 +218,6 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w114 = SCARA4_NEWTON_EULER_MULADD(-w2, w112, w109);
     w115 = w114 - w25;
     w116 = w110 - w26;
-    w117 = q[3];
     w118 = q2d[2];
     w119 = w117 - w118;
     w121 = SCARA4_NEWTON_EULER_MULADD(-w2, w119, w111);
@@ -149,9 +225,7 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w123 = w116 - w122;
     w125 = SCARA4_NEWTON_EULER_MULADD(-w123, w14, w115);
     w127 = m_hat[31];
-    w128 = sin(w117);
     w129 = w128 * w57;
-    w130 = cos(w117);
     w132 = SCARA4_NEWTON_EULER_MULADD(w130, w99, w129);
     w133 = w130 * w44;
     w135 = SCARA4_NEWTON_EULER_MULADD(-w128, w78, w133);
@@ -215,10 +289,7 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w222 = SCARA4_NEWTON_EULER_MULADD(w39, w220, w196);
     w223 = SCARA4_NEWTON_EULER_MULADD(w0, w16, w222);
     w224 = -0.035;
-    w225 = sin(w8);
     w227 = -0.025;
-    w228 = w8 + w27;
-    w229 = sin(w228);
     w230 = w227 * w229;
     w231 = SCARA4_NEWTON_EULER_MULADD(w224, w225, w230);
     w232 = Kf[0];
@@ -231,9 +302,7 @@ static void scara4_newton_euler_kernel(const double *q, const double *dq, const 
     w242 = -9.81;
     w243 = w231 * w7;
     w245 = SCARA4_NEWTON_EULER_MULADD(w230, w24, w243);
-    w246 = cos(w8);
     w247 = w246 * w3;
-    w249 = cos(w228);
     w250 = w249 * w26;
     w251 = w227 * w250;
     w252 = SCARA4_NEWTON_EULER_MULADD(w224, w247, w251);

@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define UR6_COMPUTED_TORQUE_SIMD 1
+#else
+#define UR6_COMPUTED_TORQUE_SIMD 0
+#endif
 
 #include "ur6_computed_torque.h"
 
@@ -14,6 +20,63 @@
 #else
 #define UR6_COMPUTED_TORQUE_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void ur6_computed_torque_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if UR6_COMPUTED_TORQUE_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 881 add, 1151 mul, 0 div, 10 fun (2042 total) */
 static void ur6_computed_torque_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
@@ -157,6 +220,7 @@ static void ur6_computed_torque_kernel(const double *q, const double *dq, const 
     double w2093, w2095, w2096, w2098, w2099, w2101, w2102, w2104, w2105, w2107, w2108, w2110;
     double w2111, w2113, w2114, w2116, w2117, w2119, w2120, w2121, w2123, w2125, w2127, w2129;
     double w2131, w2133, w2134, w2135, w2137, w2138, w2140, w2141;
+    double trig_x0[4] = {0.0}, trig_s0[4], trig_c0[4];
     w0 = ddq2d[0];
     w1 = kr[0];
     w2 = dq[0];
@@ -166,9 +230,23 @@ static void ur6_computed_torque_kernel(const double *q, const double *dq, const 
     w7 = theta[14];
     w8 = w6 * w7;
     w9 = q[1];
-    w10 = sin(w9);
+    w179 = q[2];
+    w470 = q[3];
+    w1301 = q[5];
+    trig_x0[0] = w9;
+    trig_x0[1] = w179;
+    trig_x0[2] = w470;
+    trig_x0[3] = w1301;
+    ur6_computed_torque_sincos(trig_x0, trig_s0, trig_c0, 4);
+    w10 = trig_s0[0];
+    w12 = trig_c0[0];
+    w186 = trig_s0[1];
+    w180 = trig_c0[1];
+    w471 = trig_s0[2];
+    w475 = trig_c0[2];
+    w1309 = trig_s0[3];
+    w1302 = trig_c0[3];
     w11 = 0.5;
-    w12 = cos(w9);
     w13 = w12 * w2;
     w14 = 0.13585;
     w15 = q[0];
@@ -298,14 +376,11 @@ static void ur6_computed_torque_kernel(const double *q, const double *dq, const 
     w175 = UR6_COMPUTED_TORQUE_MULADD(w10, w173, w172);
     w176 = theta[21];
     w178 = UR6_COMPUTED_TORQUE_MULADD(-w175, w176, w167);
-    w179 = q[2];
-    w180 = cos(w179);
     w181 = dq[2];
     w182 = w48 + w181;
     w183 = 0.425;
     w184 = w183 * w28;
     w185 = w182 * w184;
-    w186 = sin(w179);
     w187 = w186 * w13;
     w189 = UR6_COMPUTED_TORQUE_MULADD(w180, w32, w187);
     w190 = w183 * w53;
@@ -508,11 +583,8 @@ static void ur6_computed_torque_kernel(const double *q, const double *dq, const 
     w466 = UR6_COMPUTED_TORQUE_MULADD(w10, w464, w461);
     w467 = theta[28];
     w469 = UR6_COMPUTED_TORQUE_MULADD(-w466, w467, w452);
-    w470 = q[3];
-    w471 = sin(w470);
     w472 = 0.39225;
     w474 = UR6_COMPUTED_TORQUE_MULADD(w472, w368, w235);
-    w475 = cos(w470);
     w476 = w475 * w189;
     w478 = UR6_COMPUTED_TORQUE_MULADD(-w471, w238, w476);
     w480 = UR6_COMPUTED_TORQUE_MULADD(w472, w221, w251);
@@ -1085,13 +1157,10 @@ static void ur6_computed_torque_kernel(const double *q, const double *dq, const 
     w1297 = UR6_COMPUTED_TORQUE_MULADD(-w12, w1295, w1292);
     w1298 = theta[42];
     w1300 = UR6_COMPUTED_TORQUE_MULADD(w1297, w1298, w1279);
-    w1301 = q[5];
-    w1302 = cos(w1301);
     w1303 = 0.09465;
     w1305 = UR6_COMPUTED_TORQUE_MULADD(-w1303, w1117, w895);
     w1307 = UR6_COMPUTED_TORQUE_MULADD(w1303, w919, w881);
     w1308 = w1302 * w1307;
-    w1309 = sin(w1301);
     w1311 = UR6_COMPUTED_TORQUE_MULADD(-w1309, w911, w1308);
     w1312 = w1309 * w909;
     w1314 = UR6_COMPUTED_TORQUE_MULADD(w1302, w896, w1312);

@@ -2,6 +2,12 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define UR6_NEWTON_EULER_SIMD 1
+#else
+#define UR6_NEWTON_EULER_SIMD 0
+#endif
 
 #include "ur6_newton_euler.h"
 
@@ -14,6 +20,63 @@
 #else
 #define UR6_NEWTON_EULER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
+
+/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
+ * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
+ * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
+ * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
+ * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
+ * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
+ * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+static void ur6_newton_euler_sincos(const double *x, double *s, double *c, int count)
+{
+    int i = 0;
+#if UR6_NEWTON_EULER_SIMD
+    for (; i < count; i += 4) {
+        const __m256d xv = _mm256_loadu_pd(x + i);
+        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
+        __m256d k, r, z, ps, pc, sr, cr, swap;
+        __m256i q, ssign, csign;
+        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
+            int l;
+            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
+            continue;
+        }
+        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
+                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
+        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
+        z = _mm256_mul_pd(r, r);
+        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
+        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
+        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
+        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
+        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
+        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
+                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
+        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
+        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
+                                                      _mm256_set1_epi64x(1)));
+        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
+        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
+                                                   _mm256_set1_epi64x(2)), 62);
+        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
+        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
+    }
+#endif
+    for (; i < count; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+}
 
 /* operations per call: 751 add, 899 mul, 0 div, 10 fun (1660 total) */
 static void ur6_newton_euler_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *m_hat, const double *kr, const double *rho, const double *Kf, double *tau, double *y)
@@ -132,6 +195,7 @@ static void ur6_newton_euler_kernel(const double *q, const double *dq, const dou
     double w1749, w1751, w1752, w1754, w1755, w1756, w1759, w1760, w1762, w1764, w1765, w1767;
     double w1768, w1771, w1772, w1774, w1776, w1777, w1779, w1780, w1782, w1784, w1785, w1787;
     double w1788, w1791, w1792;
+    double trig_x0[4] = {0.0}, trig_s0[4], trig_c0[4];
     w0 = m_hat[9];
     w1 = ddq2d[0];
     w2 = kr[0];
@@ -147,9 +211,23 @@ static void ur6_newton_euler_kernel(const double *q, const double *dq, const dou
     w14 = rho[0];
     w16 = UR6_NEWTON_EULER_MULADD(-w13, w14, w7);
     w18 = q[1];
-    w19 = cos(w18);
+    w108 = q[2];
+    w261 = q[3];
+    w548 = q[5];
+    trig_x0[0] = w18;
+    trig_x0[1] = w108;
+    trig_x0[2] = w261;
+    trig_x0[3] = w548;
+    ur6_newton_euler_sincos(trig_x0, trig_s0, trig_c0, 4);
+    w21 = trig_s0[0];
+    w19 = trig_c0[0];
+    w112 = trig_s0[1];
+    w109 = trig_c0[1];
+    w282 = trig_s0[2];
+    w262 = trig_c0[2];
+    w552 = trig_s0[3];
+    w549 = trig_c0[3];
     w20 = m_hat[14];
-    w21 = sin(w18);
     w22 = w21 * w3;
     w23 = dq2d[1];
     w24 = q2d[1];
@@ -214,11 +292,8 @@ static void ur6_newton_euler_kernel(const double *q, const double *dq, const dou
     w104 = UR6_NEWTON_EULER_MULADD(-w94, w31, w102);
     w106 = UR6_NEWTON_EULER_MULADD(-w71, w104, w101);
     w107 = w76 + w106;
-    w108 = q[2];
-    w109 = cos(w108);
     w110 = m_hat[24];
     w111 = w109 * w30;
-    w112 = sin(w108);
     w114 = UR6_NEWTON_EULER_MULADD(w112, w51, w111);
     w115 = w112 * w32;
     w117 = UR6_NEWTON_EULER_MULADD(w109, w22, w115);
@@ -323,8 +398,6 @@ static void ur6_newton_euler_kernel(const double *q, const double *dq, const dou
     w258 = UR6_NEWTON_EULER_MULADD(-w193, w256, w251);
     w259 = w244 + w258;
     w260 = w216 + w259;
-    w261 = q[3];
-    w262 = cos(w261);
     w263 = m_hat[38];
     w264 = ddq2d[3];
     w265 = dq[3];
@@ -341,7 +414,6 @@ static void ur6_newton_euler_kernel(const double *q, const double *dq, const dou
     w279 = UR6_NEWTON_EULER_MULADD(-w277, w14, w270);
     w280 = w263 * w279;
     w281 = m_hat[37];
-    w282 = sin(w261);
     w283 = w282 * w124;
     w285 = UR6_NEWTON_EULER_MULADD(w262, w154, w283);
     w286 = w262 * w127;
@@ -521,11 +593,8 @@ static void ur6_newton_euler_kernel(const double *q, const double *dq, const dou
     w545 = UR6_NEWTON_EULER_MULADD(-w480, w543, w538);
     w546 = w531 + w545;
     w547 = w504 + w546;
-    w548 = q[5];
-    w549 = cos(w548);
     w550 = m_hat[57];
     w551 = w549 * w424;
-    w552 = sin(w548);
     w554 = UR6_NEWTON_EULER_MULADD(-w552, w455, w551);
     w555 = w552 * w427;
     w557 = UR6_NEWTON_EULER_MULADD(w549, w457, w555);
