@@ -90,14 +90,14 @@ def test_readable_table(two_link):
         "  formulation           add     mul   div   fun    total   loads",
         "  lagrange               37      64     0     4      105   -",
         "  table                  17      33     0     0       50   11",
-        "  newton_euler           51      83     0     4      138   -",
+        "  newton_euler           50      82     0     4      136   -",
         "  computed_torque        35      47     0     4       86   -",
     ]
     assert lines[8:13] == [
         "  stage split (totals; cumulative-prefix differences, Gamma^-1 y in adaptation):",
         "  lagrange         kinematics 7  regressor 69  adaptation 19  feedback 2  force 8",
         "  table            kinematics 4  regressor 14  adaptation 18  feedback 5  force 9",
-        "  newton_euler     kinematics 10  recursion 72  adaptation 50  force 6",
+        "  newton_euler     kinematics 10  recursion 67  adaptation 53  force 6",
         "  computed_torque  kinematics 7  regressor 69  feedback 2  force 8",
     ]
     # the non-adaptive baseline costs the Lagrange law minus its adaptation stage
@@ -191,13 +191,13 @@ def test_deterministic_across_processes():
 DOCS_EXAMPLES = {
     "planar3": {"lagrange": ((109, 162, 3, 10, 284, None), (34, 192, 42, 4, 12)),
                 "table": ((55, 77, 1, 5, 138, 26), (28, 39, 47, 10, 14)),
-                "newton_euler": ((119, 181, 3, 10, 313, None), (70, 150, 85, 8))},
+                "newton_euler": ((117, 177, 3, 10, 307, None), (70, 138, 91, 8))},
     "scara4": {"lagrange": ((105, 134, 0, 8, 247, None), (28, 160, 41, 6, 12)),
                "table": ((64, 75, 0, 2, 141, 29), (19, 40, 52, 15, 15)),
-               "newton_euler": ((140, 202, 0, 8, 350, None), (53, 181, 117, -1))},
+               "newton_euler": ((136, 195, 0, 8, 339, None), (53, 163, 124, -1))},
     "ur6": {"lagrange": ((980, 1343, 0, 10, 2333, None), (38, 1980, 291, 10, 14)),
             "table": ((376, 468, 0, 1, 845, 205), (23, 382, 394, 25, 21)),
-            "newton_euler": ((751, 959, 0, 10, 1720, None), (45, 1048, 621, 6))},
+            "newton_euler": ((731, 935, 0, 10, 1676, None), (45, 976, 649, 6))},
 }
 #: docs/flops.md: the split is exact except for the three scara4 formulations and ur6 lagrange
 DOCS_INEXACT = {("scara4", "lagrange"), ("scara4", "table"), ("scara4", "newton_euler"), ("ur6", "lagrange")}
@@ -218,7 +218,7 @@ def test_ur6_newton_euler_stages_as_documented(example_counts):
     """docs/flops.md, the ur6 Newton-Euler table: (mul, add, total) per stage."""
     st = example_counts["ur6"].formulations["newton_euler"]["stages"]
     assert {k: (v["mul"], v["add"], v["total"]) for k, v in st.items()} == {
-        "kinematics": (19, 24, 45), "recursion": (559, 481, 1048), "adaptation": (379, 242, 621), "force": (2, 4, 6)}
+        "kinematics": (19, 24, 45), "recursion": (535, 433, 976), "adaptation": (379, 270, 649), "force": (2, 4, 6)}
 
 
 @pytest.mark.parametrize("name", sorted(EXAMPLES))
@@ -286,10 +286,10 @@ def small_sweep():
 
 #: docs/flops.md, "Totals per tick", n = 2..6: (lagrange, table, newton_euler)
 DOCS_SWEEP = {
-    "spatial": {2: (274, 77, 349), 3: (686, 201, 719), 4: (1194, 381, 1088), 5: (1802, 617, 1458),
-                6: (2506, 909, 1827)},
-    "planar": {2: (120, 57, 149), 3: (238, 129, 268), 4: (383, 225, 387), 5: (555, 345, 506),
-               6: (754, 489, 625)},
+    "spatial": {2: (274, 77, 339), 3: (686, 201, 700), 4: (1194, 381, 1060), 5: (1802, 617, 1421),
+                6: (2506, 909, 1781)},
+    "planar": {2: (120, 57, 146), 3: (238, 129, 262), 4: (383, 225, 378), 5: (555, 345, 494),
+               6: (754, 489, 610)},
 }
 
 
@@ -305,9 +305,9 @@ def test_sweep_totals_as_documented(small_sweep):
 
 
 def test_newton_euler_is_linear_in_n(small_sweep):
-    """docs/flops.md: 119 operations per joint (planar, exact) and 369 or 370 alternately
+    """docs/flops.md: 116 operations per joint (planar, exact) and 360 or 361 alternately
     (spatial: which negations fold into a subtraction depends on the alternating twists)."""
-    for family, steps in {"spatial": {369, 370}, "planar": {119}}.items():
+    for family, steps in {"spatial": {360, 361}, "planar": {116}}.items():
         totals = [r.formulations["newton_euler"]["total"] for r in _family(small_sweep, family)]
         assert {b - a for a, b in zip(totals, totals[1:])} == steps, family
 
@@ -315,32 +315,32 @@ def test_newton_euler_is_linear_in_n(small_sweep):
 def test_sweep_fit(small_sweep):
     """The fits over the upper half (n = 4..6) of the small sweep, as computed; only
     Newton-Euler is fitted by a polynomial of degree <= 4 - 2 = 1 there (the quadratic
-    formulations need more points), and the crossover is at n = 4 (spatial) and n = 5 (planar)."""
+    formulations need more points), and the crossover is at n = 4 in both families."""
     fits = flops.fit(small_sweep)
-    assert fits["spatial"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [369.5, -389.833]}
-    assert fits["planar"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [119.0, -89.0]}
-    expected = {"spatial": {"lagrange": 1.829, "table": 2.145, "newton_euler": 1.28},
-                "planar": {"lagrange": 1.67, "table": 1.915, "newton_euler": 1.183}}
+    assert fits["spatial"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [360.5, -381.833]}
+    assert fits["planar"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [116.0, -86.0]}
+    expected = {"spatial": {"lagrange": 1.829, "table": 2.145, "newton_euler": 1.281},
+                "planar": {"lagrange": 1.67, "table": 1.915, "newton_euler": 1.181}}
     for family, exps in expected.items():
         fi = fits[family]
         assert {f: fi[f]["exponent"] for f in flops.SWEEP_FORMULATIONS} == exps, family
         assert fi["lagrange"]["polynomial"] is None and fi["table"]["polynomial"] is None
-        crossover = {"spatial": 4, "planar": 5}[family]
+        crossover = {"spatial": 4, "planar": 4}[family]
         assert (fi["crossover_n"], fi["crossover_stays"], fi["n"]) == (crossover, True, [2, 3, 4, 5, 6])
 
 
 def test_format_sweep(small_sweep):
     lines = flops.format_sweep(small_sweep, flops.fit(small_sweep)).splitlines()
     assert lines[1].split() == ["n"] + list(flops.SWEEP_FORMULATIONS) * 2
-    assert lines[2].split() == ["2", "274", "77", "349", "120", "57", "149"]
-    assert lines[6].split() == ["6", "2506", "909", "1827", "754", "489", "625"]
+    assert lines[2].split() == ["2", "274", "77", "339", "120", "57", "146"]
+    assert lines[6].split() == ["6", "2506", "909", "1781", "754", "489", "610"]
     assert lines[8:] == [
         "spatial: growth exponent (log-log slope, n >= 4): lagrange 1.83, table 2.15, newton_euler 1.28",
-        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +369.5 n^1 -389.833",
+        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +360.5 n^1 -381.833",
         "  crossover: newton_euler < lagrange from n = 4",
         "planar: growth exponent (log-log slope, n >= 4): lagrange 1.67, table 1.92, newton_euler 1.18",
-        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +119 n^1 -89",
-        "  crossover: newton_euler < lagrange from n = 5",
+        "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +116 n^1 -86",
+        "  crossover: newton_euler < lagrange from n = 4",
     ]
 
 
@@ -358,13 +358,13 @@ def test_sweep_plot(small_sweep, tmp_path):
 
 
 def test_sweep_json_carries_the_family():
-    res = CliRunner().invoke(main, ["flops", "--sweep", "4", "--json"])
+    res = CliRunner().invoke(main, ["flops", "--sweep", "3", "--json"])
     assert res.exit_code == 0, res.output
     doc = json.loads(res.stdout)  # the progress lines go to stderr
     assert [(r["family"], r["robot"]) for r in doc["sweep"]] == [(f, f"{f}{n}") for f in flops.FAMILIES
-                                                                for n in (2, 3, 4)]
-    # n = 2..4: the planar crossover (n = 5, test_sweep_fit) is past the sweep
-    assert (doc["fit"]["spatial"]["crossover_n"], doc["fit"]["planar"]["crossover_n"]) == (4, None)
+                                                                for n in (2, 3)]
+    # n = 2..3: both crossovers (n = 4, test_sweep_fit) are past the sweep
+    assert (doc["fit"]["spatial"]["crossover_n"], doc["fit"]["planar"]["crossover_n"]) == (None, None)
 
 
 @pytest.mark.parametrize("family", flops.FAMILIES)

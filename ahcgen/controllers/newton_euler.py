@@ -31,18 +31,22 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
     # the configuration and rates on the constraint, from the independent joints (2.1)-(2.2)
     links = chain_links(spec.joints, q_c)
     dq_full = assemble(spec, ca.mtimes(E, x.dq2), x.dq2)
-    # C2) outward loop: v_i, v_ir, a_ir (+ g_i); inward loop with the rho term (3.16)
-    out = ne.outward(links, dq_full, qdr, qddr, spec.gravity, ne.NEWTON_EULER)
+    # C2) outward loop: v_i, v_ir and, in place of a_ir + g_i, acc_i = a_ir - rho v~_i + g_i:
+    # since v~_i = iX_{i-1} v~_{i-1} + s_i (dq_i - dq_ir), the outward recursion of a_ir run
+    # with the joint accelerations ddq_ir - rho (dq_i - dq_ir) gives it (one multiply-add per
+    # joint instead of six per link; docs/theory.md section 5); inward loop (3.16)
+    qddr_rho = qddr - g["rho"] * (dq_full - qdr)
+    out = ne.outward(links, dq_full, qdr, qddr_rho, spec.gravity, ne.NEWTON_EULER)
     wrenches, w = [], []
     for i in range(n):
         vt = ne.sp.sub(out.v[i], out.vr[i])  # v~_i
-        acc = ne.sp.sub(out.a[i], ne.sp.scale(vt, g["rho"]))  # a_ir - rho v~_i + g_i
+        acc = out.a[i]  # a_ir - rho v~_i + g_i
         params = [m_hat[i, k] for k in range(10)]
         wrenches.append(ne.body_wrench(params, acc, out.v[i], out.vr[i], ne.NEWTON_EULER))
         w.append(ne.adaptation_regressor(acc, out.v[i], out.vr[i], vt).T)
     tau_r = ne.inward_torques(links, wrenches)
     if block > 10:  # friction and rotor inertia beside the recursion (docs/theory.md section 10)
-        tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, qdr, qddr, g["rho"])
+        tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, qdr, qddr_rho)
     tau1r, tau2r = split_rows(spec, tau_r)
     # C3) (3.17)-(3.18)
     tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
@@ -60,14 +64,14 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
                       (block,) * n, signals + gains, stages)
 
 
-def joint_friction(spec, m_hat, tau_r, w, dq, qdr, qddr, rho):
+def joint_friction(spec, m_hat, tau_r, w, dq, qdr, qddr_rho):
     """Per joint j, beside the recursion, with m_hat[j, 10:13] = [Fv, Fc, Ia] estimates:
 
-        tau_rj += Ia_j (qddr_j - rho qt_j) + Fv_j qdr_j + Fc_j sgn(dq_j),  qt = dq - qdr = X s
+        tau_rj += Ia_j qddr_rho_j + Fv_j qdr_j + Fc_j sgn(dq_j),  qddr_rho = qddr - rho qt,  qt = dq - qdr = X s
 
     the armature on the same acceleration as the links (a_ir - rho v~_i of C2), so that
     Lemma 3.4 holds with M + Ia; and the adaptation entries w_j = qt_j [qdr_j, sgn(dq_j),
-    qddr_j - rho qt_j], so that the power identity sum_j m~_j' w_j = s' X' p_r(m~) of
+    qddr_rho_j], so that the power identity sum_j m~_j' w_j = s' X' p_r(m~) of
     docs/theory.md section 5 still holds.  Kinds without a column (spec.friction_columns())
     are left out: their tau term and their rate are zero."""
     eps = spec.friction.coulomb_smoothing
@@ -75,7 +79,7 @@ def joint_friction(spec, m_hat, tau_r, w, dq, qdr, qddr, rho):
     w = [ca.horzcat(wj, ca.SX.zeros(1, 3)) for wj in w]  # rows of y
     for j, kind in spec.friction_columns():
         qt = dq[j] - qdr[j]
-        x = (qdr[j], fr.coulomb_law(dq[j], eps), qddr[j] - rho * qt)[kind]
+        x = (qdr[j], fr.coulomb_law(dq[j], eps), qddr_rho[j])[kind]  # qddr_rho = qddr - rho qt
         tau[j] = tau[j] + m_hat[j, 10 + kind] * x
         w[j][0, 10 + kind] = qt * x
     return ca.vertcat(*tau), w

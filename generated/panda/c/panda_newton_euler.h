@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PANDA_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see panda_common.h). No allocation: the caller owns all memory.
- * operations per call: 907 add, 1129 mul, 8 div, 12 fun (2056 total)
+ * operations per call: 886 add, 1103 mul, 8 div, 12 fun (2009 total)
  */
 #ifndef PANDA_NEWTON_EULER_H
 #define PANDA_NEWTON_EULER_H

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 119 add, 151 mul, 3 div, 10 fun (283 total)
+ * operations per call: 117 add, 147 mul, 3 div, 10 fun (277 total)
  */
 #ifndef PLANAR3_NEWTON_EULER_H
 #define PLANAR3_NEWTON_EULER_H

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 140 add, 162 mul, 0 div, 8 fun (310 total)
+ * operations per call: 136 add, 155 mul, 0 div, 8 fun (299 total)
  */
 #ifndef SCARA4_NEWTON_EULER_H
 #define SCARA4_NEWTON_EULER_H

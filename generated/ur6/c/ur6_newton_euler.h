@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have UR6_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see ur6_common.h). No allocation: the caller owns all memory.
- * operations per call: 751 add, 899 mul, 0 div, 10 fun (1660 total)
+ * operations per call: 731 add, 875 mul, 0 div, 10 fun (1616 total)
  */
 #ifndef UR6_NEWTON_EULER_H
 #define UR6_NEWTON_EULER_H
