@@ -55,3 +55,20 @@ def test_one_binary_cases_and_driver_compile(package):
     text = cases.read_text()
     for c in b.controllers.values():  # every controller's step is called
         assert f"_step(&gains_{c.name}," in text, c.name
+
+
+def test_newton_euler_parts_compile(package):
+    """benchmarks/bench_ne_parts.py's three parts of the Newton-Euler tick, printed for
+    planar3 with the controller's own helpers, compile warning-free."""
+    import bench_ne_parts
+
+    b, root, work = package
+    src, ops = bench_ne_parts.kernels_source(b.spec, (root / "c" / "planar3_newton_euler.c").read_text())
+    assert sorted(ops) == ["parts_plain_rnea", "parts_recursion", "parts_recursion_w"]
+    assert ops["parts_plain_rnea"] < ops["parts_recursion"] < ops["parts_recursion_w"]
+    path = work / "parts_planar3.c"
+    path.write_text(src)
+    cc = os.environ.get("CC", "gcc")
+    r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Werror", "-c", str(path), "-o", str(path.with_suffix(".o"))],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
