@@ -11,6 +11,14 @@
 
 #include "planar3_wall_lagrange.h"
 
+/* Where gcc targets AVX-512 (-march=native on recent Xeons), the loops of this file (the
+ * output check, Gamma^-1 y) are vectorized 256 bits wide, not 512: with 512-bit code the
+ * Newton-Euler tick took 15-20 % longer (docs/performance.md, "No 512-bit code").  The
+ * kernel's own SIMD (products, sines and cosines) is 256 bits wide anyway. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__AVX512F__)
+#pragma GCC target("prefer-vector-width=256")
+#endif
+
 /* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
  * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
  * aarch64), else the plain expression, which is the same double as the unfused code
