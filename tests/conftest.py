@@ -116,3 +116,12 @@ def valid_states(pkg, count=20, seed=1, spread=0.05):
             m = model.N_INDEPENDENT
             states.append((q2, rng.normal(size=m), rng.normal(size=m), rng.normal(size=m)))
     return states
+
+
+def native_has_avx2_fma() -> bool:
+    """Whether ``gcc -march=native`` targets AVX2 with FMA here: the generated C's SIMD paths
+    (regressor products, sines and cosines, fused multiply-adds) are compiled only then."""
+    import subprocess
+
+    r = subprocess.run(["gcc", "-march=native", "-dM", "-E", "-"], input="", capture_output=True, text=True)
+    return r.returncode == 0 and "__AVX2__" in r.stdout and "__FMA__" in r.stdout

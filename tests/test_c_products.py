@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES, ROOT, package_builder, rel_err
+from conftest import ALL_EXAMPLES, ROOT, native_has_avx2_fma, package_builder, rel_err
 
 from ahcgen.codegen.c_files import initial_state
 from ahcgen.controllers import base as controllers_base
@@ -148,13 +148,6 @@ def test_cross_check_counts_the_loops(name, monkeypatch):
     assert check["lagrange"]["product_zeros"]["total"] > 0  # W2's zeros, multiplied by the loops
 
 
-def _native_has_avx2_fma() -> bool:
-    import subprocess
-
-    r = subprocess.run(["gcc", "-march=native", "-dM", "-E", "-"], input="", capture_output=True, text=True)
-    return r.returncode == 0 and "__AVX2__" in r.stdout and "__FMA__" in r.stdout
-
-
 _SIMD_CHILD = """
 import pickle, sys
 from ahcgen import load
@@ -165,7 +158,7 @@ pickle.dump(out, open(sys.argv[3], "wb"))
 """
 
 
-@pytest.mark.skipif(not _native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")
+@pytest.mark.skipif(not native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")
 @pytest.mark.parametrize("key", ["planar3", "planar3_integral", pytest.param("ur6", marks=pytest.mark.slow)])
 def test_simd_path_equals_python(robot, key, tmp_path):
     """The AVX2/FMA path of <prefix>_products and the kernels' fused multiply-adds

@@ -19,7 +19,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, native_has_avx2_fma
 
 GOLDEN = ROOT / "generated" / "ur6" / "c"
 DRIVER = r"""
@@ -49,11 +49,6 @@ int main(int argc, char **argv)
     return 0;
 }
 """
-
-
-def _native_has_avx2_fma() -> bool:
-    r = subprocess.run(["gcc", "-march=native", "-dM", "-E", "-"], input="", capture_output=True, text=True)
-    return r.returncode == 0 and "__AVX2__" in r.stdout and "__FMA__" in r.stdout
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +100,7 @@ def _ulps(got, want):
     return np.abs(got - want) / np.spacing(np.abs(want))
 
 
-@pytest.mark.skipif(not _native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")
+@pytest.mark.skipif(not native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")
 @pytest.mark.parametrize("lanes", [4, 5])
 def test_simd_build_within_two_ulp_of_libm(run, lanes):
     x = _points()
@@ -117,7 +112,7 @@ def test_simd_build_within_two_ulp_of_libm(run, lanes):
     assert not (np.array_equal(s, ls) and np.array_equal(c, lc))
 
 
-@pytest.mark.skipif(not _native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")
+@pytest.mark.skipif(not native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")
 def test_simd_build_leaves_out_of_range_lanes_to_libm(run):
     """Four lanes with one NaN, infinity or |x| > 1e5 are computed by libm, all four."""
     rng = np.random.default_rng(7)
