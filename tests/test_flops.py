@@ -1,6 +1,8 @@
 """ahcgen flops: operation counts per control tick, the C cross-check, the sweep."""
 from __future__ import annotations
 
+import math
+
 import dataclasses
 import json
 import os
@@ -327,6 +329,25 @@ def test_sweep_fit(small_sweep):
         assert fi["lagrange"]["polynomial"] is None and fi["table"]["polynomial"] is None
         crossover = {"spatial": 4, "planar": 4}[family]
         assert (fi["crossover_n"], fi["crossover_stays"], fi["n"]) == (crossover, True, [2, 3, 4, 5, 6])
+
+
+def test_short_sweeps_fit_without_warnings(small_sweep):
+    """The upper half holds two points whenever there are two (n = 2, 3: the slope through
+    both, no RankWarning from a one-point fit); one chain length has no exponent, and the
+    report says n/a."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        two = flops.fit([r for r in small_sweep if r.n <= 3])
+        one = flops.fit([r for r in small_sweep if r.n == 2])
+    for family in flops.FAMILIES:
+        rows = {r.n: r.formulations["newton_euler"]["total"] for r in _family(small_sweep, family)}
+        assert two[family]["n_upper"] == 2
+        assert two[family]["newton_euler"]["exponent"] == round(math.log(rows[3] / rows[2]) / math.log(1.5), 3)
+        assert one[family]["newton_euler"] == {"exponent": None, "polynomial": None}
+    text = flops.format_sweep([r for r in small_sweep if r.n == 2], one)
+    assert "growth exponent (log-log slope, n >= 2): lagrange n/a, table n/a, newton_euler n/a" in text
 
 
 def test_format_sweep(small_sweep):

@@ -16,16 +16,24 @@ def fit(rows: list[Counts]) -> dict:
         res = {f: _fit_formulation(fam, f) for f in SWEEP_FORMULATIONS}
         res.update(_crossover(fam))
         res["n"] = [r.n for r in fam]
+        res["n_upper"] = int(upper_start([r.n for r in fam]))
         out[family] = res
     return out
+
+
+def upper_start(ns) -> int:
+    """The first n of the upper half, which holds at least two points when there are two."""
+    return ns[max(0, min(len(ns) // 2, len(ns) - 2))]
 
 
 def _fit_formulation(fam: list[Counts], f: str) -> dict:
     import numpy as np
 
     ns = np.array([r.n for r in fam], dtype=float)
-    upper = ns >= ns[len(ns) // 2]
+    upper = ns >= upper_start(ns)
     tot = np.array([r.formulations[f]["total"] for r in fam], dtype=float)
+    if upper.sum() < 2:  # one chain length: no slope
+        return {"exponent": None, "polynomial": None}
     slope = float(np.polyfit(np.log(ns[upper]), np.log(tot[upper]), 1)[0])
     poly = None
     for deg in range(1, min(4, int(upper.sum()) - 2) + 1):

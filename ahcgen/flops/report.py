@@ -82,8 +82,9 @@ def format_sweep(rows: list[Counts], fits: dict) -> str:
 
 
 def _format_fit(fam: str, fi: dict) -> list[str]:
-    lines = [f"{fam}: growth exponent (log-log slope, n >= {fi['n'][len(fi['n']) // 2]}): " +
-             ", ".join(f"{f} {fi[f]['exponent']:.2f}" for f in SWEEP_FORMULATIONS)]
+    lines = [f"{fam}: growth exponent (log-log slope, n >= {fi['n_upper']}): " +
+             ", ".join(f"{f} " + ("n/a" if fi[f]["exponent"] is None else f"{fi[f]['exponent']:.2f}")
+                       for f in SWEEP_FORMULATIONS)]
     for f in SWEEP_FORMULATIONS:
         p = fi[f]["polynomial"]
         if p:
