@@ -98,7 +98,6 @@ def kernels_source(spec, helper_c: str) -> tuple[str, dict[str, int]]:
     from ahcgen.codegen.printers import c_statements
     from ahcgen.kernel import make_kernel
     from ahcgen.symbolic import newton_euler as ne
-    from ahcgen.symbolic import spatial as sp
     from ahcgen.symbolic.chain import chain_links
 
     n = spec.n
@@ -107,14 +106,8 @@ def kernels_source(spec, helper_c: str) -> tuple[str, dict[str, int]]:
     links = chain_links(spec.joints, q)
     params = [[P[i, k] for k in range(10)] for i in range(n)]
     plain = ne.torques(links, qd, qd, qddr, spec.gravity, params, ne.NEWTON_EULER)
-    # the controller's recursion (controllers/newton_euler.py), on free q, qd, qdr, qddr
-    out = ne.outward(links, qd, qdr, qddr - rho * (qd - qdr), spec.gravity, ne.NEWTON_EULER)
-    wrenches, w = [], []
-    for i in range(n):
-        vt = sp.sub(out.v[i], out.vr[i])
-        wrenches.append(ne.body_wrench(params[i], out.a[i], out.v[i], out.vr[i], ne.NEWTON_EULER))
-        w.append(ne.adaptation_regressor(out.a[i], out.v[i], out.vr[i], vt))
-    tau_r = ne.inward_torques(links, wrenches)
+    # the controller's own recursion (ne.adaptive_recursion), on free q, qd, qdr, qddr
+    tau_r, w = ne.adaptive_recursion(links, qd, qdr, qddr - rho * (qd - qdr), params, spec.gravity)
     rec_in = [("q", q), ("qd", qd), ("qdr", qdr), ("qddr", qddr), ("P", P), ("rho", rho)]
     parts = {"parts_plain_rnea": ([("q", q), ("qd", qd), ("qdd", qddr), ("P", P)], [("tau", plain)]),
              "parts_recursion": (rec_in, [("tau", tau_r)]),

@@ -11,7 +11,7 @@ from ..controllers.base import Controller, ControllerDef
 from ..controllers.force_law import ForceGains
 from ..description.schema import RobotSpec, gain_matrix
 from ..errors import InputError
-from .printers import c_statements, literal, ops_comment, trig_batches
+from .printers import c_statements, literal, ops_comment
 from .render import render
 from .status import status_context
 from .python import function_context, math_imports
@@ -168,6 +168,8 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         ops = (f"operations per call: {tot['add']} add, {tot['mul']} mul, {tot['div']} div, {tot['fun']} fun "
                f"({sum(tot.values())} total: the kernel's {kernel.op_counts()['total']} and the regressor "
                f"product loops' {loops['total']}), before Gamma^-1 y")
+    kernel_lines = c_statements(kernel, kernel_args, [p.name for p in kernel.outputs],
+                                muladd=f"{prefix.upper()}_MULADD", sincos=f"{prefix}_sincos")
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
         "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops,
@@ -179,9 +181,8 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         "gamma_inv_default": gamma_inv, "gamma_diagonal_default": diag,
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
-        "kernel_lines": c_statements(kernel, kernel_args, [p.name for p in kernel.outputs],
-                                     muladd=f"{prefix.upper()}_MULADD", sincos=f"{prefix}_sincos"),
-        "trig": bool(trig_batches(kernel)),
+        "kernel_lines": kernel_lines,
+        "trig": any(line.startswith(f"{prefix}_sincos(") for line in kernel_lines),  # a batch is called
         "force_outputs": force_outputs,
         "row_inputs": row_inputs, "row_size": row_inputs[-1]["stop"] if row_inputs else 0,
         "step_outputs": step_outputs, "out_size": step_outputs[-1]["stop"],

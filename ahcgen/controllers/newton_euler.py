@@ -31,20 +31,12 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
     # the configuration and rates on the constraint, from the independent joints (2.1)-(2.2)
     links = chain_links(spec.joints, q_c)
     dq_full = assemble(spec, ca.mtimes(E, x.dq2), x.dq2)
-    # C2) outward loop: v_i, v_ir and, in place of a_ir + g_i, acc_i = a_ir - rho v~_i + g_i:
-    # since v~_i = iX_{i-1} v~_{i-1} + s_i (dq_i - dq_ir), the outward recursion of a_ir run
-    # with the joint accelerations ddq_ir - rho (dq_i - dq_ir) gives it (one multiply-add per
-    # joint instead of six per link; docs/theory.md section 5); inward loop (3.16)
+    # C2) outward loop (v_i, v_ir, a_ir - rho v~_i + g_i), inward loop (3.16), and the
+    # per-link adaptation regressors w_i
     qddr_rho = qddr - g["rho"] * (dq_full - qdr)
-    out = ne.outward(links, dq_full, qdr, qddr_rho, spec.gravity, ne.NEWTON_EULER)
-    wrenches, w = [], []
-    for i in range(n):
-        vt = ne.sp.sub(out.v[i], out.vr[i])  # v~_i
-        acc = out.a[i]  # a_ir - rho v~_i + g_i
-        params = [m_hat[i, k] for k in range(10)]
-        wrenches.append(ne.body_wrench(params, acc, out.v[i], out.vr[i], ne.NEWTON_EULER))
-        w.append(ne.adaptation_regressor(acc, out.v[i], out.vr[i], vt).T)
-    tau_r = ne.inward_torques(links, wrenches)
+    params = [[m_hat[i, k] for k in range(10)] for i in range(n)]
+    tau_r, w = ne.adaptive_recursion(links, dq_full, qdr, qddr_rho, params, spec.gravity)
+    w = [wi.T for wi in w]  # rows of y
     if block > 10:  # friction and rotor inertia beside the recursion (docs/theory.md section 10)
         tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, qdr, qddr_rho)
     tau1r, tau2r = split_rows(spec, tau_r)

@@ -128,3 +128,19 @@ def adaptation_regressor(acc: Motion, v: Motion, vr: Motion, vt: Motion) -> ca.S
     a = inertia_bilinear(vt, acc)
     b = inertia_bilinear(sp.motion_cross(v, vt), vr)
     return ca.vertcat(*[ak - bk for ak, bk in zip(a, b)])
+
+
+def adaptive_recursion(links: list[ChainLink], qd, qdr, qddr_rho, params, gravity) -> tuple[ca.SX, list[ca.SX]]:
+    """C2) of the Newton-Euler controller: the torques p_r of the recursion with the rho term
+    and, per link, the adaptation regressor w_i (10 x 1).  ``qddr_rho`` is ddq_r - rho (dq -
+    dq_r): run with it in place of ddq_ir, the outward recursion of a_ir gives acc_i = a_ir -
+    rho v~_i + g_i, since v~_i = iX_{i-1} v~_{i-1} + s_i (dq_i - dq_ir) (docs/theory.md
+    section 5)."""
+    out = outward(links, qd, qdr, qddr_rho, gravity, NEWTON_EULER)
+    wrenches, w = [], []
+    for i in range(len(links)):
+        vt = sp.sub(out.v[i], out.vr[i])  # v~_i
+        acc = out.a[i]  # a_ir - rho v~_i + g_i
+        wrenches.append(body_wrench(params[i], acc, out.v[i], out.vr[i], NEWTON_EULER))
+        w.append(adaptation_regressor(acc, out.v[i], out.vr[i], vt))
+    return inward_torques(links, wrenches), w
