@@ -57,18 +57,39 @@ def test_one_binary_cases_and_driver_compile(package):
         assert f"_step(&gains_{c.name}," in text, c.name
 
 
-def test_newton_euler_parts_compile(package):
-    """benchmarks/bench_ne_parts.py's three parts of the Newton-Euler tick, printed for
-    planar3 with the controller's own helpers, compile warning-free."""
-    import bench_ne_parts
+def test_tick_parts_compile(package):
+    """benchmarks/bench_parts.py's parts of the Newton-Euler and Lagrange ticks, printed for
+    planar3 with the controller's own helpers, and its driver compile warning-free; each
+    part costs more than the one it extends."""
+    import bench_parts
 
     b, root, work = package
-    src, ops = bench_ne_parts.kernels_source(b.spec, (root / "c" / "planar3_newton_euler.c").read_text())
-    assert sorted(ops) == ["parts_plain_rnea", "parts_recursion", "parts_recursion_w"]
-    assert ops["parts_plain_rnea"] < ops["parts_recursion"] < ops["parts_recursion_w"]
-    path = work / "parts_planar3.c"
-    path.write_text(src)
+    src, views, ops = bench_parts.kernels_source(b, (root / "c" / "planar3_newton_euler.c").read_text(),
+                                                 bench_parts.all_parts(b))
+    assert [v["name"] for v in views] == ["plain_rnea", "recursion", "recursion_w", "lagrange_regressor",
+                                          "lagrange_torque", "lagrange_torque_y"]
+    assert ops["plain_rnea"] < ops["recursion"] < ops["recursion_w"]
+    assert ops["lagrange_torque"] < ops["lagrange_torque_y"] <= b.controllers["lagrange"].kernel.op_counts()["total"]
+    env = jinja2.Environment(undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    driver = env.from_string(bench_parts.DRIVER).render(name="planar3", parts=views, steps=[
+        {"name": "newton_euler_step", "index": 2}, {"name": "lagrange_step", "index": 0}])
     cc = os.environ.get("CC", "gcc")
-    r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Werror", "-c", str(path), "-o", str(path.with_suffix(".o"))],
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    for name, text in (("parts_planar3.c", src), ("driver_parts.c", driver)):
+        path = work / name
+        path.write_text(text)
+        r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Werror", "-c", str(path), "-o",
+                            str(path.with_suffix(".o"))], capture_output=True, text=True)
+        assert r.returncode == 0, f"{name}:\n{r.stderr}"
+
+
+def test_grouped_newton_euler_count_is_exact(built):
+    """benchmarks/count_ne_grouped.py: the Newton-Euler tick with only the base parameters
+    of C2)'s regressor adapted reproduces the standard tick's torque and power identity
+    (w = T' w_B) at sampled states, and costs fewer operations."""
+    import count_ne_grouped
+
+    b, _ = built("planar3")
+    r = count_ne_grouped.measure(b.spec)
+    assert r["d_tau"] < 1e-10 and r["d_w"] < 1e-10, r
+    assert 0 < r["base"] < r["standard"] == 30
+    assert r["ops_grouped"] < r["ops_standard"]

@@ -69,13 +69,14 @@ def product_split(cm: ConstrainedModel, ce: CertaintyEquivalence, name: str, doc
                           x.force_outputs())
 
 
+def adaptation(W1, W2, E, x: Measured) -> ca.SX:
+    """(3.7): y = -w s, as w (-s) with -s = dq2r - dq2 (no negations), w' = [W1' E; W2']."""
+    ns = x.dq2r - x.dq2
+    return ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, ns)), ca.mtimes(W2.T, ns))
+
+
 def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     p1, p2 = reg.w1.shape[1], reg.w2.shape[1]
-
-    def adaptation(W1, W2, E, x):  # (3.7): -w s, as w (-s) with -s = dq2r - dq2 (no negations)
-        ns = x.dq2r - x.dq2
-        return ca.vertcat(ca.mtimes(W1.T, ca.mtimes(E, ns)), ca.mtimes(W2.T, ns))
-
     ce, y = certainty_equivalence(cm, reg, LAGRANGE.gains, adaptation)
     x, W1, E, W1t, W2t, feedback, tau = ce.x, ce.W1, ce.E, ce.W1t, ce.W2t, ce.feedback, ce.tau
     signals, gains = ce.signals, ce.gains
