@@ -1,9 +1,9 @@
 """Recursive symbolic Newton-Euler with two velocities (Slotine-Li form), section 5 C2).
 
 One outward pass gives v_i (from the measured rates), v_ir (from the reference rates) and
-a_ir; one inward pass gives joint torques, either for given parameters or as the
-joint-torque regressor, column by column (numeric unit parameters let casadi drop every
-structural zero).  Everything is built by recursion on shared SX nodes, never as one
+a_ir; one inward pass gives the joint torques for given parameters.  The joint-torque
+regressor instead dots each link's body-wrench columns (numeric unit parameters let casadi
+drop every structural zero) with the joint axes carried outward into the link's frame.  Everything is built by recursion on shared SX nodes, never as one
 closed-form Lagrangian.
 
 Two factorizations of the Coriolis term (docs/theory.md section 1):
@@ -81,19 +81,28 @@ def link_regressor(acc: Motion, v: Motion, vr: Motion, mode: str) -> list[Motion
     return [body_wrench(sp.unit_parameters(k), acc, v, vr, mode) for k in range(10)]
 
 
+def axes_in_link_frames(links: list[ChainLink]) -> list[list[Motion]]:
+    """J[i][j] = iX_j s_j, j <= i: joint j's motion axis in link i's frame (the columns of
+    link i's body Jacobian), outward: J[i][j] = iX_{i-1} J[i-1][j], J[i][i] = s_i."""
+    J: list[list[Motion]] = []
+    for i, link in enumerate(links):
+        J.append([link.transform.motion_to_child(J[i - 1][j]) for j in range(i)] + [link.subspace])
+    return J
+
+
 def torque_regressor(links: list[ChainLink], accs: list[Motion], out: Outward, mode: str) -> ca.SX:
-    """Y (n x 10n) with tau = Y pi: column (i, k) is s_j' jX_i^* col_k for j <= i."""
+    """Y (n x 10n) with tau = Y pi: column (i, k) has, in row j <= i, s_j' jX_i^* col_k,
+    the power of link i's body-wrench column col_k on joint j's axis, computed as
+    (iX_j s_j)' col_k (the transposed transform: ``axes_in_link_frames``).  Carrying the n
+    axes outward once costs less than carrying the 10 columns of every link inward (ur6's
+    Lagrange tick 2283 -> 1924 operations; docs/performance.md, "The regressor by the
+    link's axes")."""
     n = len(links)
+    J = axes_in_link_frames(links)
     cols = []
     for i in range(n):
         for wrench in link_regressor(accs[i], out.v[i], out.vr[i], mode):
-            col = [ca.SX(0)] * n
-            u = wrench
-            for j in range(i, -1, -1):
-                col[j] = sp.dot(links[j].subspace, u)
-                if j > 0:
-                    u = links[j].transform.force_to_parent(u)
-            cols.append(ca.vertcat(*col))
+            cols.append(ca.vertcat(*[sp.dot(J[i][j], wrench) for j in range(i + 1)], *([ca.SX(0)] * (n - i - 1))))
     return ca.horzcat(*cols)
 
 

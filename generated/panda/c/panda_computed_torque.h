@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PANDA_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see panda_common.h). No allocation: the caller owns all memory.
- * operations per call: 1144 add, 1602 mul, 8 div, 12 fun (2766 total)
+ * operations per call: 1179 add, 1539 mul, 8 div, 12 fun (2738 total)
  */
 #ifndef PANDA_COMPUTED_TORQUE_H
 #define PANDA_COMPUTED_TORQUE_H

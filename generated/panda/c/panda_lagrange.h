@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PANDA_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see panda_common.h). No allocation: the caller owns all memory.
- * operations per call: 1293 add, 1794 mul, 8 div, 12 fun (3107 total)
+ * operations per call: 1329 add, 1731 mul, 8 div, 12 fun (3080 total)
  */
 #ifndef PANDA_LAGRANGE_H
 #define PANDA_LAGRANGE_H

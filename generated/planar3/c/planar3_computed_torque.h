@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 99 add, 130 mul, 3 div, 10 fun (242 total)
+ * operations per call: 100 add, 132 mul, 3 div, 10 fun (245 total)
  */
 #ifndef PLANAR3_COMPUTED_TORQUE_H
 #define PLANAR3_COMPUTED_TORQUE_H

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_common.h). No allocation: the caller owns all memory.
- * operations per call: 109 add, 150 mul, 3 div, 10 fun (272 total)
+ * operations per call: 110 add, 152 mul, 3 div, 10 fun (275 total)
  */
 #ifndef PLANAR3_LAGRANGE_H
 #define PLANAR3_LAGRANGE_H

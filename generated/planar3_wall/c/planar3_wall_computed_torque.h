@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PLANAR3_WALL_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see planar3_wall_common.h). No allocation: the caller owns all memory.
- * operations per call: 127 add, 178 mul, 4 div, 6 fun (315 total)
+ * operations per call: 128 add, 180 mul, 4 div, 6 fun (318 total)
  */
 #ifndef PLANAR3_WALL_COMPUTED_TORQUE_H
 #define PLANAR3_WALL_COMPUTED_TORQUE_H

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 91 add, 107 mul, 0 div, 8 fun (206 total)
+ * operations per call: 92 add, 109 mul, 0 div, 8 fun (209 total)
  */
 #ifndef SCARA4_COMPUTED_TORQUE_H
 #define SCARA4_COMPUTED_TORQUE_H

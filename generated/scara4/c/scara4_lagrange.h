@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 105 add, 126 mul, 0 div, 8 fun (239 total)
+ * operations per call: 106 add, 128 mul, 0 div, 8 fun (242 total)
  */
 #ifndef SCARA4_LAGRANGE_H
 #define SCARA4_LAGRANGE_H

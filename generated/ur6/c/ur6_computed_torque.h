@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have UR6_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see ur6_common.h). No allocation: the caller owns all memory.
- * operations per call: 881 add, 1151 mul, 0 div, 10 fun (2042 total)
+ * operations per call: 769 add, 904 mul, 0 div, 10 fun (1683 total)
  */
 #ifndef UR6_COMPUTED_TORQUE_H
 #define UR6_COMPUTED_TORQUE_H

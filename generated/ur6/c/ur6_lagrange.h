@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have UR6_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see ur6_common.h). No allocation: the caller owns all memory.
- * operations per call: 980 add, 1293 mul, 0 div, 10 fun (2283 total)
+ * operations per call: 868 add, 1046 mul, 0 div, 10 fun (1924 total)
  */
 #ifndef UR6_LAGRANGE_H
 #define UR6_LAGRANGE_H
