@@ -54,18 +54,19 @@ def base_of_ne_regressor(cm, states: int = 200):
     return reduce_columns(np.vstack(rows[: states // 2]), fresh=np.vstack(rows[states // 2:]))
 
 
-def grouped_controller(cm, dependent: frozenset[int]):
-    """The Newton-Euler controller with the standard parameters ``dependent`` (flat index
-    10 i + k) held at zero in the recursion and their adaptation entries not computed."""
+def grouped_controller(cm, away: frozenset[int]):
+    """The Newton-Euler controller with the standard parameters ``away`` (flat index
+    10 i + k: those outside the base set) held at zero in the recursion and their
+    adaptation entries not computed."""
     from ahcgen.controllers import newton_euler as cne
     from ahcgen.symbolic import newton_euler as ne
 
     real = ne.adaptive_recursion
 
     def grouped(links, qd, qdr, qddr_rho, params, gravity):
-        held = [[0 if 10 * i + k in dependent else p for k, p in enumerate(row)] for i, row in enumerate(params)]
+        held = [[0 if 10 * i + k in away else p for k, p in enumerate(row)] for i, row in enumerate(params)]
         tau, w = real(links, qd, qdr, qddr_rho, held, gravity)
-        return tau, [ca.vertcat(*[0 if 10 * i + k in dependent else wi[k] for k in range(10)])
+        return tau, [ca.vertcat(*[0 if 10 * i + k in away else wi[k] for k in range(10)])
                      for i, wi in enumerate(w)]
 
     with mock.patch.object(ne, "adaptive_recursion", grouped):
@@ -99,8 +100,8 @@ def check_exact(cm, standard, grouped, bp, trials: int = 5, seed: int = 1) -> tu
         embedded[kept] = bp.T @ pi
         tau_s, y_s = (np.array(o).ravel() for o in fs(*args))
         tau_g, y_g = (np.array(o).ravel() for o in fg(*args[:k], ca.DM(embedded.reshape(n, 10)), *args[k + 1:]))
-        if not (np.isfinite(tau_s).all() and np.isfinite(y_s).all()):
-            raise ArithmeticError("the standard tick is not finite at a sampled state")
+        if not all(np.isfinite(x).all() for x in (tau_s, y_s, tau_g, y_g)):
+            raise ArithmeticError("a tick is not finite at a sampled state")
         d_tau = max(d_tau, np.abs(tau_g - tau_s).max() / max(np.abs(tau_s).max(), 1.0))
         d_w = max(d_w, np.abs(bp.T.T @ y_g[kept] - y_s).max() / max(np.abs(y_s).max(), 1.0))
     return d_tau, d_w
@@ -109,13 +110,17 @@ def check_exact(cm, standard, grouped, bp, trials: int = 5, seed: int = 1) -> tu
 def measure(spec) -> dict:
     from ahcgen.controllers import newton_euler as cne
     from ahcgen.flops.opcounts import gamma_counts
+    from ahcgen.symbolic.friction import link_block
     from ahcgen.symbolic.reduced import derive
 
+    if link_block(spec) != 10:
+        raise SystemExit(f"count_ne_grouped: {spec.name} has friction or armature columns; "
+                         "this measures the 10 inertial parameters per link only")
     cm = derive(spec)
     bp = base_of_ne_regressor(cm)
-    dependent = frozenset(range(10 * spec.n)) - set(bp.columns)
+    away = frozenset(range(10 * spec.n)) - set(bp.columns)
     standard = cne.newton_euler_controller(cm)
-    grouped = grouped_controller(cm, dependent)
+    grouped = grouped_controller(cm, away)
     d_tau, d_w = check_exact(cm, standard, grouped, bp)
     block = 10 * spec.n
     return {"n": spec.n, "standard": block, "base": len(bp.columns),
