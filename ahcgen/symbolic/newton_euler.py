@@ -3,8 +3,8 @@
 One outward pass gives v_i (from the measured rates), v_ir (from the reference rates) and
 a_ir; one inward pass gives the joint torques for given parameters.  The joint-torque
 regressor instead dots each link's body-wrench columns (numeric unit parameters let casadi
-drop every structural zero) with the joint axes carried outward into the link's frame.  Everything is built by recursion on shared SX nodes, never as one
-closed-form Lagrangian.
+drop every structural zero) with the joint axes carried outward into the link's frame.
+Everything is built by recursion on shared SX nodes, never as one closed-form Lagrangian.
 
 Two factorizations of the Coriolis term (docs/theory.md section 1):
 - ``NEWTON_EULER``: a_ir gets v_i x s_i dq_ir and F gets v_i x* I v_ir (C2 verbatim).
