@@ -42,13 +42,11 @@ def base_of_ne_regressor(cm, states: int = 200):
     from ahcgen.symbolic import newton_euler as ne
     from ahcgen.symbolic.base_parameters import reduce_columns
     from ahcgen.symbolic.chain import chain_links
-    from ahcgen.symbolic.constraint import assemble
+    from ahcgen.symbolic.reduced import constrained_state
 
-    spec, ck = cm.spec, cm.ck
-    qdr = assemble(spec, ca.mtimes(ck.E, cm.v), cm.v)
-    qddr = assemble(spec, ca.mtimes(ck.E, cm.u) + ca.mtimes(ck.F, cm.v), cm.u)
-    dq = assemble(spec, ca.mtimes(ck.E, ck.dq2), ck.dq2)
-    Y = ne.regressor(chain_links(spec.joints, ck.q), dq, qdr, qddr, spec.gravity, ne.NEWTON_EULER)
+    spec = cm.spec
+    q, dq, qdr, qddr = constrained_state(spec, cm.ck, cm.v, cm.u)  # (2.2), (3.1)
+    Y = ne.regressor(chain_links(spec.joints, q), dq, qdr, qddr, spec.gravity, ne.NEWTON_EULER)
     f = ca.Function("Y", [cm.config, cm.dq2, cm.v, cm.u], [Y])
     rows = [np.array(f(*state)) for state in sample_states(cm, states)]
     return reduce_columns(np.vstack(rows[: states // 2]), fresh=np.vstack(rows[states // 2:]))
