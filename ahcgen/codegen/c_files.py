@@ -10,6 +10,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..fixed_order import matmul as mm
+
 from ..symbolic import friction as fr
 from ..symbolic.trajectory import trajectory_function
 from ..tables import row_doubles
@@ -44,10 +46,10 @@ def initial_state(build) -> dict[str, np.ndarray]:
     q = q.ravel()
     c = spec.constraint
     dq = np.zeros(spec.n)
-    dq[list(c.dependent)] = (E @ dq2d).ravel()
+    dq[list(c.dependent)] = mm(E, dq2d).ravel()  # fixed order: printed into main.c
     dq[list(c.independent)] = dq2d
     pi = fr.parameters(spec)  # pi, then the friction coefficients (symbolic/friction.py)
-    theta = np.concatenate([reg.base1.T @ pi, reg.base2.T @ pi])
+    theta = np.concatenate([mm(reg.base1.T, pi), mm(reg.base2.T, pi)])
     out = {"q": q, "dq": dq, "lam": lam_d, "q2d": q2d, "dq2d": dq2d, "ddq2d": ddq2d,
            "lam_d": lam_d, "theta": theta, "m_hat": fr.m_hat_nominal(spec).ravel()}
     for key, value in out.items():

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ahcgen.fixed_order import matmul as mm  # printed constants: the same bits on every CPU
+
 from ahcgen.description.schema import (Inertia, Joint, PRISMATIC, REVOLUTE, freeze_mat,
                                        freeze_vec)
 
@@ -78,12 +80,12 @@ def dh_placements(convention: str, rows: Sequence[DHRow]) -> list[tuple[np.ndarr
     out = []
     previous_tail = np.eye(4)
     for row in rows:
-        motion_const = rot_z(row.theta0()) @ trans(z=row.d0())
+        motion_const = mm(rot_z(row.theta0()), trans(z=row.d0()))
         if convention == "modified":
-            out.append((rot_x(row.alpha) @ trans(x=row.a) @ motion_const, np.eye(4)))
+            out.append((mm(mm(rot_x(row.alpha), trans(x=row.a)), motion_const), np.eye(4)))
         else:
-            tail = trans(x=row.a) @ rot_x(row.alpha)
-            out.append((previous_tail @ motion_const, tail))
+            tail = mm(trans(x=row.a), rot_x(row.alpha))
+            out.append((mm(previous_tail, motion_const), tail))
             previous_tail = tail
     return out
 
@@ -92,8 +94,8 @@ def inertia_in_joint_frame(inertia: Inertia, link_to_joint: np.ndarray) -> Inert
     """Re-express an inertia given in the link frame in the joint frame
     (com: rotate and shift; inertia about the COM: rotate)."""
     r, p = link_to_joint[:3, :3], link_to_joint[:3, 3]
-    com = r @ np.asarray(inertia.com, dtype=float) + p
-    i_com = r @ np.asarray(inertia.inertia_com, dtype=float) @ r.T
+    com = mm(r, inertia.com) + p
+    i_com = mm(mm(r, inertia.inertia_com), r.T)
     i_com = 0.5 * (i_com + i_com.T)  # keep it exactly symmetric
     return Inertia(mass=float(inertia.mass), com=freeze_vec(com), inertia_com=freeze_mat(i_com))
 

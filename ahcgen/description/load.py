@@ -34,6 +34,7 @@ from ahcgen.description.schema import (FRICTION_KINDS, FORCE_LAWS, JOINT_KINDS, 
                                        Inertia, Joint,
                                        RobotSpec, Surface, Trajectory, freeze_mat)
 from ahcgen.errors import ExpressionError, InputError
+from ahcgen.fixed_order import matmul as mm
 
 ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
 JOINT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -359,7 +360,7 @@ class _Loader:
                 continue  # rides on the base: fixed
             frame = np.eye(4)
             frame[:3, :3], frame[:3, 3] = rotation, translation
-            h = pose @ frame
+            h = mm(pose, frame)  # fixed order: printed constants
             frames[name] = (carrier, h[:3, :3], h[:3, 3])
         self.frames = frames
         return kept

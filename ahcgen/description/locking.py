@@ -13,6 +13,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from ahcgen.fixed_order import dot, matmul as mm  # printed constants: the same bits on every CPU
+
 from ahcgen.description.schema import Inertia, Joint, REVOLUTE, freeze_mat, freeze_vec
 
 
@@ -23,7 +25,7 @@ def motion(joint: Joint, value: float) -> np.ndarray:
     h = np.eye(4)
     if joint.kind == REVOLUTE:
         k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-        h[:3, :3] = np.eye(3) + np.sin(value) * k + (1 - np.cos(value)) * (k @ k)
+        h[:3, :3] = np.eye(3) + np.sin(value) * k + (1 - np.cos(value)) * mm(k, k)
     else:
         h[:3, 3] = value * axis
     return h
@@ -33,8 +35,7 @@ def _carry(inertia: Inertia, pose: np.ndarray) -> tuple[float, np.ndarray, np.nd
     """(mass, com, inertia about the com) of ``inertia`` re-expressed in the frame in which
     its own frame has the 4x4 ``pose``."""
     r, p = pose[:3, :3], pose[:3, 3]
-    return (inertia.mass, r @ np.asarray(inertia.com, dtype=float) + p,
-            r @ np.asarray(inertia.inertia_com, dtype=float) @ r.T)
+    return (inertia.mass, mm(r, inertia.com) + p, mm(mm(r, inertia.inertia_com), r.T))
 
 
 def combine(parts: Sequence[tuple[float, np.ndarray, np.ndarray]]) -> Inertia:
@@ -44,7 +45,7 @@ def combine(parts: Sequence[tuple[float, np.ndarray, np.ndarray]]) -> Inertia:
     total = np.zeros((3, 3))
     for m, c, i in parts:
         d = c - com
-        total += i + m * (d @ d * np.eye(3) - np.outer(d, d))
+        total += i + m * (dot(d, d) * np.eye(3) - np.outer(d, d))
     total = 0.5 * (total + total.T)
     return Inertia(mass=float(mass), com=freeze_vec(com), inertia_com=freeze_mat(total))
 
@@ -59,14 +60,14 @@ def fold_locked(joints: Sequence[Joint], values: Mapping[int, float]
     carriers: list[tuple[int, np.ndarray]] = []
     pre = np.eye(4)  # pose of the current attachment frame in the carrier's frame
     for i, joint in enumerate(joints):
-        placement = pre @ joint.placement()
+        placement = mm(pre, joint.placement())
         if i not in values:
             kept.append({"joint": joint, "placement": placement,
                          "parts": [_carry(joint.inertia, np.eye(4))]})
             pre = np.eye(4)
             carriers.append((len(kept) - 1, np.eye(4)))
             continue
-        pose = placement @ motion(joint, float(values[i]))
+        pose = mm(placement, motion(joint, float(values[i])))
         if kept:  # the body rides on the nearest moving joint before it
             kept[-1]["parts"].append(_carry(joint.inertia, pose))
         carriers.append((len(kept) - 1, pose))

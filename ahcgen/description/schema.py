@@ -13,8 +13,11 @@ The inertia of the body moved by joint i is expressed in joint frame i.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
 import numpy as np
 import sympy
+
+from ahcgen.fixed_order import dot, matmul as mm  # printed constants: the same bits on every CPU
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -42,7 +45,7 @@ class Inertia:
         (parallel-axis theorem), as ``pinocchio.Inertia.toDynamicParameters()``."""
         m = self.mass
         c = np.asarray(self.com, dtype=float)
-        i_o = np.asarray(self.inertia_com, dtype=float) + m * (c @ c * np.eye(3) - np.outer(c, c))
+        i_o = np.asarray(self.inertia_com, dtype=float) + m * (dot(c, c) * np.eye(3) - np.outer(c, c))
         return np.array([m, m * c[0], m * c[1], m * c[2],
                          i_o[0, 0], i_o[0, 1], i_o[1, 1], i_o[0, 2], i_o[1, 2], i_o[2, 2]])
 
@@ -94,8 +97,7 @@ class Surface:
     guess: tuple[float, ...]  # Newton seed of q1 at t = 0, order of Constraint.dependent
 
     def point_in_joint_frame(self) -> np.ndarray:
-        return (np.asarray(self.rotation, dtype=float) @ np.asarray(self.point, dtype=float)
-                + np.asarray(self.translation, dtype=float))
+        return mm(self.rotation, self.point) + np.asarray(self.translation, dtype=float)
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,8 @@ exactly through them: w_D = w_B K, so w pi = w_B (pi_B + K pi_D) = w_B theta wit
 theta = T pi, T = [I | K] (columns permuted back).  B and K come from the regressor
 evaluated at random states (the rank of a structured regressor at generic points is its
 rank); K's entries are combinations of the robot's constants, recovered to rounding and
-checked to reproduce the dependent columns.
+checked to reproduce the dependent columns.  Everything that decides B and K is computed in
+a fixed order of operations (fixed_order.py), so T is the same on every CPU.
 
 The samples must have more rows than the block's rank: k generic states give at most
 k (n-m) rows of w1, and a rank found equal to the number of rows says only that the
@@ -18,10 +19,13 @@ the reduction at states it did not see.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from ..fixed_order import dot, norm
 
 RANK_TOL = 1e-9
 
@@ -47,8 +51,8 @@ class TooFewSamples(ArithmeticError):
 def _clean(k: np.ndarray) -> np.ndarray:
     """Round the least-squares coefficients to 12 significant digits and drop rounding-level
     ones: they are combinations of the robot's constants (lengths, offsets), so this recovers
-    e.g. 0.5 from 0.4999999999999994, and makes the generated text independent of the
-    LAPACK build that solved the least-squares problem."""
+    e.g. 0.5 from 0.4999999999999994 (the fixed-order arithmetic before it makes the rounded
+    value the same on every machine)."""
     k = np.where(np.abs(k) < 1e-11, 0.0, k)
     return np.array([float(f"{x:.{SIGNIFICANT}g}") for x in k.ravel()]).reshape(k.shape)
 
@@ -59,36 +63,77 @@ class BaseParameters:
     T: np.ndarray  # (p, 10n): theta = T @ pi
 
 
+def _orthogonalize(q: list[np.ndarray], v: np.ndarray) -> tuple[np.ndarray, list[float]]:
+    """v minus its projection on the orthonormal columns ``q`` (classical Gram-Schmidt, done
+    twice for stability), and the projection's coefficients.  Every dot product is
+    fixed_order.dot and every update one elementwise numpy operation, so the result has the
+    same bits on every CPU and thread count (no BLAS)."""
+    coef = [0.0] * len(q)
+    for _ in range(2):
+        c = [dot(qi, v) for qi in q]
+        for i, (ci, qi) in enumerate(zip(c, q)):
+            v = v - ci * qi
+            coef[i] += ci
+    return v, coef
+
+
+def _back_substitute(R: list[list[float]], c: list[float]) -> list[float]:
+    """x with R x = c, R upper triangular (R[i][j] for j >= i), sums in a fixed order."""
+    x = [0.0] * len(c)
+    for i in range(len(c) - 1, -1, -1):
+        x[i] = (c[i] - math.fsum(R[i][j] * x[j] for j in range(i + 1, len(c)))) / R[i][i]
+    return x
+
+
 def reduce_columns(samples: np.ndarray, fresh: np.ndarray | None = None) -> BaseParameters:
     """``samples``: the regressor block at many random states stacked row-wise (K x P);
     ``fresh``: the block at other states, where the reduction must hold as well (the check
     that the samples did not make up a dependence).  TooFewSamples when the rows are fewer
-    than ROWS_PER_RANK times the rank found (and SPARE_ROWS more)."""
-    scale = np.linalg.norm(samples, axis=0)
+    than ROWS_PER_RANK times the rank found (and SPARE_ROWS more).
+
+    One Gram-Schmidt pass over the scaled columns in natural order keeps a column when it
+    adds a direction (the QR factorisation of the kept ones), and gives every other column's
+    coordinates on them; K is the back-substitution of those.  It is done in fixed order
+    (fixed_order.dot), so K, and the generated text that prints it, do not depend on the
+    machine's BLAS (a least-squares solve by LAPACK did: docs/architecture.md)."""
+    samples = np.asarray(samples, dtype=float)
+    p_all = samples.shape[1]
+    scale = np.array([norm(samples[:, j]) for j in range(p_all)])
     big = scale.max() if scale.size else 0.0
     nz = scale > RANK_TOL * max(big, 1.0)
-    a = np.where(nz, samples / np.where(nz, scale, 1.0), 0.0)
     kept: list[int] = []
-    q = np.zeros((a.shape[0], 0))
-    for j in np.flatnonzero(nz):  # Gram-Schmidt in natural order: keep j if it adds a direction
-        col = a[:, j] - q @ (q.T @ a[:, j])
-        col -= q @ (q.T @ col)  # re-orthogonalize once for stability
-        r = np.linalg.norm(col)
+    q: list[np.ndarray] = []
+    R: list[list[float]] = []  # R[i][j]: coordinate of kept column j on q_i (j >= i)
+    coords: dict[int, list[float]] = {}  # dependent column -> coordinates on q
+    for j in np.flatnonzero(nz):  # keep j if it adds a direction
+        a = samples[:, j] / scale[j]
+        col, coef = _orthogonalize(q, a)
+        r = norm(col)
         if r > 1e-7:
+            for i, ci in enumerate(coef):
+                R[i].append(ci)
+            R.append([0.0] * len(kept) + [r])
             kept.append(int(j))
-            q = np.column_stack([q, col / r])
+            q.append(col / r)
+        else:
+            coords[int(j)] = coef
     rows = samples.shape[0]
-    if rows < max(len(kept) + SPARE_ROWS, ROWS_PER_RANK * len(kept)) and rows < samples.shape[1] + SPARE_ROWS:
+    if rows < max(len(kept) + SPARE_ROWS, ROWS_PER_RANK * len(kept)) and rows < p_all + SPARE_ROWS:
         raise TooFewSamples(rows, len(kept))
-    p_all = samples.shape[1]
     T = np.zeros((len(kept), p_all))
     T[np.arange(len(kept)), kept] = 1.0
     if kept:
-        wb = samples[:, kept]
         others = [j for j in range(p_all) if j not in kept]
-        k, *_ = np.linalg.lstsq(wb, samples[:, others], rcond=None)
+        k = np.zeros((len(kept), len(others)))
+        for o, j in enumerate(others):
+            if j not in coords:
+                continue  # a zero column
+            c = coords[j] + [0.0] * (len(kept) - len(coords[j]))  # on the q kept so far
+            x = _back_substitute(R, c)  # the scaled kept columns' coefficients
+            k[:, o] = [xi * scale[j] / scale[b] for xi, b in zip(x, kept)]
         k = _clean(k)
-        resid = np.abs(wb @ k - samples[:, others]).max(initial=0.0)
+        wb = samples[:, kept]
+        resid = np.abs(wb @ k - samples[:, others]).max(initial=0.0)  # checks only: BLAS is fine
         if resid > 1e-7 * max(np.abs(samples).max(), 1.0):
             raise ArithmeticError(f"base-parameter reduction is not exact (residual {resid:.3g})")
         if fresh is not None and len(fresh):
