@@ -20,11 +20,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
 from ahcgen.fixed_order import matmul as mm  # printed constants: the same bits on every CPU
-
 from ahcgen.description.schema import (Inertia, Joint, PRISMATIC, REVOLUTE, freeze_mat,
                                        freeze_vec)
 
@@ -52,12 +52,12 @@ class DHRow:
 
 
 def rot_x(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
+    c, s = math.cos(angle), math.sin(angle)  # libm, not numpy's SIMD kernels
     return _homogeneous(np.array([[1, 0, 0], [0, c, -s], [0, s, c]]), np.zeros(3))
 
 
 def rot_z(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
+    c, s = math.cos(angle), math.sin(angle)
     return _homogeneous(np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]), np.zeros(3))
 
 

@@ -10,6 +10,7 @@ which are built as schema joints directly, use this module.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+import math
 
 import numpy as np
 
@@ -25,7 +26,7 @@ def motion(joint: Joint, value: float) -> np.ndarray:
     h = np.eye(4)
     if joint.kind == REVOLUTE:
         k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-        h[:3, :3] = np.eye(3) + np.sin(value) * k + (1 - np.cos(value)) * mm(k, k)
+        h[:3, :3] = np.eye(3) + math.sin(value) * k + (1 - math.cos(value)) * mm(k, k)
     else:
         h[:3, 3] = value * axis
     return h
