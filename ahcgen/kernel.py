@@ -7,8 +7,10 @@ plain Python tuples so that nothing downstream needs casadi.
 """
 from __future__ import annotations
 
+import functools
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import casadi as ca
 
@@ -32,9 +34,10 @@ COUNT_CLASS = {"<": "add", "<=": "add", "+": "add", "-": "add", "*": "mul", "/":
                "twice": "mul", "inv": "div"}
 
 
-@dataclass(frozen=True)
-class Instr:
-    """One assignment ``w[out] = op(w[args...])``, or a load of an input element / constant."""
+class Instr(NamedTuple):
+    """One assignment ``w[out] = op(w[args...])``, or a load of an input element / constant.
+    A named tuple: immutable, and cheap to build for the 10^4-10^5 instructions of a robot
+    (``_replace`` gives a rewritten copy)."""
 
     op: str  # "input", "const", "binop", "neg", "sq", "twice", "inv", "call"
     out: int  # work slot written
@@ -71,13 +74,10 @@ class Kernel:
         """Arithmetic of one call: add (incl. subtraction and negation), mul (incl. squares
         and doublings), div (incl. reciprocals), fun (sin, cos, sqrt, pow, ...).
         Counted once per kernel (the body is immutable); a fresh dict each call."""
-        cached = self.__dict__.get("_op_counts")
-        if cached is None:
-            cached = self._count()
-            self.__dict__["_op_counts"] = cached
-        return dict(cached)
+        return dict(self._counts)
 
-    def _count(self) -> dict[str, int]:
+    @functools.cached_property
+    def _counts(self) -> dict[str, int]:
         c = Counter({"add": 0, "mul": 0, "div": 0, "fun": 0})
         for ins in self.body:
             if ins.op in ("input", "const"):
@@ -88,15 +88,6 @@ class Kernel:
         out["total"] = sum(out.values())
         return out
 
-
-
-def _instr(op: str, out: int, args: tuple[int, ...] = (), symbol: str = "", value: float = 0.0,
-           input: tuple[int, int] = (0, 0)) -> Instr:
-    """Instr(...) without the frozen dataclass's per-field __setattr__ (3x cheaper; equal,
-    same hash and repr)."""
-    ins = object.__new__(Instr)
-    ins.__dict__.update(op=op, out=out, args=args, symbol=symbol, value=value, input=input)
-    return ins
 
 
 def _shape(x) -> tuple[int, int]:
@@ -114,33 +105,7 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
     out_sx = ca.cse(out_sx)  # one CSE over all outputs: tau and y share their work
     # SSA: one work slot per value (no register reuse), so outputs can be read at the end
     fun = ca.Function(name, in_sx, out_sx, {"allow_free": False, "live_variables": False})
-    body: list[Instr] = []
-    results: list[list[int | None]] = [[None] * int(x.numel()) for x in out_sx]
-    # casadi addresses output nonzeros; map them to dense (row-major) element indices
-    dense_index = [fun.sparsity_out(o).row() for o in range(len(out_sx))]
-    # the SWIG entry points directly (one Python layer less per call: ~100k instructions)
-    c = ca._casadi
-    iid, iin, iout, iconst = (c.Function_instruction_id, c.Function_instruction_input,
-                              c.Function_instruction_output, c.Function_instruction_constant)
-    append = body.append
-    for k in range(fun.n_instructions()):
-        op = iid(fun, k)
-        ins = iin(fun, k)
-        outs = iout(fun, k)
-        if op == ca.OP_INPUT:
-            append(_instr("input", outs[0], input=(ins[0], ins[1])))
-        elif op == ca.OP_OUTPUT:
-            results[outs[0]][dense_index[outs[0]][outs[1]]] = ins[0]
-        elif op == ca.OP_CONST:
-            append(_instr("const", outs[0], value=float(iconst(fun, k))))
-        elif op in OPS:
-            kind, sym, arity = OPS[op]
-            args = tuple(ins[:arity])
-            if op == ca.OP_CONSTPOW:
-                kind, sym = "call", "pow"
-            append(_instr(kind, outs[0], args, sym))
-        else:
-            raise NotImplementedError(f"{name}: casadi operation {op} has no printer")
+    body, results = _instructions(name, fun)
     body = _drop_dead(body, results)
     body, results = _fold_negations(body, results)
     return Kernel(name, doc, tuple(Port(n, _shape(x) if x.is_dense() else (x.nnz(), 1)) for n, x in inputs),
@@ -160,111 +125,177 @@ def _drop_dead(body: list[Instr], results) -> list[Instr]:
     return kept[::-1]
 
 
-def _fold_negations(body: list[Instr], results):
-    """Remove negations by operand swaps, exactly (docs/performance.md, "Negations"):
+def _instructions(name: str, fun: ca.Function) -> tuple[list[Instr], list[list[int | None]]]:
+    """casadi's instruction list of ``fun`` as Instr, and per output, per row-major element,
+    the slot holding it (None: a structural zero).  casadi addresses output nonzeros; they
+    are mapped to dense (row-major) element indices."""
+    body: list[Instr] = []
+    results: list[list[int | None]] = [[None] * fun.numel_out(o) for o in range(fun.n_out())]
+    dense_index = [fun.sparsity_out(o).row() for o in range(fun.n_out())]
+    append = body.append
+    for k in range(fun.n_instructions()):
+        op = fun.instruction_id(k)
+        outs = fun.instruction_output(k)
+        if op == ca.OP_INPUT:
+            ins = fun.instruction_input(k)
+            append(Instr("input", outs[0], input=(ins[0], ins[1])))
+        elif op == ca.OP_OUTPUT:
+            results[outs[0]][dense_index[outs[0]][outs[1]]] = fun.instruction_input(k)[0]
+        elif op == ca.OP_CONST:
+            append(Instr("const", outs[0], value=float(fun.instruction_constant(k))))
+        elif op in OPS:
+            kind, sym, arity = OPS[op]
+            if op == ca.OP_CONSTPOW:
+                kind, sym = "call", "pow"
+            append(Instr(kind, outs[0], tuple(fun.instruction_input(k)[:arity]), sym))
+        else:
+            raise NotImplementedError(f"{name}: casadi operation {op} has no printer")
+    return body, results
 
-    * at a use: ``x + (-z)`` -> ``x - z``, ``(-z) + x`` -> ``x - z``, ``x - (-z)`` -> ``x + z``;
-    * a negation whose operand has no other use is pushed into it: ``-(a - b)`` -> ``b - a``,
-      ``-(-a)`` -> ``a``, ``-c`` -> the constant ``-c``, ``-(a * b)``, ``-(a / b)`` and
-      ``-(2 a)`` -> the factor's negation pushed down, ``-(a + b)`` -> ``(-a) - b`` when ``-a``
-      is free.
 
-    Every rewrite gives the same IEEE double (negation is exact and fl(b - a) = -fl(a - b)),
-    up to the sign of an exact zero.  The body is SSA (one slot per value), so a negation
-    that disappears is replaced by an alias of the slot holding its value."""
-    defs = {ins.out: ins for ins in body}
-    uses = Counter(a for ins in body for a in ins.args)
-    uses.update(w for r in results for w in r if w is not None)
-    alias: dict[int, int] = {}
-    fresh = [max(defs, default=-1) + 1]
-    consts: list[Instr] = []
+# ---------------------------------------------------------------------------------------
+# Folding negations (docs/performance.md, "Negations").  Every rewrite gives the same IEEE
+# double (negation is exact and fl(b - a) = -fl(a - b)), up to the sign of an exact zero.
 
-    def real(w):
-        while w in alias:
-            w = alias[w]
+@dataclass
+class _Graph:
+    """The SSA body while a pass rewrites it: each slot's definition, how many reads each
+    slot has, and the negations that disappeared (slot -> the slot holding its value)."""
+
+    defs: dict[int, Instr]
+    uses: Counter
+    alias: dict[int, int] = field(default_factory=dict)
+    new_consts: list[Instr] = field(default_factory=list)
+    next_slot: int = 0
+
+    @classmethod
+    def of(cls, body: list[Instr], results) -> "_Graph":
+        uses = Counter(a for ins in body for a in ins.args)
+        uses.update(w for r in results for w in r if w is not None)
+        defs = {ins.out: ins for ins in body}
+        return cls(defs, uses, next_slot=max(defs, default=-1) + 1)
+
+    def real(self, w: int) -> int:
+        """The slot that holds w's value after the aliases."""
+        while w in self.alias:
+            w = self.alias[w]
         return w
 
-    def replace(ins, **kw):
-        new = _instr(**{**ins.__dict__, **kw})
-        defs[ins.out] = new
+    def rewrite(self, ins: Instr, **changes) -> Instr:
+        """Redefine ins's slot with ``changes``."""
+        new = ins._replace(**changes)
+        self.defs[ins.out] = new
         return new
 
-    def negated(w):
-        """A slot holding -w without a new operation (w's definition rewritten in place when
-        w has no other use), or None."""
-        ins = defs[w]
-        single = uses[w] == 1
-        if ins.op == "neg":
-            return real(ins.args[0])
-        if ins.op == "const":
-            if single:
-                replace(ins, value=-ins.value)
-                return w
-            c = _instr("const", fresh[0], value=-ins.value)
-            fresh[0] += 1
-            defs[c.out] = c
-            consts.append(c)
-            return c.out
-        if not single:
-            return None
-        if ins.op == "binop" and ins.symbol == "-":
-            replace(ins, args=ins.args[::-1])
-            return w
-        if (ins.op == "binop" and ins.symbol in ("*", "/")) or ins.op == "twice":
-            for k, a in enumerate(ins.args):
-                na = negated(a)
-                if na is not None:
-                    args = list(ins.args)
-                    args[k] = na
-                    moved(a, na)
-                    replace(ins, args=tuple(args))
-                    return w
-            return None
-        if ins.op == "binop" and ins.symbol == "+":
-            x, y = ins.args
-            nx = negated(x)
-            if nx is not None:  # -(x + y) = (-x) - y
-                moved(x, nx)
-                replace(ins, symbol="-", args=(nx, y))
-                return w
-            ny = negated(y)
-            if ny is not None:  # -(x + y) = (-y) - x
-                moved(y, ny)
-                replace(ins, symbol="-", args=(ny, x))
-                return w
-        return None
-
-    def moved(old, new, count=1):
-        """COUNT uses of slot OLD now read slot NEW."""
+    def move_use(self, old: int, new: int) -> None:
+        """One read of slot ``old`` now reads slot ``new``."""
         if old != new:
-            uses[old] -= count
-            uses[new] += count
+            self.uses[old] -= 1
+            self.uses[new] += 1
 
+    def constant(self, value: float) -> int:
+        """A new slot holding ``value``."""
+        c = Instr("const", self.next_slot, value=value)
+        self.next_slot += 1
+        self.defs[c.out] = c
+        self.new_consts.append(c)
+        return c.out
+
+
+def _negated(g: _Graph, w: int) -> int | None:
+    """A slot holding -w without a new operation, or None:
+
+    * ``-(-a)`` -> ``a``; ``-c`` -> the constant ``-c`` (in place when w has one use);
+    * when w has no other use, its definition is rewritten in place by _negate_into."""
+    ins = g.defs[w]
+    if ins.op == "neg":
+        return g.real(ins.args[0])
+    if ins.op == "const":
+        if g.uses[w] == 1:
+            g.rewrite(ins, value=-ins.value)
+            return w
+        return g.constant(-ins.value)
+    if g.uses[w] != 1:
+        return None
+    return _negate_into(g, ins)
+
+
+def _negate_into(g: _Graph, ins: Instr) -> int | None:
+    """Rewrite the single-use definition ``ins`` into its own negation, or None:
+
+    * ``-(a - b)`` -> ``b - a``;
+    * ``-(a * b)``, ``-(a / b)``, ``-(2 a)`` -> a factor's negation pushed down;
+    * ``-(a + b)`` -> ``(-a) - b`` (or ``(-b) - a``) when ``-a`` (``-b``) is free."""
+    if ins.op == "binop" and ins.symbol == "-":
+        g.rewrite(ins, args=ins.args[::-1])
+        return ins.out
+    if (ins.op == "binop" and ins.symbol in ("*", "/")) or ins.op == "twice":
+        for k, a in enumerate(ins.args):
+            na = _negated(g, a)
+            if na is not None:
+                g.move_use(a, na)
+                g.rewrite(ins, args=ins.args[:k] + (na,) + ins.args[k + 1:])
+                return ins.out
+        return None
+    if ins.op == "binop" and ins.symbol == "+":
+        for a, other in (ins.args, ins.args[::-1]):
+            na = _negated(g, a)
+            if na is not None:  # -(a + other) = (-a) - other
+                g.move_use(a, na)
+                g.rewrite(ins, symbol="-", args=(na, other))
+                return ins.out
+    return None
+
+
+def _fold_at_use(g: _Graph, ins: Instr) -> bool:
+    """A negation read by a sum or a difference goes into the operator:
+    ``x + (-z)`` -> ``x - z``, ``x - (-z)`` -> ``x + z``, ``(-z) + y`` -> ``y - z``."""
+    if not (ins.op == "binop" and ins.symbol in ("+", "-")):
+        return False
+    x, y = ins.args
+    if x == y:
+        return False
+    if g.defs[y].op == "neg":
+        z = g.real(g.defs[y].args[0])
+        g.move_use(y, z)
+        g.rewrite(ins, symbol="+" if ins.symbol == "-" else "-", args=(x, z))
+        return True
+    if ins.symbol == "+" and g.defs[x].op == "neg":
+        z = g.real(g.defs[x].args[0])
+        g.move_use(x, z)
+        g.rewrite(ins, symbol="-", args=(y, z))
+        return True
+    return False
+
+
+def _push_negation(g: _Graph, ins: Instr) -> None:
+    """A negation ``w = -a`` whose value another slot can hold without an operation
+    (_negated) becomes an alias of that slot."""
+    a = ins.args[0]
+    target = _negated(g, a)
+    if target is not None:
+        g.alias[ins.out] = target
+        g.uses[a] -= 1  # the negation's own read
+        g.uses[target] += g.uses[ins.out]
+
+
+def _fold_negations(body: list[Instr], results):
+    """Remove negations by operand swaps, exactly: in program order, each instruction reads
+    through the aliases made so far, folds a negated operand into its operator
+    (_fold_at_use), or, being a negation, disappears into its operand (_push_negation).
+    The body is SSA (one slot per value), so a negation that disappears is replaced by an
+    alias of the slot holding its value."""
+    g = _Graph.of(body, results)
     order = [ins.out for ins in body]
     for w in order:
-        ins = defs[w]
-        args = tuple(real(a) for a in ins.args)
+        ins = g.defs[w]
+        args = tuple(g.real(a) for a in ins.args)
         if args != ins.args:
-            ins = replace(ins, args=args)
-        if ins.op == "binop" and ins.symbol in ("+", "-"):
-            x, y = ins.args
-            if defs[y].op == "neg" and x != y:  # x + (-z) = x - z, x - (-z) = x + z
-                z = real(defs[y].args[0])
-                moved(y, z)
-                replace(ins, symbol="+" if ins.symbol == "-" else "-", args=(x, z))
-                continue
-            if ins.symbol == "+" and defs[x].op == "neg" and x != y:  # (-z) + y = y - z
-                z = real(defs[x].args[0])
-                moved(x, z)
-                replace(ins, symbol="-", args=(y, z))
-                continue
+            ins = g.rewrite(ins, args=args)
+        if _fold_at_use(g, ins):
+            continue
         if ins.op == "neg":
-            a = ins.args[0]
-            target = negated(a)
-            if target is not None:
-                alias[w] = target
-                uses[a] -= 1  # the negation's own read
-                uses[target] += uses[w]
-    results = tuple(tuple(None if r is None else real(r) for r in res) for res in results)
-    new_body = consts + [defs[w] for w in order if w not in alias]
+            _push_negation(g, ins)
+    results = tuple(tuple(None if r is None else g.real(r) for r in res) for res in results)
+    new_body = g.new_consts + [g.defs[w] for w in order if w not in g.alias]
     return _drop_dead(new_body, results), results
