@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-import numpy as np
 
 from .controllers import CONTROLLERS
 from .controllers import force_law
@@ -17,9 +16,8 @@ from .controllers.base import Controller
 from .controllers.force_law import ForceGains
 from .controllers.model import Regressors, base_regressors, model_kernels
 from .description.schema import PAPER, RobotSpec
-from .errors import InputError
 from .gains.along import AlongTrajectory, DesiredPath, along_trajectory, desired_path
-from .gains.resolve import check_sections, origin, resolve_gains
+from .gains.resolve import check_sections, gamma_diagonal, resolve_gains
 from .kernel import Kernel
 from .symbolic.reduced import ConstrainedModel, derive as derive_model
 
@@ -83,12 +81,4 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
 def validate(d: Derivation) -> None:
     """Input checks that need the derivation's sizes, before anything is rendered."""
     for c in d.controllers.values():
-        gamma = np.asarray(d.spec.gains.for_controller(c.name).Gamma, dtype=float).ravel()
-        if gamma.size == 1:
-            continue
-        total = sum(c.gamma_blocks)
-        fits = gamma.size == total or (len(c.gamma_blocks) > 1 and gamma.size == c.gamma_blocks[0])
-        if not fits:
-            raise InputError(d.spec.source, origin(d.spec.gains, c.name, "Gamma"),
-                             f"a list must have {total} entries for the {c.name} controller "
-                             f"(or be a scalar), it has {gamma.size}")
+        gamma_diagonal(d.spec, c)  # the Gamma list's length against the controller's parameters

@@ -31,7 +31,10 @@ HARNESS = ROOT / "benchmarks" / "c_harness" / "harness.c.jinja"
 EXAMPLES = {"planar3": ROOT / "examples" / "planar3.yaml", "scara4": ROOT / "examples" / "scara4.yaml",
             "ur6": ROOT / "examples" / "ur6" / "ur6.yaml", "panda": ROOT / "examples" / "panda" / "panda.yaml",
             "ur6_plane": ROOT / "examples" / "ur6" / "ur6_plane.yaml"}
-CLASSES = {"lagrange": "LagrangeController", "table": "TableController", "newton_euler": "NewtonEulerController"}
+from ahcgen.controllers import BY_NAME  # noqa: E402  (after the path insert)
+
+#: the adaptive controllers timed, by the registry's names and classes
+CLASSES = {name: BY_NAME[name].class_name for name in ("lagrange", "table", "newton_euler")}
 CFLAGS = ["-std=c99", "-O2"]
 
 
@@ -45,7 +48,7 @@ def harness_source(b) -> str:
     controllers = []
     for c in b.controllers.values():
         ctx = c_context(b.spec, c, b.force)
-        est = "m_hat" if c.name == "newton_euler" else "theta"
+        est = BY_NAME[c.name].estimate  # the registry's estimate argument (theta or m_hat)
         call = []
         for s in ctx["step_args"]:
             x = s["name"]
@@ -92,10 +95,11 @@ def time_python(pkg, b, runs: int) -> dict[str, dict[str, float]]:
     out = {}
     for ctrl, cls_name in CLASSES.items():
         cls = getattr(pkg, cls_name)
-        if ctrl == "table":
+        d = BY_NAME[ctrl]
+        if d.uses_table:
             args = (0, st["q"], st["dq"], st["lam"], st["theta"])
         else:
-            est = st["m_hat"].reshape(n, 10) if ctrl == "newton_euler" else st["theta"]
+            est = st["m_hat"].reshape(n, -1) if d.estimate_is_matrix else st["theta"]
             args = (st["q"], st["dq"], st["lam"], st["q2d"], st["dq2d"], st["ddq2d"], st["lam_d"], est)
         out[ctrl] = {}
         for backend in ("python", "c"):

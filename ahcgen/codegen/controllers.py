@@ -10,7 +10,7 @@ from ..controllers import BY_NAME
 from ..controllers.base import Controller, ControllerDef
 from ..controllers.force_law import ForceGains
 from ..description.schema import RobotSpec, gain_matrix
-from ..errors import InputError
+from ..gains.resolve import gamma_diagonal
 from .printers import c_statements, literal, ops_comment
 from .render import render
 from .status import status_context
@@ -22,14 +22,9 @@ GAIN_DOCS = {"kr": "k_r > 0 of (3.4)", "Kv": "Kv (m x m, SPD)", "Kp": "Kp (m x m
              "Ki": "integral force gain Ki (n-m, diagonal, 1/s; docs/theory.md 9.4)",
              "f_max": "bound of |Ki z| per force (n-m; anti-windup, docs/theory.md 9.5)",
              "lift_off": "the integrator is frozen while the measured force is <= this (docs/theory.md 9.5)"}
-SIGNAL_DOCS = {"q": "measured joint positions (n)", "dq": "measured joint rates (n)",
-               "lam": "measured contact force lambda (n-m)", "q2d": "desired q2 (m)",
-               "dq2d": "desired dq2 (m)", "ddq2d": "desired ddq2 (m)", "lam_d": "desired lambda (n-m)",
-               "theta": "estimate theta_hat = [theta1; theta2] (p1+p2)",
-               "m_hat": "estimate m_hat, n x 10 row-major (Pinocchio order per link)",
-               "z": "integral force state z (n-m), integrated by the caller from dz"}
-#: the Python step's docstring: shape, meaning and unit of every argument
-PY_SIGNAL_DOCS = {
+#: every step argument's shape and meaning (with its unit), for both backends' docs: the
+#: Python docstring prints "name (n,): doc", the C header "/* (n) doc */"
+SIGNAL_DOCS = {
     "q": ("(n,)", "measured joint positions, JOINT_NAMES order (rad, or m for prismatic joints)"),
     "dq": ("(n,)", "measured joint rates (rad/s, m/s)"),
     "lam": ("(n-m,)", "measured contact multiplier lambda, DEPENDENT order (N m or N, joint space)"),
@@ -51,6 +46,20 @@ SURFACE_SIGNAL_DOCS = {
     "lam": ("(n-m,)", "measured contact force f in newtons (one per surface equation; > 0 pushing)"),
     "lam_d": ("(n-m,)", "desired contact force f_d in newtons"),
 }
+
+
+def signal_docs(spec: RobotSpec) -> dict[str, tuple[str, str]]:
+    """SIGNAL_DOCS for this robot: the contact force in newtons on a surface, m_hat's 13
+    columns with joint friction.  The one source of both backends' argument docs."""
+    docs = SIGNAL_DOCS | (SURFACE_SIGNAL_DOCS if spec.constraint.kind == "surface" else {})
+    return docs | (FRICTION_SIGNAL_DOCS if spec.friction_columns() else {})
+
+
+def _c_doc(docs: dict[str, tuple[str, str]], name: str) -> str:
+    shape, doc = docs[name]
+    return f"{shape.replace(',)', ')')} {doc}"
+
+
 SCALAR_GAINS = ("kr", "sigma", "rho", "lift_off")
 VECTOR_GAINS = ("Ki", "f_max")  # one entry per dependent joint (diagonal)
 UNCHECKED_GAINS = ("lift_off",)  # any sign (a force threshold); the others must be > 0
@@ -59,18 +68,8 @@ UNCHECKED_GAINS = ("lift_off",)  # any sign (a force threshold); the others must
 
 def default_gamma_inverse(spec: RobotSpec, c: Controller) -> tuple[list[float], int]:
     """Gamma^-1 of robot.yaml's Gamma in the controller's block layout, and whether it is
-    diagonal.  A scalar fits every controller; a list must match the controller's size."""
-    gamma = spec.gains.for_controller(c.name).Gamma
-    total = sum(c.gamma_blocks)
-    diag = np.asarray(gamma, dtype=float).ravel()
-    if diag.size == 1:
-        diag = np.full(total, float(diag[0]))
-    elif diag.size == c.gamma_blocks[0] and len(c.gamma_blocks) > 1:
-        diag = np.tile(diag, len(c.gamma_blocks))
-    elif diag.size != total:
-        raise InputError(spec.source, "gains.Gamma",
-                         f"a list must have {total} entries for the {c.name} controller "
-                         f"(or be a scalar), it has {diag.size}")
+    diagonal (the layout rule: controllers.base.gamma_diagonal)."""
+    diag = gamma_diagonal(spec, c)
     blocks = []
     for b, size in enumerate(c.gamma_blocks):
         blocks.append(np.diag(1.0 / diag[b * size:(b + 1) * size]).ravel())
@@ -125,19 +124,17 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
     prefix = c_prefix(spec, c)
     d = definition(c)
     estimate_name, estimate_doc = d.estimate_out, d.estimate_doc
-    docs = SIGNAL_DOCS
+    docs = signal_docs(spec)
     if spec.friction_columns() and d.estimate_is_matrix:  # docs/theory.md section 10
         estimate_doc = "m_hat (n x 13, one row per link: its 10 parameters, then the joint's viscous, coulomb, armature)"
-        docs = SIGNAL_DOCS | {"m_hat": "estimate m_hat, n x 13 row-major (per link 10 parameters, "
-                                       "Pinocchio order, then viscous, coulomb, armature)"}
     kernel_args = [p.name for p in c.kernel.inputs]
     if d.uses_table:
         step_args = [{"name": "table", "ctype": f"{name}_table *", "doc": "the loaded table", "pointer": True},
                      {"name": "k", "ctype": "long ", "doc": "control tick, t = k dt", "pointer": False}]
-        step_args += [{"name": s, "ctype": "double *", "doc": docs[s], "pointer": True}
+        step_args += [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
                       for s in c.signals if s not in d.table_inputs]
     else:
-        step_args = [{"name": s, "ctype": "double *", "doc": docs[s], "pointer": True}
+        step_args = [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
                      for s in c.signals]
     call = []
     for a in kernel_args:
@@ -242,8 +239,7 @@ def constructor_arguments(c: Controller) -> list[str]:
 
 def _python_arg_docs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[str]:
     """One line per step argument: name, shape, meaning, unit; then what step returns."""
-    docs = PY_SIGNAL_DOCS | (SURFACE_SIGNAL_DOCS if spec.constraint.kind == "surface" else {})
-    docs |= FRICTION_SIGNAL_DOCS if spec.friction_columns() else {}
+    docs = signal_docs(spec)
     args = (["k"] if d.uses_table else []) + [s for s in c.signals if s not in d.table_inputs]
     lines = []
     for a in args:
@@ -267,7 +263,7 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
     return {
         "name": spec.name, "math_names": math_imports(), "ctrl": c.name, "cprefix": c_prefix(spec, c), "class_name": class_name, "title": title,
         "kernel": function_context(c.kernel, name="_kernel"),
-        "signals": [{"name": s, "size": ports[s].size, "doc": SIGNAL_DOCS.get(s, "")} for s in c.signals],
+        "signals": [{"name": s, "size": ports[s].size} for s in c.signals],
         "arg_docs": _python_arg_docs(spec, c, d),
         "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS,
                    "vector": g in VECTOR_GAINS, "doc": GAIN_DOCS[g], "diagonal": diagonal_gain(spec, g)}

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from dataclasses import fields, replace
 
+import numpy as np
+
 from ..controllers import CONTROLLERS, BY_NAME
 from ..description.schema import Gains, RobotSpec
 from ..errors import InputError
@@ -35,6 +37,24 @@ def origin(gains: Gains, controller: str, key: str) -> str:
     if gains.auto is not None and key not in gains.given:
         return "gains.auto"
     return f"gains.{key}"
+
+
+def gamma_diagonal(spec: RobotSpec, c) -> np.ndarray:
+    """Controller ``c``'s Gamma diagonal in its block layout (``c.gamma_blocks``): a scalar
+    fits every controller; a list has one entry per parameter, or, for a controller with
+    several equal blocks (Newton-Euler's one per link), one block's entries for all.
+    InputError naming the key the value came from otherwise."""
+    gamma = np.asarray(spec.gains.for_controller(c.name).Gamma, dtype=float).ravel()
+    total = sum(c.gamma_blocks)
+    if gamma.size == 1:
+        return np.full(total, float(gamma[0]))
+    if gamma.size == c.gamma_blocks[0] and len(c.gamma_blocks) > 1:
+        return np.tile(gamma, len(c.gamma_blocks))
+    if gamma.size != total:
+        raise InputError(spec.source, origin(spec.gains, c.name, "Gamma"),
+                         f"a list must have {total} entries for the {c.name} controller "
+                         f"(or be a scalar), it has {gamma.size}")
+    return gamma
 
 
 def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None) -> RobotSpec:

@@ -41,14 +41,14 @@ int panda_newton_euler_gains_check(const panda_newton_euler_gains *gains);
  * Returns PANDA_OK, PANDA_ERR_NULL, or PANDA_ERR_NONFINITE
  * (outputs are written but must not be used). */
 int panda_newton_euler_step(const panda_newton_euler_gains *gains,
-                    const double *q,  /* measured joint positions (n) */
-                    const double *dq,  /* measured joint rates (n) */
-                    const double *lam,  /* measured contact force lambda (n-m) */
-                    const double *q2d,  /* desired q2 (m) */
-                    const double *dq2d,  /* desired dq2 (m) */
-                    const double *ddq2d,  /* desired ddq2 (m) */
-                    const double *lam_d,  /* desired lambda (n-m) */
-                    const double *m_hat,  /* estimate m_hat, n x 10 row-major (Pinocchio order per link) */
+                    const double *q,  /* (n) measured joint positions, JOINT_NAMES order (rad, or m for prismatic joints) */
+                    const double *dq,  /* (n) measured joint rates (rad/s, m/s) */
+                    const double *lam,  /* (n-m) measured contact force f in newtons (one per surface equation; > 0 pushing) */
+                    const double *q2d,  /* (m) desired independent positions q2d(t), INDEPENDENT order */
+                    const double *dq2d,  /* (m) desired independent rates */
+                    const double *ddq2d,  /* (m) desired independent accelerations */
+                    const double *lam_d,  /* (n-m) desired contact force f_d in newtons */
+                    const double *m_hat,  /* (n, 10) per-link parameter estimate, Pinocchio order [m, mc, I] per row */
                     double *tau, double *dm_hat);
 
 /* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of

@@ -42,14 +42,14 @@ int scara4_computed_torque_gains_check(const scara4_computed_torque_gains *gains
  * Returns SCARA4_OK, SCARA4_ERR_NULL, or SCARA4_ERR_NONFINITE
  * (outputs are written but must not be used). */
 int scara4_computed_torque_step(const scara4_computed_torque_gains *gains,
-                    const double *q,  /* measured joint positions (n) */
-                    const double *dq,  /* measured joint rates (n) */
-                    const double *lam,  /* measured contact force lambda (n-m) */
-                    const double *q2d,  /* desired q2 (m) */
-                    const double *dq2d,  /* desired dq2 (m) */
-                    const double *ddq2d,  /* desired ddq2 (m) */
-                    const double *lam_d,  /* desired lambda (n-m) */
-                    const double *theta,  /* estimate theta_hat = [theta1; theta2] (p1+p2) */
+                    const double *q,  /* (n) measured joint positions, JOINT_NAMES order (rad, or m for prismatic joints) */
+                    const double *dq,  /* (n) measured joint rates (rad/s, m/s) */
+                    const double *lam,  /* (n-m) measured contact multiplier lambda, DEPENDENT order (N m or N, joint space) */
+                    const double *q2d,  /* (m) desired independent positions q2d(t), INDEPENDENT order */
+                    const double *dq2d,  /* (m) desired independent rates */
+                    const double *ddq2d,  /* (m) desired independent accelerations */
+                    const double *lam_d,  /* (n-m) desired lambda_d(t), DEPENDENT order */
+                    const double *theta,  /* (p1+p2) parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi) */
                     double *tau, double *dtheta);
 
 /* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of

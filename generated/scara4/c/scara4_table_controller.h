@@ -46,10 +46,10 @@ int scara4_table_controller_gains_check(const scara4_table_controller_gains *gai
 int scara4_table_controller_step(const scara4_table_controller_gains *gains,
                     const scara4_table *table,  /* the loaded table */
                     const long k,  /* control tick, t = k dt */
-                    const double *q,  /* measured joint positions (n) */
-                    const double *dq,  /* measured joint rates (n) */
-                    const double *lam,  /* measured contact force lambda (n-m) */
-                    const double *theta,  /* estimate theta_hat = [theta1; theta2] (p1+p2) */
+                    const double *q,  /* (n) measured joint positions, JOINT_NAMES order (rad, or m for prismatic joints) */
+                    const double *dq,  /* (n) measured joint rates (rad/s, m/s) */
+                    const double *lam,  /* (n-m) measured contact multiplier lambda, DEPENDENT order (N m or N, joint space) */
+                    const double *theta,  /* (p1+p2) parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi) */
                     double *tau, double *dtheta);
 
 /* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
