@@ -48,11 +48,43 @@ def standard_reference(pi: np.ndarray) -> np.ndarray:
     return ref.ravel()
 
 
-def base_reference(T: np.ndarray, pi: np.ndarray) -> np.ndarray:
+#: reference magnitude of a friction or armature parameter whose nominal value and every
+#: other of its kind are zero (robot.yaml ``friction.columns: all``), SI units
+FRICTION_FLOOR = 1e-3
+
+
+def friction_reference(spec) -> np.ndarray:
+    """(nf,) reference magnitudes of the friction and armature parameters of
+    ``spec.friction_columns()`` (docs/theory.md section 10): |nominal|, at least
+    PARAMETER_FLOOR times the largest of the same kind and at least FRICTION_FLOOR."""
+    f = np.abs(spec.friction_nominal())
+    largest = f.max(axis=0, initial=0.0)
+    return np.array([max(f[j, k], PARAMETER_FLOOR * largest[k], FRICTION_FLOOR)
+                     for j, k in spec.friction_columns()], dtype=float)
+
+
+def base_reference(T: np.ndarray, pi: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
     """Reference magnitudes of base parameters theta = T pi: |T pi|, at least
-    PARAMETER_FLOOR |T| ref(pi)."""
-    ref = standard_reference(pi)
+    PARAMETER_FLOOR |T| ref(pi); ``ref`` defaults to :func:`standard_reference` (pass it
+    when pi carries friction columns after the 10n inertial parameters)."""
+    ref = standard_reference(pi) if ref is None else ref
     return np.maximum(np.abs(T @ pi), PARAMETER_FLOOR * (np.abs(T) @ ref))
+
+
+def newton_euler_layout(spec, gamma: np.ndarray) -> np.ndarray:
+    """The per-entry Gamma of m_hat's rows from one Gamma over the standard parameters
+    (10n inertial, then the friction columns): with friction each link's block is 13
+    entries [10 inertial, Fv, Fc, Ia] (symbolic/friction.py link_block); a kind without
+    a column has a zero rate (controllers/newton_euler.py) and takes 1."""
+    columns = spec.friction_columns()
+    if not columns:
+        return gamma
+    n = spec.n
+    out = np.ones((n, 13))
+    out[:, :10] = np.asarray(gamma[:10 * n]).reshape(n, 10)
+    for c, (j, k) in enumerate(columns):
+        out[j, 10 + k] = gamma[10 * n + c]
+    return out.ravel()
 
 
 def lagrange_gains(along: AlongTrajectory, h: float, omega: float) -> dict:
@@ -110,7 +142,10 @@ def auto_gains(spec, along: AlongTrajectory, reg, controllers, bandwidth: float 
     gains it takes, never by its name; Kf and sigma are not automatic."""
     omega = float(bandwidth or DEFAULT_BANDWIDTH)
     h = float(spec.trajectory.dt)
-    pi = spec.pi_nominal()
+    from ..symbolic import friction as fr
+
+    pi = fr.parameters(spec)  # 10n inertial, then the friction columns (docs/theory.md section 10)
+    ref = np.concatenate([standard_reference(spec.pi_nominal()), friction_reference(spec)])
     lg = lagrange_gains(along, h, omega)
     ne = newton_euler_gains(h, omega)
     T = np.vstack([reg.base1.T, reg.base2.T])
@@ -121,14 +156,14 @@ def auto_gains(spec, along: AlongTrajectory, reg, controllers, bandwidth: float 
         if "rho" in gains:
             vals = {"kr": ne["kr"], "rho": ne["rho"]}
             if "Gamma" in gains:
-                ref = standard_reference(pi)
-                vals["Gamma"] = gamma_diagonal(along.W_std, along.Mbar, ref, ne["kr"],
-                                               lambda k: ne["kr"] * ne["rho"] * along.Mbar[k], ne["omega"])
+                gamma = gamma_diagonal(along.W_std, along.Mbar, ref, ne["kr"],
+                                       lambda k: ne["kr"] * ne["rho"] * along.Mbar[k], ne["omega"])
+                vals["Gamma"] = newton_euler_layout(spec, gamma)
         elif "Kv" in gains:
             vals = {"kr": lg["kr"], "Kv": lg["Kv"], "Kp": lg["Kp"]}
             if "Gamma" in gains:
                 stiff = np.diag(lg["Kp"] + lg["kr"] * lg["Kv"])
-                vals["Gamma"] = gamma_diagonal(along.W, along.Mbar, base_reference(T, pi), lg["kr"],
+                vals["Gamma"] = gamma_diagonal(along.W, along.Mbar, base_reference(T, pi, ref), lg["kr"],
                                                lambda k: stiff, lg["omega"])
         out[d.name] = {k: _round(v) for k, v in vals.items()}
     return out
