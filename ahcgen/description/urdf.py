@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from ahcgen.description.schema import (Inertia, Joint, PRISMATIC, REVOLUTE, freeze_mat,
                                        freeze_vec)
+from ahcgen.description.urdf_tree import TreeError, check_tree
 from ahcgen.errors import AhcgenError
 
 #: Pinocchio joint models we can represent as one revolute / prismatic DOF
@@ -47,9 +48,54 @@ def urdf_chain_from_text(text: str, root: str, tip: str,
     (rad or m) of joints held fixed (docs/limits.md); every other joint off the path is
     held at zero.  ``root`` may be any link above ``tip``: the joints above it are held
     too, and the root link becomes the base."""
-    chain, base = _select(parse_urdf(text), root, tip, lock or {})
-    return tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
-                 for i in range(1, chain.njoints))
+    with _pinocchio_errors():
+        chain, base = _select(parse_urdf(text, root, tip), root, tip, lock or {})
+        joints = tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
+                       for i in range(1, chain.njoints))
+        check_mass_matrix(joints)
+    return joints
+
+
+#: configurations (seeded) at which the chain's mass matrix must be positive definite
+MASS_MATRIX_SAMPLES = 4
+#: its smallest eigenvalue must exceed this fraction of its largest
+MIN_MASS_MATRIX_RATIO = 1e-12
+
+
+def check_mass_matrix(joints) -> None:
+    """The chain's mass matrix M(q) (2.3) is positive definite at q = 0 and at a few
+    seeded configurations: every joint moves some mass or inertia (a URDF without
+    <inertial>, or with masses 0, gives a singular M that no controller inverts)."""
+    from ahcgen.description.pinocchio_model import joints_to_pinocchio
+
+    model = joints_to_pinocchio(joints)
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    for k in range(MASS_MATRIX_SAMPLES):
+        q = np.zeros(model.nq) if k == 0 else rng.uniform(-np.pi, np.pi, model.nq)
+        M = pin.crba(model, data, q)
+        M = 0.5 * (M + M.T)
+        w, V = np.linalg.eigh(M)
+        if not np.isfinite(w).all():
+            raise UrdfError("file", "the chain's mass matrix is not finite")
+        if w[-1] <= 0:
+            raise UrdfError("file", "the chain between root and tip carries no mass or inertia "
+                                    "(no <inertial>, or every mass 0): its mass matrix is zero")
+        if w[0] <= MIN_MASS_MATRIX_RATIO * w[-1]:
+            j = int(np.argmax(np.abs(V[:, 0])))
+            raise UrdfError("file", f"joint {joints[j].name!r} moves no mass or inertia (links without "
+                                    f"<inertial>, or masses 0): the mass matrix is singular at q = "
+                                    f"[{', '.join(f'{x:.3g}' for x in q)}]")
+
+
+@contextlib.contextmanager
+def _pinocchio_errors() -> Iterator[None]:
+    """Pinocchio's own exceptions on a URDF it has read (an inertia it refuses, an
+    ambiguous name, ...) as one-line UrdfErrors on the file: they come from the file."""
+    try:
+        yield
+    except (RuntimeError, ValueError, IndexError, TypeError, OverflowError) as exc:
+        raise UrdfError("file", f"Pinocchio cannot use the URDF: {_one_line(str(exc)) or type(exc).__name__}") from None
 
 
 def _select(model: pin.Model, root: str, tip: str, lock: Mapping[str, float]) -> tuple[pin.Model, pin.SE3]:
@@ -102,12 +148,16 @@ def urdf_joint_types(text: str) -> dict[str, str]:
 MAX_URDF_BYTES = 2_000_000
 #: bounds of URDF numbers (the same as robot.yaml's, README "Input limits")
 MAX_MASS, MAX_INERTIA, MAX_LENGTH, MAX_ANGLE = 1e5, 1e6, 1e3, 1e3
+#: |component| of a joint axis (a direction: it is normalised) and the smallest length
+MAX_AXIS, MIN_AXIS = 1e6, 1e-9
+#: joint types whose <axis> means nothing (a fixed joint's axis is ignored)
+AXISLESS = frozenset({"fixed", "floating"})
 #: element -> attribute -> (number of values, |x| bound or None for "any finite number")
 _NUMERIC = {
     "mass": {"value": (1, MAX_MASS)},
     "inertia": {k: (1, MAX_INERTIA) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
     "origin": {"xyz": (3, MAX_LENGTH), "rpy": (3, MAX_ANGLE)},
-    "axis": {"xyz": (3, None)},
+    "axis": {"xyz": (3, MAX_AXIS)},
     "dynamics": {"damping": (1, 1e6), "friction": (1, 1e6)},
 }
 
@@ -117,7 +167,8 @@ def chain_frames(text: str, root: str, tip: str, lock: Mapping[str, float] | Non
     """Every link and frame of the URDF that moves with a joint of the root->tip chain:
     name -> (chain joint index, rotation, translation of the frame in that joint's frame).
     Links off the chain ride rigidly on it (their joints are locked), so they are included."""
-    chain, _ = _select(parse_urdf(text), root, tip, lock or {})
+    with _pinocchio_errors():
+        chain, _ = _select(parse_urdf(text, root, tip), root, tip, lock or {})
     out = {}
     for frame in chain.frames:
         if frame.name == "universe" or frame.parentJoint == 0:
@@ -142,12 +193,17 @@ def read_urdf_text(path: str | os.PathLike) -> str:
         raise UrdfError("file", f"URDF {str(path)!r} is not UTF-8 text") from None
 
 
-def parse_urdf(text: str) -> pin.Model:
+def parse_urdf(text: str, root: str | None = None, tip: str | None = None) -> pin.Model:
     """Pinocchio model of a URDF string.  urdfdom prints its diagnostics straight to
     file descriptor 2; capture them so the CLI keeps its one-line error contract, and use
-    them to say what is wrong.  The numbers are checked first: urdfdom reads
-    ``<mass value="heavy"/>`` as 0 and accepts a zero axis."""
+    them to say what is wrong.  The numbers are checked first (urdfdom reads
+    ``<mass value="heavy"/>`` as 0 and accepts a zero axis), and the tree's structure
+    (urdf_tree.check_tree: a cycle or a link with two parents crashes Pinocchio)."""
     check_numbers(text)
+    try:
+        check_tree(text, root, tip)
+    except TreeError as exc:
+        raise UrdfError(exc.field, exc.problem) from None
     with _captured_stderr() as captured:
         try:
             return pin.buildModelFromXML(text)
@@ -159,7 +215,8 @@ def parse_urdf(text: str) -> pin.Model:
 
 def check_numbers(text: str) -> None:
     """Every numeric attribute the chain uses must be finite numbers, within the bounds
-    of :data:`_NUMERIC`, masses not negative, axes not zero."""
+    of :data:`_NUMERIC`, masses not negative, the axes
+    of moving joints not zero (a fixed joint's axis is ignored), no negative moment of inertia."""
     import xml.etree.ElementTree as ET
 
     try:
@@ -190,8 +247,21 @@ def check_numbers(text: str) -> None:
                     raise UrdfError("file", f"{label}: negative mass")
                 if element.tag == "dynamics" and values[0] < 0:  # viscous / Coulomb friction
                     raise UrdfError("file", f"{label}: negative (friction is >= 0)")
-                if element.tag == "axis" and not np.linalg.norm(values) > 1e-9:
+                if (element.tag == "axis" and owner.tag == "joint" and owner.get("type") not in AXISLESS
+                        and not max(abs(v) for v in values) > MIN_AXIS):
                     raise UrdfError("file", f"{label}: the axis is zero")
+            if element.tag == "inertia":
+                _check_inertia(element, where)
+
+
+def _check_inertia(element, where: str) -> None:
+    """No negative moment of inertia ixx, iyy, izz (Pinocchio refuses them with a
+    traceback).  Off-diagonal products are taken as written: real robots' files carry
+    slightly indefinite inertias that Pinocchio accepts."""
+    for k in ("ixx", "iyy", "izz"):
+        raw = element.get(k)
+        if raw is not None and float(raw) < 0:
+            raise UrdfError("file", f"{where}: <inertia {k}={raw!r}>: a negative moment of inertia")
 
 
 @contextlib.contextmanager
@@ -287,9 +357,9 @@ def _kind_and_axis(jmodel) -> tuple[str, np.ndarray]:
     jmodel.calc(data, q0)
     s = np.asarray(data.S.matrix() if hasattr(data.S, "matrix") else data.S).reshape(6)
     axis = s[3:] if kind == REVOLUTE else s[:3]
-    norm = np.linalg.norm(axis)
-    if not (np.isfinite(norm) and norm > 1e-9):
-        raise UrdfError("file", "a joint axis is zero or not finite")
+    norm = float(np.linalg.norm(axis))  # check_numbers bounded the axis: no overflow here
+    if not (np.isfinite(norm) and norm > MIN_AXIS):
+        raise UrdfError("file", f"the axis of a {kind} joint is {'zero' if np.isfinite(norm) else 'not finite'}")
     return kind, axis / norm
 
 
