@@ -85,6 +85,9 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 
 
 def _construct_unique_mapping(loader, node, deep=False):
+    if not isinstance(node, yaml.MappingNode):  # ``!!map [1]``, ``!!map foo``
+        raise yaml.constructor.ConstructorError(
+            None, None, f"a {node.id} tagged !!map is not a mapping", node.start_mark)
     seen = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
@@ -284,6 +287,11 @@ class _Loader:
         except (ValueError, OverflowError, RecursionError, MemoryError) as exc:
             # e.g. an integer with more digits than Python converts
             self.fail("<yaml>", f"cannot read a value: {' '.join(str(exc).split())[:120]}")
+        except (TypeError, AttributeError, KeyError, IndexError) as exc:
+            # PyYAML's constructors on a tag applied to the wrong kind of node (!!omap 3,
+            # !!set [1]): nothing but the document's text is involved here
+            self.fail("<yaml>", f"cannot read a value: a YAML tag (!!...) that does not fit its value "
+                                f"({type(exc).__name__}: {' '.join(str(exc).split())[:80]})")
 
     def robot_name(self, value) -> str:
         name = self.string(value, "name")
