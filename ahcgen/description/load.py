@@ -51,8 +51,11 @@ MAX_ANGLE = 1e3  # rad: DH alpha, revolute offsets
 MAX_INERTIA = 1e6  # kg m^2, every entry of an inertia matrix
 MAX_GRAVITY = 1e3  # m/s^2, every component
 MAX_GAIN = 1e9  # every gain entry (kr, Kv, Kp, Kf, Gamma, sigma, rho)
+#: smallest positive gain entry: the generated code divides by Gamma (its inverse stays finite)
+MIN_GAIN = 1e-9
 GAIN_NAMES = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
 MAX_BANDWIDTH = 1e6  # rad/s, gains.auto.bandwidth
+MIN_BANDWIDTH = 1e-3  # rad/s: the gains scale with its square
 #: samples of the trajectory checked at load time (the build checks every tick)
 TRAJECTORY_SAMPLES = 101
 #: of those, where Omega must be defined (the build needs states to sample)
@@ -796,7 +799,7 @@ class _Loader:
         out = {}
         for k in ("kr", "sigma", "rho"):
             if k in g:
-                out[k] = self.number(g[k], _join(key, k), positive=True, limit=MAX_GAIN)
+                out[k] = self.number(g[k], _join(key, k), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
         for k, size in (("Kv", m), ("Kp", m), ("Kf", n_dep)):
             if k in g:
                 out[k] = self.gain_matrix(g[k], _join(key, k), size)
@@ -813,7 +816,7 @@ class _Loader:
         if "bandwidth" not in a:
             return AutoGains()
         return AutoGains(bandwidth=self.number(a["bandwidth"], _join(key, "bandwidth"), positive=True,
-                                               limit=MAX_BANDWIDTH, unit=" rad/s"))
+                                               limit=MAX_BANDWIDTH, minimum=MIN_BANDWIDTH, unit=" rad/s"))
 
     def gain_structure(self, g, out) -> str:
         """gains.structure: "diagonal" (Kv, Kp, Kf fixed diagonal at build time) or "full";
@@ -870,22 +873,23 @@ class _Loader:
     def positive_diagonal(self, value, key: str, size: int) -> tuple[float, ...]:
         """A positive scalar (that for every entry) or a list of ``size`` positive numbers."""
         if not isinstance(value, list):
-            return (self.number(value, key, positive=True, limit=MAX_GAIN),) * size
+            return (self.number(value, key, positive=True, limit=MAX_GAIN, minimum=MIN_GAIN),) * size
         items = self.sequence(value, key)
         if len(items) != size:
             self.fail(key, f"expected {size} entries (one per dependent joint), got {len(items)}")
-        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN) for i, x in enumerate(items))
+        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
+                     for i, x in enumerate(items))
 
     def gain_matrix(self, value, key: str, size: int):
         """Scalar > 0, a positive diagonal of length ``size``, or a symmetric positive
         definite size x size matrix; kept in the form written."""
         if not isinstance(value, list):
-            return self.number(value, key, positive=True, limit=MAX_GAIN)
+            return self.number(value, key, positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
         if not value or not isinstance(value[0], list):
             items = self.sequence(value, key)
             if len(items) != size:
                 self.fail(key, f"expected {size} diagonal entries, got {len(items)}")
-            return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN)
+            return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
                          for i, x in enumerate(items))
         return self.spd_matrix(value, key, size)
 
@@ -910,9 +914,9 @@ class _Loader:
         """Adaptation gain: scalar > 0 or a list of positives (its length depends on the
         parameter count, which is known only at build time)."""
         if not isinstance(value, list):
-            return self.number(value, key, positive=True, limit=MAX_GAIN)
+            return self.number(value, key, positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
         items = self.sequence(value, key)
-        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN)
+        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
                      for i, x in enumerate(items))
 
 

@@ -59,6 +59,7 @@ def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None
             raise InputError(spec.source, "gains.auto", "Mbar is not finite anywhere along the desired "
                              "trajectory (trajectory.q2d): nothing to compute the gains from")
         auto = auto_gains(spec, along, reg, CONTROLLERS, g.auto.bandwidth)
+        _check_auto(spec, auto)
     per = {name: dict(values) for name, values in g.per_controller}
     resolved = []
     for d in CONTROLLERS:
@@ -74,6 +75,22 @@ def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None
                 vals[k] = getattr(g, k)
         resolved.append((d.name, Gains(**vals, given=tuple(VALUE_FIELDS))))
     return replace(spec, gains=replace(g, resolved=tuple(resolved)))
+
+
+def _check_auto(spec: RobotSpec, auto: dict[str, dict]) -> None:
+    """Every automatic gain entry is finite and > 0 (the generated code divides by Gamma);
+    a degenerate model (a parameter the trajectory never excites, a zero inertia) is
+    refused in one line instead of printing an infinite constant."""
+    import math
+
+    for name, vals in auto.items():
+        for k, v in vals.items():
+            entries = v if isinstance(v, tuple) else (v,)
+            bad = [x for x in entries if not (math.isfinite(x) and x > 0)]
+            if bad:
+                raise InputError(spec.source, "gains.auto", f"{name}: the automatic {k} has the entry {bad[0]:g} "
+                                 "(not a finite positive number: the model is degenerate along the trajectory); "
+                                 "give the gains in robot.yaml")
 
 
 def shared_defaults(gains: Gains) -> dict:

@@ -16,6 +16,8 @@ from ..errors import InputError
 
 #: the sampled velocity loop diverges at h Kv_jj / Mbar_jj = 2 (period-2 oscillation)
 SAMPLING_LIMIT = 2.0
+#: the smaller dt a refusal suggests is this fraction of the largest h at the checked ticks
+DT_MARGIN = 0.8
 
 
 def round_down(x: float, digits: int = 3) -> str:
@@ -56,6 +58,17 @@ def passing_gain(Kv: np.ndarray, j: int, Mbar: np.ndarray, h: float, steps: int 
     return lo
 
 
+def _no_single_gain(Kv: np.ndarray, per_joint: np.ndarray, coupled: np.ndarray, h: float) -> str:
+    """The advice when no positive Kv_jj passes (the other joints break the limit too):
+    every ratio scales with h and with Kv, so the factor on the whole Kv that passes at
+    these ticks, and a smaller h (with DT_MARGIN: a new dt samples other ticks)."""
+    worst = max(float(per_joint.max()), float(coupled.max()))
+    factor = SAMPLING_LIMIT / worst
+    return (f"no positive Kv for this joint alone passes (the other joints' loops break the limit too): "
+            f"trajectory.dt <= {round_down(DT_MARGIN * h * factor)} s passes with these gains, or Kv scaled "
+            f"by {round_down(factor)}")
+
+
 def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
     """InputError for the first controller (registry order) whose gains break the sampled
     loop somewhere along the trajectory; else one progress line per checked gain."""
@@ -76,10 +89,11 @@ def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
             r = float(per_joint[k, j])
             if not r < SAMPLING_LIMIT:
                 bound = passing_gain(Kv, j, along.Mbar, h)
-                raise InputError(spec.source, key,
-                                 f"{d.name}: joint {names[j]}'s velocity loop Kv h / Mbar_jj = "
-                                 f"{r:.3g} at t = {along.t[k]:.6g} s exceeds the sampling limit 2 "
-                                 f"(h = trajectory.dt = {h:g} s); Kv <= {round_down(bound)} for this joint passes")
+                head = (f"{d.name}: joint {names[j]}'s velocity loop Kv h / Mbar_jj = {r:.3g} at t = "
+                        f"{along.t[k]:.6g} s exceeds the sampling limit 2 (h = trajectory.dt = {h:g} s); ")
+                if bound > 0:
+                    raise InputError(spec.source, key, head + f"Kv <= {round_down(bound)} for this joint passes")
+                raise InputError(spec.source, key, head + _no_single_gain(Kv, per_joint, coupled, h))
             kc = int(np.argmax(coupled))
             c = float(coupled[kc])
             if not c < SAMPLING_LIMIT:
