@@ -31,6 +31,9 @@ MAX_DEPTH = 60
 #: trajectories are differentiated twice, and nested functions grow fastest
 MAX_CALL_DEPTH = 12
 MAX_LITERAL_EXPONENT = 64
+#: nested powers multiply their exponents as sympy builds them ((c*t)**64)**64 is
+#: c**4096 * t**4096): the product of the |literal exponents| on any path of the tree
+MAX_POWER_PRODUCT = 64
 MAX_RESULT_BITS = 4096
 #: magnitude bound of any number literal and any evaluated constant
 MAX_MAGNITUDE = 1e15
@@ -78,6 +81,7 @@ def parse_expression(text, symbols: Mapping[str, sympy.Symbol],
         raise ExpressionError(f"expected an expression string, got {type(text).__name__}")
     tree = _parse_tree(text)
     builder = _Builder(symbols, forbidden or {})
+    _check_constant_subtrees(tree.body, symbols, forbidden or {})
     try:
         expr = builder.build(tree.body)
         _check_constants(expr)
@@ -86,6 +90,25 @@ def parse_expression(text, symbols: Mapping[str, sympy.Symbol],
     except (ArithmeticError, ValueError, TypeError) as exc:  # sympy's own evaluation: 1.0/0.0
         raise ExpressionError(f"cannot evaluate: {_math_reason(exc)}") from None
     return expr
+
+
+def _check_constant_subtrees(root: ast.AST, symbols: Mapping[str, sympy.Symbol],
+                             forbidden: Mapping[str, str]) -> None:
+    """Every largest subtree without a symbol is evaluated in doubles first
+    (:class:`_FloatEvaluator`: every step finite, real and bounded), so sympy never folds
+    a constant that overflows or goes complex (``log(asin(pi))`` sent sympy's atan2 into
+    a minute of simplification).  Names that are not symbols make a subtree
+    non-constant here; the builder refuses them with their own message."""
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        names = [n.id for n in ast.walk(node) if isinstance(n, ast.Name)]
+        if all(n in CONSTANTS or n in FUNCTIONS for n in names) and not isinstance(node, ast.Name):
+            if all(not isinstance(n, ast.Call) or isinstance(n.func, ast.Name) and n.func.id in FUNCTIONS
+                   for n in ast.walk(node)):
+                _FloatEvaluator().build(node)
+                continue
+        stack.extend(child for child in ast.iter_child_nodes(node) if isinstance(child, ast.expr))
 
 
 def _check_constants(expr: sympy.Expr) -> None:
@@ -107,6 +130,8 @@ def _check_constants(expr: sympy.Expr) -> None:
         except TranslationError as exc:
             raise ExpressionError(f"constant {_brief(e)}: {exc}") from None
         if not math.isfinite(value):
+            if e.is_Number and e.is_finite:  # sympy's exact value, beyond a double
+                raise ExpressionError(f"constant {_brief(e)} out of range (|x| <= {MAX_MAGNITUDE:g})")
             raise ExpressionError(f"constant {_brief(e)} is not a finite real number")
         if abs(value) > MAX_MAGNITUDE:
             raise ExpressionError(f"constant {_brief(e)} = {value:.6g} out of range "
@@ -114,7 +139,10 @@ def _check_constants(expr: sympy.Expr) -> None:
 
 
 def _brief(e) -> str:
-    text = str(e)
+    try:
+        text = str(e)
+    except ValueError:  # an integer beyond Python's int-to-str limit
+        return "(a number of more than 4000 digits)"
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -145,7 +173,31 @@ def _parse_tree(text: str) -> ast.Expression:
     for node in ast.walk(tree):
         if isinstance(node, ast.Name) and not node.id.isascii():
             raise ExpressionError(f"name {node.id!r} is not ASCII")
+    product = _power_product(tree.body)
+    if product > MAX_POWER_PRODUCT:
+        raise ExpressionError(f"nested powers multiply their exponents to {product:.6g} "
+                              f"(their product is at most {MAX_POWER_PRODUCT}: (x**a)**b is x**(a*b))")
     return tree
+
+
+def _power_product(root: ast.AST) -> float:
+    """The largest product of |literal exponent| over the powers on one root-to-leaf path
+    (a symbolic, computed or too large exponent counts 1: it is refused or bounded
+    elsewhere)."""
+    largest = 1.0
+    stack = [(root, 1.0)]
+    while stack:
+        node, product = stack.pop()
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+            literal = _literal_value(node.right)
+            if literal is not None and abs(literal) <= MAX_LITERAL_EXPONENT:  # else: refused as a literal
+                product *= max(abs(float(literal)), 1.0)
+        largest = max(largest, product)
+        if largest > MAX_POWER_PRODUCT:
+            return largest
+        stack.extend((child, product) for child in ast.iter_child_nodes(node)
+                     if not isinstance(child, (ast.expr_context, ast.operator, ast.unaryop)))
+    return largest
 
 
 #: operator families whose left-nested chains (a + b - c + ...) count as one level
@@ -392,7 +444,12 @@ class _FloatEvaluator:
             row = BY_NAME[name]
             if len(node.args) != row.arity:
                 raise ExpressionError(f"{name}() takes {row.arity} argument(s), got {len(node.args)}")
-            return row.reference(*(self.build(a) for a in node.args))
+            args = [self.build(a) for a in node.args]
+            try:
+                return row.reference(*args)
+            except (OverflowError, ValueError, ZeroDivisionError) as exc:
+                shown = ", ".join(f"{x:.6g}" for x in args)
+                raise ExpressionError(f"cannot evaluate {name}({shown}): {_math_reason(exc)}") from None
         what = _NAMED_REFUSALS.get(type(node), f"unsupported syntax ({type(node).__name__})")
         raise ExpressionError(f"{what} not allowed")
 
