@@ -32,15 +32,30 @@ def check_writable_dir(source: str, key: str, outdir: str | Path) -> None:
     """``outdir`` is (or can be created as) a directory we may write into: its nearest
     existing ancestor is a directory in which a temporary folder can be made (and is
     removed at once)."""
-    path = Path(outdir).expanduser().absolute()
-    base = _nearest_existing(path)
-    if not base.is_dir():
-        raise InputError(source, key, f"{str(base)!r} exists and is not a directory")
     try:
+        path = Path(outdir).expanduser().absolute()
+        _check_name_lengths(path)
+        base = _nearest_existing(path)
+        if not base.is_dir():
+            raise InputError(source, key, f"{str(base)!r} exists and is not a directory")
         probe = tempfile.mkdtemp(prefix=".ahcgen-probe.", dir=base)
-    except OSError as exc:
-        raise InputError(source, key, f"cannot write into {str(base)!r}: {exc.strerror or exc}") from None
+    except OSError as exc:  # a name too long, a loop of symbolic links, ...
+        raise InputError(source, key, f"cannot write into {str(outdir)!r}: {exc.strerror or exc}") from None
     os.rmdir(probe)
+
+
+def _check_name_lengths(path: Path) -> None:
+    """OSError (ENAMETOOLONG) for a component longer than the file system's NAME_MAX
+    (255 on Linux), whether or not the folder exists yet."""
+    import errno
+
+    try:
+        limit = os.pathconf(_nearest_existing(path), "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    for part in path.parts:
+        if len(os.fsencode(part)) > limit:
+            raise OSError(errno.ENAMETOOLONG, f"a name longer than {limit} bytes ({len(os.fsencode(part))})")
 
 
 def check_output_file(source: str, key: str, path: str | Path, suffixes: tuple[str, ...] | None = None) -> None:
@@ -54,11 +69,34 @@ def check_output_file(source: str, key: str, path: str | Path, suffixes: tuple[s
         raise InputError(source, key, f"folder {str(folder)!r} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise InputError(source, key, f"cannot write {str(path)!r} (permission denied)")
+    _check_writable_kind(source, key, p)
     if suffixes is not None:
         ext = p.suffix.lower().lstrip(".")
         if ext not in suffixes:
             raise InputError(source, key, f"unknown figure format {p.suffix or '(none)'!r} "
                                           f"(use one of: {', '.join('.' + s for s in suffixes)})")
+
+
+#: devices an output may be (everything else that exists must be a regular file)
+OUTPUT_DEVICES = ("/dev/null", "/dev/stdout", "/dev/stderr")
+
+
+def _check_writable_kind(source: str, key: str, p: Path) -> None:
+    """An existing output is a regular file outside the kernel's /proc and /sys (whose
+    files refuse writes only when written, after the run), or /dev/null; a device such
+    as /dev/full is refused before the run starts."""
+    import stat
+
+    try:
+        real = os.path.realpath(p)
+        st = os.stat(p) if p.exists() else None
+    except OSError as exc:
+        raise InputError(source, key, f"cannot use {str(p)!r}: {exc.strerror or exc}") from None
+    if real.startswith(("/proc/", "/sys/")):
+        raise InputError(source, key, f"{str(p)!r} is a kernel file (/proc, /sys), not a file to write into")
+    if st is not None and not stat.S_ISREG(st.st_mode) and real not in OUTPUT_DEVICES \
+            and not real.startswith("/dev/fd/") and not real.startswith("/proc/self/fd/"):
+        raise InputError(source, key, f"{str(p)!r} is not a regular file")
 
 
 def figure_formats() -> tuple[str, ...]:

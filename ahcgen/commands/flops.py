@@ -29,6 +29,10 @@ def flops_cmd(ctx, robot, as_json, sweep_n, plot_file, no_stages):
             _fail(ctx, "give either ROBOT.yaml or --sweep N, not both")
         if sweep_n < 2:
             _fail(ctx, f"--sweep: N must be at least 2, got {sweep_n}")
+        from ..description.load import MAX_JOINTS
+
+        if sweep_n > MAX_JOINTS:  # README, "Input limits": the robots' own bound
+            _fail(ctx, f"--sweep: N = {sweep_n} exceeds the limit of {MAX_JOINTS} joints")
         from .. import flops
 
         rows = flops.sweep(sweep_n, progress=lambda msg: click.echo(f"ahcgen: {msg}", err=True))

@@ -78,6 +78,7 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         check_output_file(robot, "--plot", plot, figure_formats())
     if backend == "c":
         check_c_compiler(robot)
+    check_run_length(robot, duration)
     check_table_duration(robot, controller, duration)
     if plant == "mujoco":  # before any build: mujoco installed, a plane or sphere surface
         from ahcgen.description.load import load_robot
@@ -86,29 +87,58 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         check_supported(load_robot(robot))
     spec, pkg, _ = prepare(robot, backend=backend, progress=lambda m: click.echo(f"ahcgen: {m}", err=True),
                            force_law=force_law)
+    from ahcgen.errors import InputError
+    from ahcgen.simulate.recorder import CsvWriteError
+
     try:
         result = simulate(spec, pkg, opts, csv_path=csv_path)
+    except CsvWriteError as exc:  # a full disk, /dev/full, /proc/...: the option's target, one line
+        raise InputError(robot, "--csv", exc.problem) from None
     except SimulationFailure as exc:
         click.echo(f"ahcgen: {robot}: {exc}", err=True)
         if csv_path:
             click.echo(f"ahcgen: the time series up to the failure is in {csv_path} "
                        f"({exc.result.summary.get('ticks', 0)} rows)", err=True)
         if plot and exc.result.summary.get("ticks", 0) > 1:
-            from ahcgen.simulate.plots import plot_result
-
-            plot_result(exc.result, plot)
+            _plot(robot, exc.result, plot)
         if as_json:
             click.echo(json.dumps(exc.result.summary | {"failure": {"t": exc.t, "tick": exc.tick, "where": exc.where,
                                                                      "why": exc.why}}, indent=2))
         sys.exit(1)
     if plot:
-        from ahcgen.simulate.plots import plot_result
-
-        plot_result(result, plot)
+        _plot(robot, result, plot)
     if as_json:
         click.echo(json.dumps(result.summary, indent=2))
     else:
         click.echo(format_summary(result.summary))
+
+
+def _plot(robot: str, result, path: str) -> None:
+    """The figure, or one ``--plot`` line when the file cannot be written."""
+    from ahcgen.errors import InputError
+    from ahcgen.simulate.plots import plot_result
+
+    try:
+        plot_result(result, path)
+    except OSError as exc:
+        raise InputError(robot, "--plot", f"cannot write {path!r}: {exc.strerror or exc}") from None
+
+
+def check_run_length(robot: str, duration) -> None:
+    """--duration within MAX_DURATION and at most MAX_TICKS control ticks (README, "Input
+    limits"): the recorded run grows with its length; refused before any build."""
+    from ahcgen.description.load import MAX_DURATION, MAX_TICKS, load_robot
+    from ahcgen.errors import InputError
+
+    if duration is None:
+        return
+    if duration > MAX_DURATION:
+        raise InputError(robot, "--duration", f"{duration:g} s is out of range (<= {MAX_DURATION:g} s)")
+    dt = load_robot(robot).trajectory.dt
+    ticks = duration / dt + 1
+    if ticks > MAX_TICKS:
+        raise InputError(robot, "--duration", f"{ticks:.6g} ticks (duration/dt + 1 at dt = {dt:g} s) exceed "
+                                              f"the limit of {MAX_TICKS} ticks")
 
 
 def check_table_duration(robot: str, controller: str, duration) -> None:

@@ -43,6 +43,9 @@ MAX_YAML_BYTES = 100_000
 MAX_YAML_DEPTH = 20
 #: table rows (duration/dt + 1); a tick of ur6 is about 1.7 kB of table
 MAX_TICKS = 500_000
+#: joints of the chain (DH rows; a URDF's moving joints between root and tip): the
+#: symbolic derivation's time and memory grow steeply with n (12 joints: ~20 s, 150 MB)
+MAX_JOINTS = 12
 MAX_DURATION = 1e5  # s
 MAX_MASS = 1e5  # kg, per link
 MIN_MASS = 1e-9  # kg (a DH link must have mass)
@@ -261,18 +264,18 @@ class _Loader:
                          friction=friction[0])
 
     def _read_bytes(self) -> bytes:
-        if not self.path.is_file():
-            self.fail("", "file not found")
         try:
+            if not self.path.is_file():
+                self.fail("<file>", "file not found" if not self.path.exists() else "not a regular file")
             size = self.path.stat().st_size
             if size > MAX_YAML_BYTES:
-                self.fail("", f"file of {size} bytes is larger than the limit of {MAX_YAML_BYTES} bytes")
+                self.fail("<file>", f"file of {size} bytes is larger than the limit of {MAX_YAML_BYTES} bytes")
             with self.path.open("rb") as f:
                 raw = f.read(MAX_YAML_BYTES + 1)
         except OSError as exc:
-            self.fail("", f"cannot read: {exc.strerror}")
+            self.fail("<file>", f"cannot read: {exc.strerror or exc}")
         if len(raw) > MAX_YAML_BYTES:
-            self.fail("", f"file larger than the limit of {MAX_YAML_BYTES} bytes")
+            self.fail("<file>", f"file larger than the limit of {MAX_YAML_BYTES} bytes")
         return raw
 
     def _parse_yaml(self, raw: bytes):
@@ -325,6 +328,8 @@ class _Loader:
             self.fail(_join(key, "convention"),
                       f"must be one of {', '.join(dh_module.CONVENTIONS)}, got {convention!r}")
         rows_raw = self.sequence(dh["joints"], _join(key, "joints"))
+        if len(rows_raw) > MAX_JOINTS:
+            self.fail(_join(key, "joints"), f"{len(rows_raw)} joints exceed the limit of {MAX_JOINTS} joints")
         rows = [self.dh_row(r, _join(_join(key, "joints"), i)) for i, r in enumerate(rows_raw)]
         self.check_joint_names([r.name for r in rows],
                                [_join(_join(key, "joints"), i) + ".name" for i in range(len(rows))])
@@ -514,6 +519,9 @@ class _Loader:
             self.fail("lock" if exc.field == "lock" else _join(key, exc.field), exc.problem)
         except limits_module.LimitSyntaxError as exc:
             self.fail(_join(key, "file"), str(exc))
+        if len(joints) > MAX_JOINTS:
+            self.fail(_join(key, "tip"), f"{len(joints)} moving joints between {root!r} and {tip!r} exceed the "
+                                         f"limit of {MAX_JOINTS} joints (lock some: robot.yaml lock)")
         names = [j.name for j in joints]
         self.check_joint_names(names, [_join(key, "file")] * len(names))
         return joints, text.encode("utf-8")
@@ -928,4 +936,4 @@ def _kind(value) -> str:
             list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
 
 
-__all__ = ["load_robot", "MAX_TICKS", "DEFAULT_GRAVITY"]
+__all__ = ["load_robot", "MAX_TICKS", "MAX_JOINTS", "MAX_DURATION", "DEFAULT_GRAVITY"]

@@ -181,13 +181,18 @@ def chain_frames(text: str, root: str, tip: str, lock: Mapping[str, float] | Non
 def read_urdf_text(path: str | os.PathLike) -> str:
     """The URDF file's text (missing / unreadable / not UTF-8 -> UrdfError)."""
     p = Path(path)
-    if not p.is_file():
-        raise UrdfError("file", f"URDF file {str(path)!r} not found")
     try:
+        if not p.is_file():
+            raise UrdfError("file", f"URDF file {str(path)!r} not found" if not p.exists() else
+                            f"URDF {str(path)!r} is not a regular file")
         if p.stat().st_size > MAX_URDF_BYTES:
             raise UrdfError("file", f"URDF {str(path)!r} is larger than the limit of {MAX_URDF_BYTES} bytes")
-        return p.read_bytes().decode("utf-8")
-    except OSError as exc:
+        with p.open("rb") as f:  # a regular file (checked): open does not block
+            data = f.read(MAX_URDF_BYTES + 1)
+        if len(data) > MAX_URDF_BYTES:
+            raise UrdfError("file", f"URDF {str(path)!r} is larger than the limit of {MAX_URDF_BYTES} bytes")
+        return data.decode("utf-8")
+    except OSError as exc:  # a name too long, permissions, ...
         raise UrdfError("file", f"cannot read URDF {str(path)!r}: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise UrdfError("file", f"URDF {str(path)!r} is not UTF-8 text") from None

@@ -3,6 +3,7 @@ by row to a CSV file as it is computed."""
 from __future__ import annotations
 
 from ahcgen.controllers import BY_CLI_NAME
+from ahcgen.errors import AhcgenError
 
 import csv
 from dataclasses import dataclass
@@ -97,6 +98,15 @@ def hold_bound(a: Row, b: Row, Gamma, true, h) -> float:
                  + 0.5 * h * h * (a.dest @ G @ a.dest))
 
 
+class CsvWriteError(AhcgenError):
+    """The --csv file cannot be written (a full disk, /dev/full, /proc/...): ``problem``
+    is one line; the command turns it into its ``--csv`` InputError."""
+
+    def __init__(self, path, exc: OSError):
+        self.problem = f"cannot write {str(path)!r}: {exc.strerror or exc}"
+        super().__init__(self.problem)
+
+
 class Recorder:
     """Appends each tick's Row to the series (and to ``csv_path`` if given)."""
 
@@ -106,10 +116,14 @@ class Recorder:
         self.series = {key: [] for key in SERIES}
         self.prev: Row | None = None
         self._fh = self._writer = None
+        self._path = csv_path
         if csv_path is not None:
-            self._fh = open(csv_path, "w", newline="")
-            self._writer = csv.writer(self._fh)
-            self._writer.writerow(csv_header(names, self.with_identifiable))
+            try:
+                self._fh = open(csv_path, "w", newline="")
+                self._writer = csv.writer(self._fh)
+                self._writer.writerow(csv_header(names, self.with_identifiable))
+            except OSError as exc:
+                raise CsvWriteError(csv_path, exc) from None
 
     def record(self, row: Row) -> None:
         if self.prev is not None:
@@ -118,14 +132,21 @@ class Recorder:
         for key in SERIES[:-1]:
             self.series[key].append(getattr(row, key))
         if self._writer is not None:
-            self._writer.writerow(csv_row(row, self.with_identifiable))
+            try:
+                self._writer.writerow(csv_row(row, self.with_identifiable))
+            except OSError as exc:
+                raise CsvWriteError(self._path, exc) from None
 
     def arrays(self) -> dict:
         return {k: np.array(v) for k, v in self.series.items()}
 
     def close(self) -> None:
         if self._fh is not None:
-            self._fh.close()
+            fh, self._fh, self._writer = self._fh, None, None
+            try:
+                fh.close()
+            except OSError as exc:
+                raise CsvWriteError(self._path, exc) from None
 
 
 def csv_header(names: dict, with_identifiable: bool) -> list[str]:
