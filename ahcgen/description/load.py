@@ -39,6 +39,8 @@ ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
 JOINT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 #: input limits (README, "Input limits"); every message that enforces one names it
 MAX_YAML_BYTES = 100_000
+#: characters of robot.yaml's name (the output folder, the generated C prefix)
+MAX_NAME_LENGTH = 64
 #: nesting depth of YAML collections (a robot.yaml needs about 6)
 MAX_YAML_DEPTH = 20
 #: table rows (duration/dt + 1); a tick of ur6 is about 1.7 kB of table
@@ -149,9 +151,27 @@ def with_force_law(spec: RobotSpec, law: str) -> RobotSpec:
     return dataclasses.replace(spec, force_law=ForceLaw(law=law, lift_off=lift_off), input_hash=digest)
 
 
+#: exceptions of the libraries that read the input (numpy, sympy, casadi, Pinocchio) that
+#: :func:`load_robot` reports as one line on the section being read: every input problem
+#: should have its own message, so the line asks for a report; AHCGEN_DEBUG=1 re-raises
+UNEXPECTED_IN_LOADING = (ArithmeticError, ValueError, TypeError, RuntimeError, LookupError, AttributeError,
+                         RecursionError, MemoryError, np.linalg.LinAlgError)
+
+
 def load_robot(path) -> RobotSpec:
     """Read, validate and freeze one robot.yaml."""
-    return _Loader(path).load()
+    loader = _Loader(path)
+    try:
+        return loader.load()
+    except UNEXPECTED_IN_LOADING as exc:
+        import os
+
+        if os.environ.get("AHCGEN_DEBUG"):
+            raise
+        detail = " ".join(str(exc).split())[:160]
+        raise InputError(loader.file, loader.section, f"cannot be read ({type(exc).__name__}: {detail}); "
+                                                      "an input case without its own message: please report it"
+                         ) from None
 
 
 def _join(key: str, sub: str | int) -> str:
@@ -167,6 +187,8 @@ class _Loader:
     def __init__(self, path):
         self.path = Path(path)
         self.file = str(path)
+        #: the top-level key being read (named by load_robot's last-resort message)
+        self.section = "<file>"
 
     # ---- errors and primitive readers -------------------------------------------------
     def fail(self, key: str, problem: str):
@@ -236,24 +258,35 @@ class _Loader:
     # ---- the document -------------------------------------------------------------------
     def load(self) -> RobotSpec:
         raw = self._read_bytes()
+        self.section = "<yaml>"
         doc = self.mapping(self._parse_yaml(raw), "", required=("name", "kinematics",
                            "constraint", "trajectory"), optional=TOP_KEYS)
+        self.section = "name"
         name = self.robot_name(doc["name"])
+        self.section = "gravity"
         gravity = (self.vector(doc["gravity"], "gravity", 3, limit=MAX_GRAVITY, unit=" m/s^2")
                    if "gravity" in doc else DEFAULT_GRAVITY)
+        self.section = "kinematics"
         joints, extra_bytes = self.kinematics(doc)
+        self.section = "friction"
         friction = self.friction(doc["friction"]) if "friction" in doc else (Friction(), True)
+        self.section = "joints"
         joints = self.joint_friction(doc.get("joints"), joints, from_urdf=friction[1])
         names = tuple(j.name for j in joints)
         self.check_locked_not_dependent(doc.get("constraint"))
         joint_limits = self.joint_limits(doc.get("joints", {}), joints)
         symbols = tuple(sympy.Symbol(n, real=True) for n in names)
         self.joint_names = names
+        self.section = "constraint"
         constraint = self.constraint(doc["constraint"], names, symbols)
+        self.section = "trajectory"
         trajectory = self.trajectory(doc["trajectory"], names, constraint)
         n_dep = len(constraint.dependent)
+        self.section = "gains"
         gains = self.gains(doc.get("gains", {}), len(names) - n_dep, n_dep)
+        self.section = "contact"
         contact = self.contact(doc["contact"]) if "contact" in doc else Contact()
+        self.section = "force_law"
         force_law = self.force_law(doc.get("force_law", PAPER), n_dep, constraint)
         digest = hashlib.sha256(raw)
         digest.update(extra_bytes)
@@ -301,6 +334,8 @@ class _Loader:
 
     def robot_name(self, value) -> str:
         name = self.string(value, "name")
+        if len(name) > MAX_NAME_LENGTH:  # a folder name and the C identifiers' prefix
+            self.fail("name", f"{len(name)} characters exceed the limit of {MAX_NAME_LENGTH}")
         if not ROBOT_NAME.match(name) or keyword.iskeyword(name):
             self.fail("name", f"{name!r} must match [a-z][a-z0-9_]* and not be a Python keyword")
         return name
