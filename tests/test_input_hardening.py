@@ -225,10 +225,10 @@ def test_two_roots_refused():
         check_tree(text)
 
 
-def test_root_not_above_tip_refused_before_pinocchio():
+def test_unknown_tip_refused_before_pinocchio():
     with pytest.raises(TreeError) as info:
-        check_tree(BRANCH3, "branch_link", "tool0")
-    assert info.value.field == "root"
+        check_tree(BRANCH3, "base_link", "gripper")
+    assert info.value.field == "tip" and "'gripper'" in info.value.problem
 
 
 # ---- the URDF tree: a property test ------------------------------------------------------------

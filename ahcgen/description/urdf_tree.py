@@ -5,7 +5,7 @@ fault), a link with two parents crashes ``buildReducedModel``, two joints betwee
 same links make its frame lookups ambiguous.  :func:`check_tree` refuses every such file
 with a message naming the joint: every link and joint name unique, every joint with
 exactly one parent and one child link that exist, each link the child of at most one
-joint, no cycle, one root link, and (given ``root`` and ``tip``) the root above the tip.
+joint, no cycle, one root link, and (given ``root`` and ``tip``) both links of the tree.
 """
 from __future__ import annotations
 
@@ -100,33 +100,22 @@ def _check_acyclic(parent_of: dict[str, tuple[str, str]]) -> None:
         done.update(path)
 
 
-def ancestors(parent_of: dict[str, tuple[str, str]], link: str) -> list[str]:
-    """The links above ``link``, nearest first (the tree is known to be acyclic)."""
-    out = []
-    while link in parent_of:
-        link = parent_of[link][1]
-        out.append(link)
-    return out
-
-
 def check_tree(text: str, root: str | None = None, tip: str | None = None) -> None:
     """TreeError unless the URDF text is one tree of uniquely named links and joints, and
-    (when given) ``root`` and ``tip`` are links of it with ``root`` above ``tip``."""
+    (when given) ``root`` and ``tip`` are links of it."""
     try:
         element = ET.fromstring(text)
     except ET.ParseError as exc:
         raise TreeError("file", f"malformed URDF: {' '.join(str(exc).split())}") from None
     if element.tag != "robot":
         raise TreeError("file", f"malformed URDF: the top element is <{element.tag}>, not <robot>")
-    parent_of, links = tree_parents(element)
+    _, links = tree_parents(element)  # one tree: every link is connected to every other
     known = set(links)
     for field, link in (("root", root), ("tip", tip)):
         if link is not None and link not in known:
             raise TreeError(field, f"no link named {link!r} in the URDF")
-    if root is not None and tip is not None and root != tip:
-        if root not in ancestors(parent_of, tip):
-            raise TreeError("root", f"link {root!r} is not above the tip link {tip!r} in the URDF tree "
-                                    "(the root must be on the path from the URDF's root link to the tip)")
+    # whether the root is above the tip is urdf._select's question (on Pinocchio's joint
+    # supports: a root fixed to a link above the tip is accepted)
 
 
-__all__ = ["TreeError", "check_tree", "tree_parents", "ancestors"]
+__all__ = ["TreeError", "check_tree", "tree_parents"]
