@@ -5,14 +5,17 @@
     table = load_table()            # table.bin beside this module
     q2d, dq2d, ddq2d, lam_d, W1, W2 = table.row(k)
 
-The file is memory-mapped; every array is a read-only view into it.  A file that is not
+The file is read into memory once (a copy, as the C backend's: a table truncated or
+rewritten on disk while a controller runs cannot touch it); every array is a read-only
+view into that copy.  A path that is not a regular file (a FIFO, a device) is refused
+without blocking.  A file that is not
 the table of this build (another robot, dimensions, dt, trajectory), truncated or
 corrupted is refused with a TableError.  Needs only numpy.
 """
 import functools
-import mmap
 import operator
 import os
+import stat
 import struct
 import zlib
 
@@ -173,20 +176,21 @@ class Table:
 
 
 def load_table(path=None):
-    """Memory-map and validate a table file (default: table.bin beside this module)."""
+    """Read and validate a table file (default: table.bin beside this module)."""
     path = _DEFAULT_PATH if path is None else os.fspath(path)
     try:
-        with open(path, "rb") as f:
-            size = os.fstat(f.fileno()).st_size
-            buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) if size else b""
+        # O_NONBLOCK: opening a FIFO for reading must not wait for a writer
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
     except OSError as exc:
         raise TableError("%s: cannot read: %s" % (path, exc.strerror or exc)) from None
-    try:
-        header = _validate(path, buf)
-    except BaseException:
-        if isinstance(buf, mmap.mmap):
-            buf.close()
-        raise
+    with os.fdopen(fd, "rb") as f:
+        if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+            raise TableError("%s: not a regular file (a table is a file written by ahcgen build)" % path)
+        try:
+            buf = f.read()
+        except OSError as exc:
+            raise TableError("%s: cannot read: %s" % (path, exc.strerror or exc)) from None
+    header = _validate(path, buf)
     return Table(path, buf, header)
 
 
