@@ -40,10 +40,15 @@ ROBOT_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
 JOINT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 #: input limits (README, "Input limits"); every message that enforces one names it
 MAX_YAML_BYTES = 100_000
+#: characters of robot.yaml's name (the output folder, the generated C prefix)
+MAX_NAME_LENGTH = 64
 #: nesting depth of YAML collections (a robot.yaml needs about 6)
 MAX_YAML_DEPTH = 20
 #: table rows (duration/dt + 1); a tick of ur6 is about 1.7 kB of table
 MAX_TICKS = 500_000
+#: joints of the chain (DH rows; a URDF's moving joints between root and tip): the
+#: symbolic derivation's time and memory grow steeply with n (12 joints: ~20 s, 150 MB)
+MAX_JOINTS = 12
 MAX_DURATION = 1e5  # s
 MAX_MASS = 1e5  # kg, per link
 MIN_MASS = 1e-9  # kg (a DH link must have mass)
@@ -52,8 +57,11 @@ MAX_ANGLE = 1e3  # rad: DH alpha, revolute offsets
 MAX_INERTIA = 1e6  # kg m^2, every entry of an inertia matrix
 MAX_GRAVITY = 1e3  # m/s^2, every component
 MAX_GAIN = 1e9  # every gain entry (kr, Kv, Kp, Kf, Gamma, sigma, rho)
+#: smallest positive gain entry: the generated code divides by Gamma (its inverse stays finite)
+MIN_GAIN = 1e-9
 GAIN_NAMES = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
 MAX_BANDWIDTH = 1e6  # rad/s, gains.auto.bandwidth
+MIN_BANDWIDTH = 1e-3  # rad/s: the gains scale with its square
 #: samples of the trajectory checked at load time (the build checks every tick)
 TRAJECTORY_SAMPLES = 101
 #: of those, where Omega must be defined (the build needs states to sample)
@@ -86,6 +94,9 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 
 
 def _construct_unique_mapping(loader, node, deep=False):
+    if not isinstance(node, yaml.MappingNode):  # ``!!map [1]``, ``!!map foo``
+        raise yaml.constructor.ConstructorError(
+            None, None, f"a {node.id} tagged !!map is not a mapping", node.start_mark)
     seen = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
@@ -141,9 +152,27 @@ def with_force_law(spec: RobotSpec, law: str) -> RobotSpec:
     return dataclasses.replace(spec, force_law=ForceLaw(law=law, lift_off=lift_off), input_hash=digest)
 
 
+#: exceptions of the libraries that read the input (numpy, sympy, casadi, Pinocchio) that
+#: :func:`load_robot` reports as one line on the section being read: every input problem
+#: should have its own message, so the line asks for a report; AHCGEN_DEBUG=1 re-raises
+UNEXPECTED_IN_LOADING = (ArithmeticError, ValueError, TypeError, RuntimeError, LookupError, AttributeError,
+                         RecursionError, MemoryError, np.linalg.LinAlgError)
+
+
 def load_robot(path) -> RobotSpec:
     """Read, validate and freeze one robot.yaml."""
-    return _Loader(path).load()
+    loader = _Loader(path)
+    try:
+        return loader.load()
+    except UNEXPECTED_IN_LOADING as exc:
+        import os
+
+        if os.environ.get("AHCGEN_DEBUG"):
+            raise
+        detail = " ".join(str(exc).split())[:160]
+        raise InputError(loader.file, loader.section, f"cannot be read ({type(exc).__name__}: {detail}); "
+                                                      "an input case without its own message: please report it"
+                         ) from None
 
 
 def _join(key: str, sub: str | int) -> str:
@@ -159,6 +188,8 @@ class _Loader:
     def __init__(self, path):
         self.path = Path(path)
         self.file = str(path)
+        #: the top-level key being read (named by load_robot's last-resort message)
+        self.section = "<file>"
 
     # ---- errors and primitive readers -------------------------------------------------
     def fail(self, key: str, problem: str):
@@ -228,24 +259,35 @@ class _Loader:
     # ---- the document -------------------------------------------------------------------
     def load(self) -> RobotSpec:
         raw = self._read_bytes()
+        self.section = "<yaml>"
         doc = self.mapping(self._parse_yaml(raw), "", required=("name", "kinematics",
                            "constraint", "trajectory"), optional=TOP_KEYS)
+        self.section = "name"
         name = self.robot_name(doc["name"])
+        self.section = "gravity"
         gravity = (self.vector(doc["gravity"], "gravity", 3, limit=MAX_GRAVITY, unit=" m/s^2")
                    if "gravity" in doc else DEFAULT_GRAVITY)
+        self.section = "kinematics"
         joints, extra_bytes = self.kinematics(doc)
+        self.section = "friction"
         friction = self.friction(doc["friction"]) if "friction" in doc else (Friction(), True)
+        self.section = "joints"
         joints = self.joint_friction(doc.get("joints"), joints, from_urdf=friction[1])
         names = tuple(j.name for j in joints)
         self.check_locked_not_dependent(doc.get("constraint"))
         joint_limits = self.joint_limits(doc.get("joints", {}), joints)
         symbols = tuple(sympy.Symbol(n, real=True) for n in names)
         self.joint_names = names
+        self.section = "constraint"
         constraint = self.constraint(doc["constraint"], names, symbols)
+        self.section = "trajectory"
         trajectory = self.trajectory(doc["trajectory"], names, constraint)
         n_dep = len(constraint.dependent)
+        self.section = "gains"
         gains = self.gains(doc.get("gains", {}), len(names) - n_dep, n_dep)
+        self.section = "contact"
         contact = self.contact(doc["contact"]) if "contact" in doc else Contact()
+        self.section = "force_law"
         force_law = self.force_law(doc.get("force_law", PAPER), n_dep, constraint)
         digest = hashlib.sha256(raw)
         digest.update(extra_bytes)
@@ -256,18 +298,18 @@ class _Loader:
                          friction=friction[0])
 
     def _read_bytes(self) -> bytes:
-        if not self.path.is_file():
-            self.fail("", "file not found")
         try:
+            if not self.path.is_file():
+                self.fail("<file>", "file not found" if not self.path.exists() else "not a regular file")
             size = self.path.stat().st_size
             if size > MAX_YAML_BYTES:
-                self.fail("", f"file of {size} bytes is larger than the limit of {MAX_YAML_BYTES} bytes")
+                self.fail("<file>", f"file of {size} bytes is larger than the limit of {MAX_YAML_BYTES} bytes")
             with self.path.open("rb") as f:
                 raw = f.read(MAX_YAML_BYTES + 1)
         except OSError as exc:
-            self.fail("", f"cannot read: {exc.strerror}")
+            self.fail("<file>", f"cannot read: {exc.strerror or exc}")
         if len(raw) > MAX_YAML_BYTES:
-            self.fail("", f"file larger than the limit of {MAX_YAML_BYTES} bytes")
+            self.fail("<file>", f"file larger than the limit of {MAX_YAML_BYTES} bytes")
         return raw
 
     def _parse_yaml(self, raw: bytes):
@@ -285,9 +327,16 @@ class _Loader:
         except (ValueError, OverflowError, RecursionError, MemoryError) as exc:
             # e.g. an integer with more digits than Python converts
             self.fail("<yaml>", f"cannot read a value: {' '.join(str(exc).split())[:120]}")
+        except (TypeError, AttributeError, KeyError, IndexError) as exc:
+            # PyYAML's constructors on a tag applied to the wrong kind of node (!!omap 3,
+            # !!set [1]): nothing but the document's text is involved here
+            self.fail("<yaml>", f"cannot read a value: a YAML tag (!!...) that does not fit its value "
+                                f"({type(exc).__name__}: {' '.join(str(exc).split())[:80]})")
 
     def robot_name(self, value) -> str:
         name = self.string(value, "name")
+        if len(name) > MAX_NAME_LENGTH:  # a folder name and the C identifiers' prefix
+            self.fail("name", f"{len(name)} characters exceed the limit of {MAX_NAME_LENGTH}")
         if not ROBOT_NAME.match(name) or keyword.iskeyword(name):
             self.fail("name", f"{name!r} must match [a-z][a-z0-9_]* and not be a Python keyword")
         return name
@@ -315,6 +364,8 @@ class _Loader:
             self.fail(_join(key, "convention"),
                       f"must be one of {', '.join(dh_module.CONVENTIONS)}, got {convention!r}")
         rows_raw = self.sequence(dh["joints"], _join(key, "joints"))
+        if len(rows_raw) > MAX_JOINTS:
+            self.fail(_join(key, "joints"), f"{len(rows_raw)} joints exceed the limit of {MAX_JOINTS} joints")
         rows = [self.dh_row(r, _join(_join(key, "joints"), i)) for i, r in enumerate(rows_raw)]
         self.check_joint_names([r.name for r in rows],
                                [_join(_join(key, "joints"), i) + ".name" for i in range(len(rows))])
@@ -504,6 +555,9 @@ class _Loader:
             self.fail("lock" if exc.field == "lock" else _join(key, exc.field), exc.problem)
         except limits_module.LimitSyntaxError as exc:
             self.fail(_join(key, "file"), str(exc))
+        if len(joints) > MAX_JOINTS:
+            self.fail(_join(key, "tip"), f"{len(joints)} moving joints between {root!r} and {tip!r} exceed the "
+                                         f"limit of {MAX_JOINTS} joints (lock some: robot.yaml lock)")
         names = [j.name for j in joints]
         self.check_joint_names(names, [_join(key, "file")] * len(names))
         return joints, text.encode("utf-8")
@@ -789,7 +843,7 @@ class _Loader:
         out = {}
         for k in ("kr", "sigma", "rho"):
             if k in g:
-                out[k] = self.number(g[k], _join(key, k), positive=True, limit=MAX_GAIN)
+                out[k] = self.number(g[k], _join(key, k), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
         for k, size in (("Kv", m), ("Kp", m), ("Kf", n_dep)):
             if k in g:
                 out[k] = self.gain_matrix(g[k], _join(key, k), size)
@@ -806,7 +860,7 @@ class _Loader:
         if "bandwidth" not in a:
             return AutoGains()
         return AutoGains(bandwidth=self.number(a["bandwidth"], _join(key, "bandwidth"), positive=True,
-                                               limit=MAX_BANDWIDTH, unit=" rad/s"))
+                                               limit=MAX_BANDWIDTH, minimum=MIN_BANDWIDTH, unit=" rad/s"))
 
     def gain_structure(self, g, out) -> str:
         """gains.structure: "diagonal" (Kv, Kp, Kf fixed diagonal at build time) or "full";
@@ -863,22 +917,23 @@ class _Loader:
     def positive_diagonal(self, value, key: str, size: int) -> tuple[float, ...]:
         """A positive scalar (that for every entry) or a list of ``size`` positive numbers."""
         if not isinstance(value, list):
-            return (self.number(value, key, positive=True, limit=MAX_GAIN),) * size
+            return (self.number(value, key, positive=True, limit=MAX_GAIN, minimum=MIN_GAIN),) * size
         items = self.sequence(value, key)
         if len(items) != size:
             self.fail(key, f"expected {size} entries (one per dependent joint), got {len(items)}")
-        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN) for i, x in enumerate(items))
+        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
+                     for i, x in enumerate(items))
 
     def gain_matrix(self, value, key: str, size: int):
         """Scalar > 0, a positive diagonal of length ``size``, or a symmetric positive
         definite size x size matrix; kept in the form written."""
         if not isinstance(value, list):
-            return self.number(value, key, positive=True, limit=MAX_GAIN)
+            return self.number(value, key, positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
         if not value or not isinstance(value[0], list):
             items = self.sequence(value, key)
             if len(items) != size:
                 self.fail(key, f"expected {size} diagonal entries, got {len(items)}")
-            return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN)
+            return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
                          for i, x in enumerate(items))
         return self.spd_matrix(value, key, size)
 
@@ -903,9 +958,9 @@ class _Loader:
         """Adaptation gain: scalar > 0 or a list of positives (its length depends on the
         parameter count, which is known only at build time)."""
         if not isinstance(value, list):
-            return self.number(value, key, positive=True, limit=MAX_GAIN)
+            return self.number(value, key, positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
         items = self.sequence(value, key)
-        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN)
+        return tuple(self.number(x, _join(key, i), positive=True, limit=MAX_GAIN, minimum=MIN_GAIN)
                      for i, x in enumerate(items))
 
 
@@ -917,4 +972,4 @@ def _kind(value) -> str:
             list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
 
 
-__all__ = ["load_robot", "MAX_TICKS", "DEFAULT_GRAVITY"]
+__all__ = ["load_robot", "MAX_TICKS", "MAX_JOINTS", "MAX_DURATION", "DEFAULT_GRAVITY"]
