@@ -392,7 +392,8 @@ def _gamma_inv_is(ctrl, value):
 
 
 def test_constructors_take_interface_order_positionally(built):
-    """interface.md: LagrangeController(kr, Kv, Kp, Kf, Gamma), TableController(kr, Kv, Kp, Kf,
+    """The constructors' order (README.md, "The generated package `generated/<name>/`"):
+    LagrangeController(kr, Kv, Kp, Kf, Gamma), TableController(kr, Kv, Kp, Kf,
     Gamma, sigma, table), NewtonEulerController(kr, rho, Kf, Gamma)."""
     _, pkg = built("planar3")
     lag = pkg.LagrangeController(3.0, 21.0, 101.0, 2.5, 7.0)

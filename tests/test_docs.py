@@ -129,6 +129,14 @@ def test_citations_are_found():
     assert len(CITATIONS) >= 50
 
 
+def test_every_document_named_exists():
+    """A docs/<name>.md named anywhere, with or without a section, is in docs/."""
+    missing = sorted({f"{p.relative_to(ROOT)}: {m}" for p in project_files()
+                      for m in re.findall(r"\bdocs/[a-z_]+\.md\b", p.read_text(errors="replace"))
+                      if not (ROOT / m).is_file()})
+    assert not missing
+
+
 @pytest.mark.parametrize("where, path, kind, cited", CITATIONS,
                          ids=[f"{w}:{c}" for w, _, _, c in CITATIONS])
 def test_cited_section_exists(where, path, kind, cited):

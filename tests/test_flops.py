@@ -67,7 +67,7 @@ def _run_json(*args) -> dict:
     return json.loads(res.output)
 
 
-# --- JSON format (interface.md, "Operation counts") ------------------------------------
+# --- JSON format (docs/flops.md, "Operation counts per control tick (`ahcgen flops`)") ---
 
 def test_json_format(two_link):
     doc = _run_json(str(two_link))

@@ -547,7 +547,8 @@ def test_param_scale_scales_the_friction_estimate(robots):
 
 
 def test_rigid_models_still_take_a_friction_argument(built):
-    """interface.md: every model has FRICTION_NOMINAL (n, 3) and theta_from_pi(pi, friction);
+    """README.md, "Joint friction and rotor inertia": every model has FRICTION_NOMINAL (n, 3)
+    and theta_from_pi(pi, friction);
     a model built without friction columns has zeros there, accepts zero friction, and
     refuses a nonzero one (it has no column to put it in) instead of dropping it."""
     _, pkg = built("planar3")

@@ -230,8 +230,9 @@ def product_loop_counts(products) -> dict[str, int]:
 
 
 def constructor_arguments(c: Controller) -> list[str]:
-    """The constructor's parameters in interface.md's order: the gains with Gamma after the
-    matrix gains, then sigma (table), then the table."""
+    """The constructor's parameters in the order of README.md, "The generated package
+    `generated/<name>/`": the gains with Gamma after the matrix gains, then sigma (table),
+    then the table."""
     args = [g for g in c.gains if g != "sigma"] + (["Gamma"] if definition(c).adaptive else [])
     if "sigma" in c.gains:
         args += ["sigma"]
