@@ -28,7 +28,7 @@ _TITLE = r'"[^"\n]+"'
 #: docs/<file>.md or README.md, a markdown link's target, then "Title"[, "Title" and "Title"]
 #: or "section N[.M]"; a bare number only after docs/<file>.md
 _CITATION = re.compile(
-    r'(?P<path>(?:docs/)?[A-Za-z_]+\.md)(?:\]\([^)\s]*\))?(?:\'s)?[,:]?[ ]'
+    r'(?P<path>(?:docs/)?[A-Za-z_]+\.md|README(?=\'s))(?:\]\([^)\s]*\))?(?:\'s)?[,:]?[ ]'
     r'(?:section[ ](?P<num>\d+(?:\.\d+)*)'
     rf'|(?P<titles>{_TITLE}(?:[ ]?(?:,|and|, and)[ ]{_TITLE})*))')
 _BARE_NUMBER = re.compile(r'(?P<path>docs/[a-z_]+\.md)[,]?[ ](?P<num>\d+(?:\.\d+)+)\b')
@@ -55,16 +55,17 @@ def citations(text: str) -> list[tuple[int, str, str, str]]:
     def line_of(offset: int) -> int:
         return next(i for i in range(len(starts) - 1, -1, -1) if starts[i] <= offset) + 1
 
-    found = []
+    found = []  # (offset, rank within the citation, line, file, kind, cited)
     for m in _CITATION.finditer(flat):
         path, line = m["path"], line_of(m.start())
         if m["num"]:
-            found.append((line, path, "number", m["num"]))
+            found.append((m.start(), 0, line, path, "number", m["num"]))
         else:
-            found += [(line, path, "title", t) for t in re.findall(r'"([^"]+)"', m["titles"])]
+            found += [(m.start(), i, line, path, "title", t)
+                      for i, t in enumerate(re.findall(r'"([^"]+)"', m["titles"]))]
     for m in _BARE_NUMBER.finditer(flat):
-        found.append((line_of(m.start()), m["path"], "number", m["num"]))
-    return found
+        found.append((m.start(), 0, line_of(m.start()), m["path"], "number", m["num"]))
+    return [f[2:] for f in sorted(found)]
 
 
 def headings(markdown: str) -> list[str]:
@@ -96,7 +97,7 @@ def has_section(markdown: str, kind: str, cited: str) -> bool:
 def cited_file(path: str) -> Path:
     """docs/x.md, or a bare x.md (as "theory.md section 10"), in docs/; README.md at the root."""
     name = Path(path).name
-    return ROOT / name if name == "README.md" else ROOT / "docs" / name
+    return ROOT / "README.md" if name in ("README", "README.md") else ROOT / "docs" / name
 
 
 def project_files() -> list[Path]:
@@ -152,13 +153,15 @@ def test_cited_section_exists(where, path, kind, cited):
 def test_a_citation_wrapped_over_comment_lines_is_read_whole():
     text = ('x = 1  # see (docs/performance.md, "Regressor\n'
             '       # products with SIMD") and docs/theory.md section 9.4\n'
-            ' * docs/flops.md, "Scaling study" and "Stage split"; docs/theory.md 9.6 */\n')
+            ' * docs/flops.md, "Scaling study" and "Stage split"; docs/theory.md 9.6 */\n'
+            "the README's \"Gains\" section\n")
     assert citations(text) == [
         (1, "docs/performance.md", "title", "Regressor products with SIMD"),
         (2, "docs/theory.md", "number", "9.4"),
         (3, "docs/flops.md", "title", "Scaling study"),
         (3, "docs/flops.md", "title", "Stage split"),
         (3, "docs/theory.md", "number", "9.6"),
+        (4, "README", "title", "Gains"),
     ]
 
 
