@@ -6,10 +6,12 @@ own documents: ``docs/performance.md, "Multiply-adds"``, ``docs/theory.md sectio
 This test finds every such citation in the repository's .py, .jinja, .md, .c and .h files
 and checks that the cited file exists and has a heading (``#`` to ``######``, outside code
 fences) with exactly that title, or with that section number (``## 9. ...``, ``### 9.4 ...``).
-A bold bullet is not a heading.
+A heading's subtitle after ": " may be left out of the citation; a bold bullet is not a
+heading.
 """
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -28,7 +30,7 @@ _TITLE = r'"[^"\n]+"'
 #: docs/<file>.md or README.md, a markdown link's target, then "Title"[, "Title" and "Title"]
 #: or "section N[.M]"; a bare number only after docs/<file>.md
 _CITATION = re.compile(
-    r'(?P<path>(?:docs/)?[A-Za-z_]+\.md|README(?=\'s))(?:\]\([^)\s]*\))?(?:\'s)?[,:]?[ ]'
+    r'(?<![A-Za-z_/])(?P<path>(?:docs/)?[A-Za-z_]+\.md|README(?=\'s))(?:\]\([^)\s]*\))?(?:\'s)?[,:]?[ ]'
     r'(?:section[ ](?P<num>\d+(?:\.\d+)*)'
     rf'|(?P<titles>{_TITLE}(?:[ ]?(?:,|and|, and)[ ]{_TITLE})*))')
 _BARE_NUMBER = re.compile(r'(?P<path>docs/[a-z_]+\.md)[,]?[ ](?P<num>\d+(?:\.\d+)+)\b')
@@ -84,12 +86,15 @@ def headings(markdown: str) -> list[str]:
 
 
 def has_section(markdown: str, kind: str, cited: str) -> bool:
-    """Whether a heading has the cited title (its number, if any, aside) or number."""
+    """Whether a heading has the cited number, or the cited title: the whole heading, the
+    heading without its number, or the part before its subtitle ("A soft contact" for
+    "A soft contact: `--plant mujoco`")."""
     for h in headings(markdown):
         numbered = _NUMBERED.match(h)
         if kind == "number" and numbered and numbered[1] == cited:
             return True
-        if kind == "title" and cited in (h, numbered[2] if numbered else None):
+        title = numbered[2] if numbered else h
+        if kind == "title" and cited in (h, title, title.split(": ", 1)[0]):
             return True
     return False
 
@@ -103,12 +108,10 @@ def cited_file(path: str) -> Path:
 def project_files() -> list[Path]:
     """The files searched for citations (not this one: its examples below are planted)."""
     out = []
-    for p in sorted(ROOT.rglob("*")):
-        rel = p.relative_to(ROOT)
-        if p.suffix in SUFFIXES and p.is_file() and not SKIP_DIRS.intersection(rel.parts[:-1]) \
-                and p != Path(__file__).resolve():
-            out.append(p)
-    return out
+    for folder, dirs, files in os.walk(ROOT):
+        dirs[:] = sorted(d for d in dirs if d not in SKIP_DIRS and not d.startswith("."))
+        out += [Path(folder) / f for f in sorted(files) if Path(f).suffix in SUFFIXES]
+    return [p for p in out if p.resolve() != Path(__file__).resolve()]
 
 
 def all_citations() -> list[tuple[str, str, str, str]]:
@@ -167,10 +170,11 @@ def test_a_citation_wrapped_over_comment_lines_is_read_whole():
 
 def test_a_bold_bullet_or_a_fenced_comment_is_not_a_heading():
     md = ("# Doc\n\n## 9. Soft contact\n\n### 9.4 Gains\n\n- **Negations** folded\n\n"
-          "```yaml\n# Totals per tick\n```\n## Multiply-adds\n")
+          "```yaml\n# Totals per tick\n```\n## Multiply-adds\n## A soft contact: `--plant mujoco`\n")
     assert has_section(md, "title", "Multiply-adds")
     assert has_section(md, "title", "Soft contact") and has_section(md, "number", "9")
     assert has_section(md, "number", "9.4") and not has_section(md, "number", "9.5")
     assert not has_section(md, "title", "Negations")
     assert not has_section(md, "title", "Totals per tick")
     assert not has_section(md, "title", "Multiply")
+    assert has_section(md, "title", "A soft contact") and not has_section(md, "title", "A soft")
