@@ -29,7 +29,7 @@ Lagrange ((3.4)-(3.7)), from the controller's own expressions
 
 Same flags as bench_vs_rnea.py (-O3 -march=native), the order of the cases rotated per
 repetition, the median ns/call and its ratio to rnea printed.  docs/performance.md, "The
-ticks in parts", has a run and what it says about issue 14's goals."""
+ticks in parts", has a run, and "What the laws cost" what it says."""
 from __future__ import annotations
 
 import argparse
