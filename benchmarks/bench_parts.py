@@ -114,20 +114,20 @@ int main(int argc, char **argv)
 
 
 def newton_euler_parts(spec) -> dict[str, tuple[list, list]]:
-    """The three Newton-Euler parts: (inputs, outputs) on free q, qd, qdr, qddr, the 10 n
+    """The three Newton-Euler parts: (inputs, outputs) on free q, dq, dqr, ddqr, the 10 n
     parameters P and rho; the controller's own recursion (ne.adaptive_recursion)."""
     from ahcgen.symbolic import newton_euler as ne
     from ahcgen.symbolic.chain import chain_links
 
     n = spec.n
-    q, qd, qdr, qddr = (ca.SX.sym(s, n) for s in ("q", "qd", "qdr", "qddr"))
+    q, dq, dqr, ddqr = (ca.SX.sym(s, n) for s in ("q", "dq", "dqr", "ddqr"))
     P, rho = ca.SX.sym("P", n, 10), ca.SX.sym("rho")
     links = chain_links(spec.joints, q)
     params = [[P[i, k] for k in range(10)] for i in range(n)]
-    plain = ne.torques(links, qd, qd, qddr, spec.gravity, params, ne.NEWTON_EULER)
-    tau_r, w = ne.adaptive_recursion(links, qd, qdr, qddr - rho * (qd - qdr), params, spec.gravity)
-    rec_in = [("q", q), ("qd", qd), ("qdr", qdr), ("qddr", qddr), ("P", P), ("rho", rho)]
-    return {"plain_rnea": ([("q", q), ("qd", qd), ("qdd", qddr), ("P", P)], [("tau", plain)]),
+    plain = ne.torques(links, dq, dq, ddqr, spec.gravity, params, ne.NEWTON_EULER)
+    tau_r, w = ne.adaptive_recursion(links, dq, dqr, ddqr - rho * (dq - dqr), params, spec.gravity)
+    rec_in = [("q", q), ("dq", dq), ("dqr", dqr), ("ddqr", ddqr), ("P", P), ("rho", rho)]
+    return {"plain_rnea": ([("q", q), ("dq", dq), ("ddq", ddqr), ("P", P)], [("tau", plain)]),
             "recursion": (rec_in, [("tau", tau_r)]),
             "recursion_w": (rec_in, [("tau", tau_r), ("w", ca.vertcat(*w))])}
 

@@ -26,19 +26,19 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
     zero = ca.SX.zeros(m)
     q_c, E, F = on_model(cm, [cm.ck.q, cm.E, cm.F], x, zero, zero)
     # C1) reference joint rates of the dependent joints (3.14)-(3.15)
-    qdr = assemble(spec, ca.mtimes(E, x.dq2r), x.dq2r)
-    qddr = assemble(spec, ca.mtimes(E, x.ddq2r) + ca.mtimes(F, x.dq2r), x.ddq2r)
+    dqr = assemble(spec, ca.mtimes(E, x.dq2r), x.dq2r)
+    ddqr = assemble(spec, ca.mtimes(E, x.ddq2r) + ca.mtimes(F, x.dq2r), x.ddq2r)
     # the configuration and rates on the constraint, from the independent joints (2.1)-(2.2)
     links = chain_links(spec.joints, q_c)
     dq_full = assemble(spec, ca.mtimes(E, x.dq2), x.dq2)
     # C2) outward loop (v_i, v_ir, a_ir - rho v~_i + g_i), inward loop (3.16), and the
     # per-link adaptation regressors w_i
-    qddr_rho = qddr - g["rho"] * (dq_full - qdr)
+    ddqr_rho = ddqr - g["rho"] * (dq_full - dqr)
     params = [[m_hat[i, k] for k in range(10)] for i in range(n)]
-    tau_r, w = ne.adaptive_recursion(links, dq_full, qdr, qddr_rho, params, spec.gravity)
+    tau_r, w = ne.adaptive_recursion(links, dq_full, dqr, ddqr_rho, params, spec.gravity)
     w = [wi.T for wi in w]  # rows of y
     if block > 10:  # friction and rotor inertia beside the recursion (docs/theory.md section 10)
-        tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, qdr, qddr_rho)
+        tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, dqr, ddqr_rho)
     tau1r, tau2r = split_rows(spec, tau_r)
     # C3) (3.17)-(3.18)
     tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
@@ -50,16 +50,16 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
                          f"(3.14)-(3.18): tau and y = -w (n x {block}), d/dt m_hat_i = Gamma_i^-1 y_i.",
                          list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()],
                          matrices=("y",))
-    stages = (("kinematics", (x.q2_err, x.dq2r, x.ddq2r, q_c, E, qdr, qddr, dq_full)),
+    stages = (("kinematics", (x.q2_err, x.dq2r, x.ddq2r, q_c, E, dqr, ddqr, dq_full)),
               ("recursion", (tau_r,)), ("adaptation", (y,)), ("force", (tau, y, *x.force_results())))
     return Controller("newton_euler", kernel, tuple(nm for nm, _ in signals), tuple(nm for nm, _ in gains),
                       (block,) * n, signals + gains, stages)
 
 
-def joint_friction(spec, m_hat, tau_r, w, dq, qdr, qddr_rho):
+def joint_friction(spec, m_hat, tau_r, w, dq, dqr, ddqr_rho):
     """Per joint j, beside the recursion, with m_hat[j, 10:13] = [Fv, Fc, Ia] estimates:
 
-        tau_rj += Ia_j qddr_rho_j + Fv_j qdr_j + Fc_j sgn(dq_j),  qddr_rho = qddr - rho qt,  qt = dq - qdr = X s
+        tau_rj += Ia_j qddr_rho_j + Fv_j qdr_j + Fc_j sgn(dq_j),  ddqr_rho = ddqr - rho qt,  qt = dq - dqr = X s
 
     the armature on the same acceleration as the links (a_ir - rho v~_i of C2), so that
     Lemma 3.4 holds with M + Ia; and the adaptation entries w_j = qt_j [qdr_j, sgn(dq_j),
@@ -70,8 +70,8 @@ def joint_friction(spec, m_hat, tau_r, w, dq, qdr, qddr_rho):
     tau = [tau_r[j] for j in range(spec.n)]
     w = [ca.horzcat(wj, ca.SX.zeros(1, 3)) for wj in w]  # rows of y
     for j, kind in spec.friction_columns():
-        qt = dq[j] - qdr[j]
-        x = (qdr[j], fr.coulomb_law(dq[j], eps), qddr_rho[j])[kind]  # qddr_rho = qddr - rho qt
+        qt = dq[j] - dqr[j]
+        x = (dqr[j], fr.coulomb_law(dq[j], eps), ddqr_rho[j])[kind]  # ddqr_rho = ddqr - rho qt
         tau[j] = tau[j] + m_hat[j, 10 + kind] * x
         w[j][0, 10 + kind] = qt * x
     return ca.vertcat(*tau), w

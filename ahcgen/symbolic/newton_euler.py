@@ -35,20 +35,20 @@ class Outward:
     a: list[Motion]  # a_ir + g_i (gravity enters as the base acceleration -g)
 
 
-def outward(links: list[ChainLink], qd, qdr, qddr, gravity, mode: str) -> Outward:
+def outward(links: list[ChainLink], dq, dqr, ddqr, gravity, mode: str) -> Outward:
     """C2) outward loop, i = 1..n: v_i, v_ir, a_ir."""
     v, vr, a = sp.zero_motion(), sp.zero_motion(), gravity_acceleration(gravity)
     out = Outward([], [], [])
     for i, link in enumerate(links):
         s = link.subspace
-        v = sp.add(link.transform.motion_to_child(v), sp.scale(s, qd[i]))
-        vr = sp.add(link.transform.motion_to_child(vr), sp.scale(s, qdr[i]))
-        a = sp.add(link.transform.motion_to_child(a), sp.scale(s, qddr[i]))
+        v = sp.add(link.transform.motion_to_child(v), sp.scale(s, dq[i]))
+        vr = sp.add(link.transform.motion_to_child(vr), sp.scale(s, dqr[i]))
+        a = sp.add(link.transform.motion_to_child(a), sp.scale(s, ddqr[i]))
         if mode == NEWTON_EULER:
-            a = sp.add(a, sp.motion_cross(v, sp.scale(s, qdr[i])))
+            a = sp.add(a, sp.motion_cross(v, sp.scale(s, dqr[i])))
         else:
-            a = sp.add(a, sp.scale(sp.add(sp.motion_cross(v, sp.scale(s, qdr[i])),
-                                          sp.motion_cross(vr, sp.scale(s, qd[i]))), 0.5))
+            a = sp.add(a, sp.scale(sp.add(sp.motion_cross(v, sp.scale(s, dqr[i])),
+                                          sp.motion_cross(vr, sp.scale(s, dq[i]))), 0.5))
         out.v.append(v)
         out.vr.append(vr)
         out.a.append(a)
@@ -106,16 +106,16 @@ def torque_regressor(links: list[ChainLink], accs: list[Motion], out: Outward, m
     return ca.horzcat(*cols)
 
 
-def torques(links, qd, qdr, qddr, gravity, params, mode: str) -> ca.SX:
-    """M qddr + C(q, qd) qdr + G for parameters ``params`` (n lists of 10)."""
-    out = outward(links, qd, qdr, qddr, gravity, mode)
+def torques(links, dq, dqr, ddqr, gravity, params, mode: str) -> ca.SX:
+    """M ddqr + C(q, dq) dqr + G for parameters ``params`` (n lists of 10)."""
+    out = outward(links, dq, dqr, ddqr, gravity, mode)
     wrenches = [body_wrench(params[i], out.a[i], out.v[i], out.vr[i], mode) for i in range(len(links))]
     return inward_torques(links, wrenches)
 
 
-def regressor(links, qd, qdr, qddr, gravity, mode: str) -> ca.SX:
-    """Y(q, qd, qdr, qddr) with M qddr + C(q, qd) qdr + G = Y pi."""
-    out = outward(links, qd, qdr, qddr, gravity, mode)
+def regressor(links, dq, dqr, ddqr, gravity, mode: str) -> ca.SX:
+    """Y(q, dq, dqr, ddqr) with M ddqr + C(q, dq) dqr + G = Y pi."""
+    out = outward(links, dq, dqr, ddqr, gravity, mode)
     return torque_regressor(links, out.a, out, mode)
 
 
@@ -139,13 +139,13 @@ def adaptation_regressor(acc: Motion, v: Motion, vr: Motion, vt: Motion) -> ca.S
     return ca.vertcat(*[ak - bk for ak, bk in zip(a, b)])
 
 
-def adaptive_recursion(links: list[ChainLink], qd, qdr, qddr_rho, params, gravity) -> tuple[ca.SX, list[ca.SX]]:
+def adaptive_recursion(links: list[ChainLink], dq, dqr, ddqr_rho, params, gravity) -> tuple[ca.SX, list[ca.SX]]:
     """C2) of the Newton-Euler controller: the torques p_r of the recursion with the rho term
-    and, per link, the adaptation regressor w_i (10 x 1).  ``qddr_rho`` is ddq_r - rho (dq -
+    and, per link, the adaptation regressor w_i (10 x 1).  ``ddqr_rho`` is ddq_r - rho (dq -
     dq_r): run with it in place of ddq_ir, the outward recursion of a_ir gives acc_i = a_ir -
     rho v~_i + g_i, since v~_i = iX_{i-1} v~_{i-1} + s_i (dq_i - dq_ir) (docs/theory.md
     section 5)."""
-    out = outward(links, qd, qdr, qddr_rho, gravity, NEWTON_EULER)
+    out = outward(links, dq, dqr, ddqr_rho, gravity, NEWTON_EULER)
     wrenches, w = [], []
     for i in range(len(links)):
         vt = sp.sub(out.v[i], out.vr[i])  # v~_i

@@ -73,7 +73,7 @@ def derive(spec: RobotSpec) -> ConstrainedModel:
     params = nominal_parameters(spec)
     g = spec.gravity
 
-    # the full chain: M qdd + C(q, qd) v + G as one recursion, then read off the blocks
+    # the full chain: M ddq + C(q, dq) v + G as one recursion, then read off the blocks
     q, dq, vf, af = (ca.SX.sym(name, n) for name in ("q", "dq", "vf", "af"))
     links = chain_links(spec.joints, q)
     G = ne.torques(links, ca.SX.zeros(n), ca.SX.zeros(n), ca.SX.zeros(n), g, params, ne.CHRISTOFFEL)
