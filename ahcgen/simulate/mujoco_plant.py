@@ -41,6 +41,8 @@ import numpy as np
 
 from ahcgen.errors import InputError
 
+from .ordering import robot_order_X
+
 #: radius of the tool sphere at the contact point [m]
 TOOL_RADIUS = 0.005
 #: MuJoCo's constant impedance d of the soft contact (see mujoco_model's docstring)
@@ -187,9 +189,12 @@ class MujocoPlant:
         return None
 
 
-def start_state(md, des0, initial_error):
-    """q0 at the desired configuration at t = 0 projected on the surface, plus the initial
-    error on q2, projected again (q2 kept); dq0 = X(q0) dq2d(0)."""
+def start_state(md, des0, initial_error, stiffness: float | None = None):
+    """The start on the desired trajectory at t = 0: q2 = q2d(0) + the initial error, q1
+    solved on the surface (projected from robot.yaml's guess); with ``stiffness`` (the soft
+    contact's k) the contact point then sinks in until the spring carries f_d(0)
+    (``press``); dq0 = X(q0) dq2d(0) (2.2), X in robot order like MuJoCo's qvel, so the
+    start moves along the surface."""
     dep, ind = list(md.DEPENDENT), list(md.INDEPENDENT)
     q = np.zeros(md.N_JOINTS)
     q[ind] = des0[0]
@@ -197,8 +202,28 @@ def start_state(md, des0, initial_error):
     q = md.project(q)
     q[ind] = np.asarray(des0[0], dtype=float) + initial_error
     q = md.project(q)
-    dq = np.asarray(md.X(q), dtype=float) @ np.asarray(des0[1], dtype=float)
+    if stiffness is not None:
+        q = press(md, q, np.asarray(des0[3], dtype=float), float(stiffness))
+    dq = robot_order_X(md, q) @ np.asarray(des0[1], dtype=float)
     return q, dq
+
+
+def press(md, q, f, stiffness: float, tol: float = 1e-14, max_iter: int = 20):
+    """q with q1 moved (q2 kept) so that a contact spring of stiffness k carries the force
+    f >= 0: the contact point sits |grad phi_i| f_i / k beyond surface i, i.e. phi_i(q) =
+    -|grad phi_i|^2 f_i / k (f is the multiplier of phi, the normal force |grad phi_i| f_i).
+    Newton on q1 with J1 = d phi / d q1; ValueError when it does not converge."""
+    dep = list(md.DEPENDENT)
+    q = np.array(q, dtype=float)
+    f = np.maximum(np.asarray(f, dtype=float).reshape(-1), 0.0)  # a pull (f_d < 0) does not press
+    for _ in range(max_iter):
+        N = np.asarray(md.surface_frames(q)[0], dtype=float).reshape(3, -1)
+        r = np.asarray(md.phi(q), dtype=float).reshape(-1) + np.sum(N * N, axis=0) * f / stiffness
+        if np.abs(r).max() <= tol:
+            return q
+        q[dep] -= np.linalg.solve(np.atleast_2d(np.asarray(md.J1(q), dtype=float)), r)
+    raise ValueError(f"no configuration presses the surface with f_d = {f.tolist()} N near q "
+                     f"(|phi - target| = {np.abs(r).max():.3g} after {max_iter} Newton steps)")
 
 
 def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None, identifiable: bool = True):
@@ -224,7 +249,7 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
     diag = Diagnosis(spec, names["independent"], dt)
     des = ctrl.desired(0)
     try:
-        q0, dq0 = start_state(md, des, opts.initial_error)
+        q0, dq0 = start_state(md, des, opts.initial_error, spec.contact.stiffness)
     except (ValueError, ArithmeticError) as exc:
         raise InputError(spec.source, "--initial-error",
                          f"the start configuration cannot be projected on the surface: {exc}") from None
@@ -265,7 +290,7 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
             prev_meas = meas
             try:
                 tau, dest, dz = ctrl.step(k, q, dq, lam, des, est, z)
-                X = np.asarray(md.X(q), dtype=float)
+                X = robot_order_X(md, q)  # robot order, like M and qvel
                 phi = float(np.abs(md.phi(q)).max())
             except (ValueError, ArithmeticError) as exc:
                 raise diag.at(k, f"{opts.controller} controller", f"{type(exc).__name__}: {exc}", q[ind])
