@@ -5,7 +5,8 @@ against the desired one.
     python examples/plot_contact.py [ROBOT.yaml] [--controller lagrange] [--duration 10] [-o docs]
 
 writes <name>_contact_rigid.png and <name>_contact_mujoco.png (MuJoCo: the optional extra)
-and prints each run's steady force error (the last 20 % of the run).  It uses the same code
+and prints each run's steady force error (the last 20 % of the run), the time without
+contact and the force's peak.  It uses the same code
 path as `ahcgen simulate --plant {rigid,mujoco} --force-law {paper,integral} --backend c`.
 """
 from __future__ import annotations
@@ -67,7 +68,7 @@ def main():
             s = r.summary
             print(f"{name} {plant} {law}: Kf {s['Kf']}, |q2~| final/initial {s['q2_err']['final_over_initial']:.4f}, "
                   f"steady |f~| rms {s['lambda_err']['steady_rms']:.4g} N max {s['lambda_err']['steady_max']:.4g} N, "
-                  f"contact lost {s.get('contact_lost_s', 0.0):g} s")
+                  f"contact lost {s.get('contact_lost_s', 0.0):g} s, peak f {s['surface']['force_max']:.4g} N")
         out = Path(args.outdir) / f"{name}_contact_{plant}.png"
         figure(results, out, f"{name}, {args.controller} controller, {plant} plant, {args.duration:g} s "
                              f"(ahcgen simulate --plant {plant} --force-law paper|integral)")

@@ -1,7 +1,9 @@
 """`ahcgen simulate`: a generated controller in closed loop with the true constrained plant.
 
 Exit codes: 0 the run completed; 1 the run stopped (left the constraint's region, singular
-Mbar, NaN, divergence; the partial CSV is kept); 2 bad input (robot.yaml or options)."""
+Mbar, NaN, divergence; the partial CSV is kept), or, with --strict, it completed but lost the
+contact after the settling window or crossed a joint limit; 2 bad input (robot.yaml or
+options)."""
 import click
 
 from ahcgen.controllers import CONTROLLERS
@@ -49,8 +51,13 @@ def _parse_gain(text: str):
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Write a figure (PNG).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None, help="Write the time series.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@click.option("--strict", is_flag=True,
+              help="Exit 1 (the reason on one line) when the contact is lost after the settling window, "
+                   "a joint limit is crossed, or the run stops.")
+@click.option("--settle", type=float, default=0.2, show_default=True, metavar="S",
+              help="--strict: seconds after t = 0 in which a lost contact is not a failure.")
 def simulate_cmd(robot, controller, backend, duration, initial_error, param_scale, kf, gains, force_feedback,
-                 force_law, plant, force_noise, seed, substeps, plot, csv_path, as_json):
+                 force_law, plant, force_noise, seed, substeps, plot, csv_path, as_json, strict, settle):
     """Closed loop on the true constrained plant; prints tracking and force errors."""
     import json
     import sys
@@ -62,7 +69,7 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
     opts = Options(controller=controller, backend=backend, duration=duration, initial_error=initial_error,
                    param_scale=param_scale, kf=kf, force_feedback=force_feedback,
                    gains=dict(_parse_gain(g) for g in gains), plant=plant, force_noise=force_noise, seed=seed,
-                   substeps=substeps, force_law=force_law)
+                   substeps=substeps, force_law=force_law, settle=settle)
     opts.validate(robot)
     # everything that can be checked before the run starts (nothing is written yet)
     check_simulation_bounds(robot, initial_error, param_scale, kf)
@@ -109,6 +116,10 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         click.echo(json.dumps(result.summary, indent=2))
     else:
         click.echo(format_summary(result.summary))
+    verdict = result.summary["strict"]
+    if strict and not verdict["passed"]:
+        click.echo(f"ahcgen: {robot}: --strict: {verdict['reason']}", err=True)
+        sys.exit(1)
 
 
 def check_table_duration(robot: str, controller: str, duration) -> None:

@@ -29,6 +29,7 @@ from .recorder import Recorder, Result, measure, series_names
 from .setup import CONTROLLERS, FEEDBACK, Options, prepare, tick_count
 from .summary import V_TOL_FACTOR, V_TOL_REL, format_summary, summarize
 from .tick import control_tick
+from .verdict import verdict
 
 
 def simulate(spec, pkg, opts: Options, csv_path=None, progress: bool | None = None,
@@ -36,12 +37,25 @@ def simulate(spec, pkg, opts: Options, csv_path=None, progress: bool | None = No
     """Run the closed loop; returns the Result, or raises SimulationFailure (with the partial
     Result) when the run leaves the constraint's region, meets a singular Mbar, a NaN or
     diverges.  ``csv_path``: the time series is written row by row as it is computed.
-    ``opts.plant == "mujoco"``: the soft-contact MuJoCo plant (mujoco_plant.py) instead."""
+    ``opts.plant == "mujoco"``: the soft-contact MuJoCo plant (mujoco_plant.py) instead.
+    The summary's ``strict`` block (verdict.py) says whether ``simulate --strict`` passes."""
     opts.validate(spec.source)
-    if opts.plant == "mujoco":
-        from .mujoco_plant import simulate_mujoco
+    try:
+        if opts.plant == "mujoco":
+            from .mujoco_plant import simulate_mujoco
 
-        return simulate_mujoco(spec, pkg, opts, csv_path, progress, identifiable)
+            result = simulate_mujoco(spec, pkg, opts, csv_path, progress, identifiable)
+        else:
+            result = _simulate_rigid(spec, pkg, opts, csv_path, progress, identifiable)
+    except SimulationFailure as exc:
+        if exc.result is not None:
+            exc.result.summary["strict"] = verdict(exc.result, opts.settle, failure=exc)
+        raise
+    result.summary["strict"] = verdict(result, opts.settle)  # what --strict fails on
+    return result
+
+
+def _simulate_rigid(spec, pkg, opts: Options, csv_path, progress, identifiable) -> Result:
     wall0 = time.perf_counter()
     ctrl = ControllerAdapter(pkg, opts)
     plant = Plant(spec, pkg.model)

@@ -36,6 +36,8 @@ class Options:
     #: the force law (docs/theory.md section 9): None = robot.yaml's (default paper), else
     #: "paper" or "integral" (the package is then built for that law)
     force_law: str | None = None
+    #: seconds after t = 0 in which a lost contact does not fail the run's ``strict`` verdict
+    settle: float = 0.2
 
     def validate(self, source: str = "simulate") -> None:
         if self.controller not in CONTROLLERS:
@@ -54,6 +56,9 @@ class Options:
             raise InputError(source, "--kf", f"must be a positive number, got {self.kf!r}")
         if self.force_law is not None and self.force_law not in FORCE_LAWS:
             raise InputError(source, "--force-law", f"must be one of {', '.join(FORCE_LAWS)}, got {self.force_law!r}")
+        if isinstance(self.settle, bool) or not isinstance(self.settle, (int, float)) \
+                or not (math.isfinite(self.settle) and self.settle >= 0):
+            raise InputError(source, "--settle", f"must be a number of seconds >= 0, got {self.settle!r}")
         if self.plant not in PLANTS:
             raise InputError(source, "--plant", f"must be rigid or mujoco, got {self.plant!r}")
         if not (math.isfinite(self.force_noise) and 0 <= self.force_noise <= 1e6):

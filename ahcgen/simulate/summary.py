@@ -154,6 +154,9 @@ def format_summary(s: dict) -> str:
             lines.append(f"  warning: f < 0 on {su['pulling_ticks']} ticks (t = {su['pulling_first_t']:g} .. "
                          f"{su['pulling_last_t']:g} s): the rigid plant pulls the robot onto the surface there; "
                          f"a real contact would lift off")
+    if "strict" in s:
+        v = s["strict"]
+        lines.append("  --strict: passes" if v["passed"] else f"  --strict would fail: {v['reason']}")
     return "\n".join(lines)
 
 
