@@ -14,6 +14,11 @@ generated model's M(q), tests/test_mujoco_plant.py), with
 * the contact's softness from robot.yaml ``contact`` (stiffness [N/m], damping ratio of the
   normal mode at the start configuration, Coulomb friction mu, 0 = frictionless).
 
+The start (``start_state``) is on the desired trajectory: q2 = q2d(0) + the initial error, q1
+on the surface and then pressed in until the contact spring carries f_d(0), dq = X dq2d(0)
+with X in robot order (the generated ``X(q)`` stacks its rows as [q1; q2]; MuJoCo's qvel,
+like M(q), is in robot order: ``ordering.robot_order_X``).
+
 The loop, per control tick k (period h = the trajectory's dt, or the table's):
 
 1. the state q, dq is read from MuJoCo as it is (q is *not* projected on the surface: the
