@@ -37,6 +37,8 @@ from ahcgen.simulate.setup import prepare
 #: planar3 wall (the last joint), a planar 3R arm on a table (the middle joint)
 ROBOTS = {"panda": SURFACES["panda"], "planar3_wall": SURFACES["planar3_wall"],
           "planar3_table": Path(__file__).parent / "data" / "planar3_table.yaml"}
+#: every robot the fixture builds: those and the ur6 groove (two surface equations)
+PATHS = {**ROBOTS, "ur6_groove": SURFACES["ur6_groove"]}
 PLANTS = ("rigid", "mujoco")
 #: long enough for the ordering bug's lift-off (it began at t = 0 and lasted 9-118 ms)
 START_SECONDS = 0.1
@@ -49,7 +51,7 @@ def packages(tmp_path_factory, monkeypatch_module):
 
     def get(name):
         if name not in cache:
-            cache[name] = prepare(ROBOTS[name], backend="python")[:2]
+            cache[name] = prepare(PATHS[name], backend="python")[:2]
         return cache[name]
 
     return get
@@ -150,3 +152,21 @@ def test_lyapunov_function_at_the_start_in_robot_order(packages, name, plant):
     s = a["dq2t"][0] + gains.kr * q2t  # s = dq2~ + kr q2~
     expected = 0.5 * s @ Mbar @ s + 0.5 * q2t @ gains.Kp @ q2t
     assert a["V"][0] == pytest.approx(expected, rel=1e-6)
+
+
+def test_the_start_presses_every_surface_of_a_groove(packages):
+    """Two surface equations (the ur6 groove): each contact spring carries its own f_d(0),
+    q2 stays at q2d(0), and the joint rates move along both surfaces (no MuJoCo needed)."""
+    from ahcgen.simulate.mujoco_plant import start_state
+
+    spec, pkg = packages("ur6_groove")
+    md = pkg.model
+    des = md.desired(0.0)
+    k = 1e5
+    q0, dq0 = start_state(md, des, 0.0, stiffness=k)
+    surface = Surface(spec)
+    g2 = np.sum(surface.gradient(q0) ** 2, axis=1)
+    np.testing.assert_allclose(surface.phi(q0), -g2 * np.asarray(des[3]) / k, rtol=1e-6, atol=1e-13)
+    np.testing.assert_array_equal(q0[surface.ind], des[0])
+    expected = surface.X(q0) @ des[1]
+    assert np.abs(dq0 - expected).max() < 1e-6 * (1 + np.abs(expected).max())

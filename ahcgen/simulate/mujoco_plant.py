@@ -213,7 +213,7 @@ def start_state(md, des0, initial_error, stiffness: float | None = None):
     return q, dq
 
 
-def press(md, q, f, stiffness: float, tol: float = 1e-14, max_iter: int = 20):
+def press(md, q, f, stiffness: float, tol: float = 1e-12, max_iter: int = 20):
     """q with q1 moved (q2 kept) so that a contact spring of stiffness k carries the force
     f >= 0: the contact point sits |grad phi_i| f_i / k beyond surface i, i.e. phi_i(q) =
     -|grad phi_i|^2 f_i / k (f is the multiplier of phi, the normal force |grad phi_i| f_i).
