@@ -11,7 +11,7 @@ differences, M(q) from Pinocchio's crba.
   phi constant, dq2 = dq2d(0) and dq1 = -A1^-1 A2 dq2d(0) (2.2), read back from the plant
   (MuJoCo's qvel); dq2~ stays small, the contact is never lost and the force stays near
   f_d over the first 0.1 s (the ordering bug gave dq2~ of 0.1-0.6 rad/s at t = 0, lift-off
-  and 3-6 x f_d peaks there);
+  and force peaks of several times f_d there);
 - on MuJoCo the tool starts pressed: the spring k d carries f_d(0);
 - V at t = 0 from an initial error: 1/2 s' X' M X s + 1/2 q2~' Kp q2~ with the robot-order
   M and X.
@@ -123,7 +123,7 @@ def test_the_start_moves_along_the_surface_and_keeps_the_contact(packages, name,
     assert s["dq2_err"]["max"] < 0.02, s["dq2_err"]  # the bug: 0.1-0.6 rad/s at t = 0
     assert s["V"]["initial"] < 1e-12
     f, fd = a["lam"], a["lam_d"]
-    assert np.all(np.abs(f - fd) < 0.25 * np.abs(fd)), (f.min(), f.max())  # the bug: 0 .. 3-6 x f_d
+    assert np.all(np.abs(f - fd) < 0.25 * np.abs(fd)), (f.min(), f.max())  # the bug: from 0 to several times f_d
     assert s["contact_lost_s"] == 0.0
     if plant == "mujoco":
         assert s["mujoco"]["liftoff_ticks"] == 0, s["mujoco"]
