@@ -119,6 +119,9 @@ def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force
         "duration": repr(float(spec.trajectory.duration)),
         "functions": [function_context(k) for k in kernels],
         "constraint": c.kind,
+        "task": spec.trajectory.task is not None,
+        "n_ticks": spec.trajectory.n_ticks,
+        "motion_sha256": "",
         **constraint_context(spec),
         **limits_context(spec),
     }
@@ -202,11 +205,18 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     spec = d.spec  # with every controller's own gains (ahcgen/gains/resolve.py)
     check_gains(d, progress)
     progress(f"{spec.name}: rendering")
+    context = model_context(spec, d.regressors, list(d.model_kernels), d.force)
+    extra = {}
+    if spec.trajectory.task is not None:  # the task's samples (docs/surfaces.md, "Task-space motion")
+        from .motion.report import motion_file
+
+        extra["motion.npy"] = motion_file(d.path)
+        context["motion_sha256"] = hashlib.sha256(extra["motion.npy"]).hexdigest()
     files = {
         "__init__.py": render("__init__.py.jinja", name=spec.name,
                               classes=[{"module": c.name, "class_name": c.class_name} for c in CONTROLLERS]).encode(),
-        "model.py": render("model.py.jinja", **model_context(spec, d.regressors, list(d.model_kernels),
-                                                                d.force)).encode(),
+        "model.py": render("model.py.jinja", **context).encode(),
+        **extra,
         "_runtime.py": render("_runtime.py.jinja", name=spec.name).encode(),
     }
     files |= controller_files(spec, d.regressors, d.controllers, d.force)
@@ -219,6 +229,11 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     if smallest is not None:
         progress(f"{spec.name}: J1 = dphi/dq1 along the trajectory: smallest singular value "
                  f"{smallest[0]:.4g} at t = {smallest[1]:.6g} s")
+    if spec.motion is not None:
+        from .motion.report import task_report
+
+        for line in task_report(spec, d.path):
+            progress(f"{spec.name}: {line}")
     files |= c_support_files(d)
     out = BuildFiles(files, table)
     files["manifest.json"] = manifest(spec, d.regressors, d.kernels, out)

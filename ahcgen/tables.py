@@ -51,7 +51,6 @@ import numpy as np
 
 from .codegen.render import render
 from .errors import InputError
-from .symbolic.trajectory import trajectory_function
 
 MAGIC = b"AHCGTBL\0"
 VERSION = 1
@@ -150,7 +149,6 @@ class _RowEvaluator:
         self.n, self.m, self.p1, self.p2 = _dims(build)
         self.N, self.dt = spec.trajectory.n_ticks, float(spec.trajectory.dt)
         self.R = row_doubles(self.n, self.m, self.p1, self.p2)
-        self.desired = trajectory_function(spec)
         # one output per tick: [vec(W1 row-major); vec(W2 row-major)]
         out = ca.vertcat(ca.vec(reg.w1.T), ca.vec(reg.w2.T))
         self.w = ca.Function("w_rows", [cm.config, cm.dq2, cm.v, cm.u], [out])
@@ -167,33 +165,27 @@ class _RowEvaluator:
             self._maps[k] = mapped.buffer()
         return self._maps[k]
 
-    def configurations(self) -> np.ndarray:
-        """(N, len(config)): small (a few doubles per tick); on a surface Newton continuation
-        along the whole trajectory (the constraint form's own, with its checks), computed
-        once per robot for every consumer (gains.along.desired_path)."""
+    def path(self):
+        """The build's desired motion (gains.along.DesiredPath): configurations, q2d, dq2d,
+        ddq2d, lam_d of every tick, computed once per robot for every consumer (on a surface
+        by Newton continuation, for a task by its off-line solution)."""
         if self._config is None:
             from .gains.along import desired_path
 
-            self._config = desired_path(self.cm.ck).config  # computed once per robot, shared
+            self._config = desired_path(self.cm.ck)  # computed once per robot, shared
         return self._config
 
-    def _desired(self, t: np.ndarray) -> list[np.ndarray]:
-        C = len(t)
-        buf, ev = self._mapped(self.desired, C, "desired")
-        tt = np.ascontiguousarray(t, dtype=float)
-        m, nd = self.m, self.n - self.m
-        outs = [np.empty((C, k)) for k in (m, m, m, nd)]
-        buf.set_arg(0, memoryview(tt))
-        for i, o in enumerate(outs):
-            buf.set_res(i, memoryview(o))
-        ev()
-        return outs
+    def configurations(self) -> np.ndarray:
+        """(N, len(config)): the desired configurations (see ``path``)."""
+        return self.path().config
+
+    def _desired(self, k0: int, k1: int) -> list[np.ndarray]:
+        return [np.ascontiguousarray(x) for x in self.path().desired(slice(k0, k1))]
 
     def block(self, k0: int, k1: int) -> np.ndarray:
         """Rows k0..k1-1 as a C-contiguous (k1-k0, R) float64 array."""
         C = k1 - k0
-        t = np.arange(k0, k1, dtype=float) * self.dt
-        q2d, dq2d, ddq2d, lam_d = self._desired(t)
+        q2d, dq2d, ddq2d, lam_d = self._desired(k0, k1)
         config = np.ascontiguousarray(self.configurations()[k0:k1])
         rows = np.empty((C, self.R))
         m, nd = self.m, self.n - self.m

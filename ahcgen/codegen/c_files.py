@@ -11,7 +11,6 @@ import casadi as ca
 import numpy as np
 
 from ..symbolic import friction as fr
-from ..symbolic.trajectory import trajectory_function
 from ..tables import row_doubles
 from .controllers import c_outputs, c_prefix, c_signals, definition
 from .printers import literal
@@ -36,9 +35,11 @@ def initial_state(build) -> dict[str, np.ndarray]:
     """q, dq on the constraint at the desired q2d(0), dq2d(0), the desired signals at t = 0,
     lam = lam_d(0), and the nominal estimates theta = [T1 pi; T2 pi], m_hat = pi."""
     spec, cm, reg = build.spec, build.model, build.regressors
-    q2d, dq2d, ddq2d, lam_d = (np.asarray(x.full(), dtype=float).ravel()
-                               for x in trajectory_function(spec)(0.0))
-    config = cm.ck.desired_configurations(np.zeros(1), q2d.reshape(1, -1))[0]
+    from ..gains.along import desired_path
+
+    path = build.path if build.path is not None else desired_path(cm.ck)
+    q2d, dq2d, ddq2d, lam_d = (np.array(x, dtype=float).ravel() for x in path.desired(0))
+    config = np.asarray(path.config[0])
     f = ca.Function("q_E", [cm.config], [cm.ck.q, cm.E])
     q, E = (np.asarray(x.full(), dtype=float) for x in f(config))
     q = q.ravel()

@@ -151,7 +151,7 @@ def _artefact(rel: str) -> bool:
 
 #: build outputs that are not committed: a copy on disk is compared, a missing one is not a
 #: difference (manifest.json, which is compared, records their sha256)
-UNCOMMITTED = ("table.bin",)
+UNCOMMITTED = ("table.bin", "motion.npy")
 
 
 def diff_against_disk(files: dict[str, bytes], target: Path) -> list[str]:

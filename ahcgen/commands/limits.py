@@ -38,16 +38,15 @@ def desired_states(spec: RobotSpec) -> DesiredStates:
     from ahcgen.description.pinocchio_model import to_pinocchio
     from ahcgen.gains.along import desired_path
     from ahcgen.symbolic.constraint import constraint_form
-    from ahcgen.symbolic.trajectory import trajectory_function
 
     tr, c = spec.trajectory, spec.constraint
     N, n = tr.n_ticks, spec.n
     dep, ind = list(c.dependent), list(c.independent)
     t = np.arange(N) * tr.dt
-    q2d, dq2d, ddq2d, lam_d = (np.asarray(x.full()).T.reshape(N, -1)
-                               for x in trajectory_function(spec).map(N)(t[None, :]))
     form = constraint_form(spec)
-    config = desired_path(form).config  # InputError where the constraint fails; shared with the build
+    path = desired_path(form)  # InputError where the constraint fails; shared with the build
+    config = path.config
+    q2d, dq2d, ddq2d, lam_d = path.desired(slice(None))
     f = ca.Function("states", [form.config, form.dq2],
                     [form.q, ca.vec(form.E), ca.vec(form.F), ca.vec(form.force_map)]).map(N)
     qs, Es, Fs, maps = (np.asarray(x.full()) for x in f(config.T, dq2d.T))

@@ -22,7 +22,6 @@ import casadi as ca
 import numpy as np
 
 from ..description.schema import INTEGRAL, RobotSpec
-from ..symbolic.trajectory import trajectory_function
 
 #: the integral law's run-time gains, in the kernel's (and the C gains struct's) order;
 #: lift_off only where the contact is unilateral (robot.yaml force_law.lift_off not null)
@@ -118,14 +117,14 @@ def design(spec: RobotSpec, ck, M: ca.SX, q: ca.SX, path=None) -> ForceGains:
         return ForceGains(law.law)
     nd = spec.n - spec.m
     h = float(spec.trajectory.dt)
-    ticks, t, lam_d = _samples(spec)
+    if path is None:
+        from ..gains.along import desired_path
+
+        path = desired_path(ck)
+    ticks, t, lam_d = _samples(spec, path)
     if law.Ki is not None:
         Ki, how = law.Ki, "Ki from robot.yaml"
     elif spec.constraint.kind == "surface":
-        if path is None:
-            from ..gains.along import desired_path
-
-            path = desired_path(ck)
         qs = path.config[ticks]  # the desired configurations at the design's samples
         mob = ca.Function("mobility", [q], [_normal_mobility(ck, M, q)]).map(len(ticks))(qs.T)
         mob = np.asarray(mob.full()).reshape(nd, len(ticks), nd).transpose(1, 0, 2)
@@ -159,14 +158,13 @@ def _normal_mobility(ck, M: ca.SX, q: ca.SX) -> ca.SX:
     return ca.mtimes(J, ca.solve(M, J.T))
 
 
-def _samples(spec: RobotSpec):
+def _samples(spec: RobotSpec, path):
     """The design's ticks (DESIGN_SAMPLES + 1, evenly spaced, both ends), their times and
-    lambda_d there (one casadi map, (S, n-m))."""
+    lambda_d there ((S, n-m), from the build's desired motion ``path``)."""
     tr = spec.trajectory
     ticks = np.unique(np.linspace(0, tr.n_ticks - 1, DESIGN_SAMPLES + 1).round().astype(int))
     t = ticks * float(tr.dt)
-    lam_d = np.asarray(trajectory_function(spec).map(len(t))(t[None, :])[3].full()).T
-    return ticks, t, lam_d
+    return ticks, t, np.asarray(path.lam_d[ticks])
 
 
 def _round(x: float) -> float:

@@ -59,10 +59,19 @@ def sample_states(cm: ConstrainedModel, count: int, seed: int = 0) -> list[tuple
     (which the loader requires to be valid), placed on the constraint by its form (kept
     where Omega is finite; Newton from the desired configuration on a surface)."""
     rng = np.random.default_rng(seed)
-    desired = trajectory_function(cm.spec)
     tr, m = cm.spec.trajectory, cm.spec.m
-    t0 = np.array([0.0])
-    start = cm.ck.desired_configurations(t0, np.array(desired(0.0)[0]).reshape(1, m))[0]
+    if tr.task is not None:  # no closed form: the task's solution at the ticks
+        from ..gains.along import desired_path
+
+        path = desired_path(cm.ck)
+        start = np.asarray(path.config[0])
+
+        def desired(t):
+            return (path.q2d[min(int(round(t / tr.dt)), tr.n_ticks - 1)],)
+    else:
+        desired = trajectory_function(cm.spec)
+        t0 = np.array([0.0])
+        start = cm.ck.desired_configurations(t0, np.array(desired(0.0)[0]).reshape(1, m))[0]
     states, tries = [], 0
     while len(states) < count:
         tries += 1
@@ -107,7 +116,8 @@ def model_kernels(cm: ConstrainedModel, reg: Regressors) -> list[Kernel]:
     q2 = (cm.ck.config_name, cm.config)
     dq2 = ("dq2", cm.dq2)
     slotine = [q2, dq2, ("v", cm.v), ("u", cm.u)]
-    d = desired_trajectory(cm.spec)
+    task = cm.spec.trajectory.task is not None
+    d = None if task else desired_trajectory(cm.spec)  # a task's desired(t) reads the build's samples
     own = [_kernel(f.name, f.doc, list(f.inputs), list(f.outputs)) for f in cm.ck.functions]
     e_doc, f_doc = cm.ck.derivative_docs
     # joint friction and rotor inertia (docs/theory.md section 10): said only where present
@@ -136,6 +146,7 @@ def model_kernels(cm: ConstrainedModel, reg: Regressors) -> list[Kernel]:
                     "recursion at reference velocity v, zero acceleration, minus G.",
                     [("q", cm.q), ("dq", cm.dq)], [("C", cm.C[NEWTON_EULER])]),
         _kernel("G", "Generalized gravity G(q).", [("q", cm.q)], [("G", cm.G)]),
+    ] + ([] if task else [
         _kernel("desired", "Desired q2d, dq2d, ddq2d and lambda_d at time t.", [("t", d.t)],
                     [("q2d", d.q2d), ("dq2d", d.dq2d), ("ddq2d", d.ddq2d), ("lam_d", d.lam_d)]),
-    ]
+    ])

@@ -27,6 +27,7 @@ from ahcgen.description import dh as dh_module
 from ahcgen.description import limits as limits_module
 from ahcgen.description import locking
 from ahcgen.description.limits import LIMIT_KEYS
+from ahcgen.description.task import check_lambda_list, read_task
 from ahcgen.description.expressions import (MAX_MAGNITUDE, RESERVED_NAMES, evaluate_constant,
                                             parse_expression)
 from ahcgen.description.schema import (FRICTION_KINDS, FORCE_LAWS, JOINT_KINDS, PAPER, PRISMATIC, REVOLUTE, SURFACE, T,
@@ -141,8 +142,14 @@ def with_force_law(spec: RobotSpec, law: str) -> RobotSpec:
 
 
 def load_robot(path) -> RobotSpec:
-    """Read, validate and freeze one robot.yaml."""
-    return _Loader(path).load()
+    """Read, validate and freeze one robot.yaml.  A task trajectory is solved here, once
+    (ahcgen/motion/resolve.py: the joints' path, the choice of ``dependent: auto``)."""
+    spec = _Loader(path).load()
+    if spec.trajectory.task is not None:
+        from ahcgen.motion.resolve import resolve_task  # the solver sits above description/
+
+        spec = resolve_task(spec)
+    return spec
 
 
 def _join(key: str, sub: str | int) -> str:
@@ -248,6 +255,7 @@ class _Loader:
         force_law = self.force_law(doc.get("force_law", PAPER), n_dep, constraint)
         digest = hashlib.sha256(raw)
         digest.update(extra_bytes)
+        digest.update(getattr(self, "extra_bytes", b""))  # a task's CSV (description/task.py)
         return RobotSpec(name=name, source=self.file, input_hash=digest.hexdigest(),
                          gravity=gravity, joints=joints, constraint=constraint,
                          trajectory=trajectory, gains=gains, contact=contact, limits=joint_limits,
@@ -567,17 +575,36 @@ class _Loader:
     # ---- constraint and trajectory ----------------------------------------------------
     def constraint(self, value, names: tuple[str, ...], symbols) -> Constraint:
         key = "constraint"
-        c = self.mapping(value, key, required=("dependent",), optional=("omega", "surface"))
+        c = self.mapping(value, key, required=("dependent",), optional=("omega", "surface", "min_conditioning"))
         if ("omega" in c) == ("surface" in c):
             self.fail(key, "give exactly one of omega (q1 = Omega(q2)) / surface (phi(p(q)) = 0)")
-        dependent = self.dependent_joints(c["dependent"], names)
+        threshold = (self.number(c["min_conditioning"], _join(key, "min_conditioning"), minimum=0.0, limit=1.0)
+                     if "min_conditioning" in c else Constraint.min_conditioning)
+        auto = c["dependent"] == "auto"
+        if auto:
+            # provisional (the last joints); the build chooses them (ahcgen/motion/resolve.py)
+            if "surface" not in c:
+                self.fail(_join(key, "dependent"), "auto needs a surface constraint (constraint.surface) "
+                                                   "and a task trajectory (trajectory.task)")
+            phi = c["surface"].get("phi") if isinstance(c["surface"], dict) else None
+            count = len(phi) if isinstance(phi, list) and phi else 1
+            if count >= len(names):
+                self.fail(_join(key, "surface.phi"), f"{count} surface equations for {len(names)} joints: "
+                                                     "at least one joint must be independent")
+            dependent = tuple(range(len(names) - count, len(names)))
+        else:
+            dependent = self.dependent_joints(c["dependent"], names)
         independent = tuple(i for i in range(len(names)) if i not in dependent)
         dep_names = [names[i] for i in dependent]
         ind_names = [names[i] for i in independent]
         if "surface" in c:
+            if auto and c["surface"].get("guess"):
+                self.fail(_join(key, "surface.guess"), "not with dependent: auto (the task's posture "
+                                                       "seeds the solve)")
             return Constraint(dependent=dependent, independent=independent, omega=(),
                               joint_symbols=symbols,
-                              surface=self.surface(c["surface"], _join(key, "surface"), dep_names))
+                              surface=self.surface(c["surface"], _join(key, "surface"), dep_names),
+                              auto_dependent=auto, min_conditioning=threshold)
         omega_raw = self.joint_mapping(c["omega"], _join(key, "omega"), dep_names, ind_names,
                                        "dependent", "omega gives only the dependent joints")
         ind_symbols = {names[i]: symbols[i] for i in independent}
@@ -589,7 +616,7 @@ class _Loader:
         omega = tuple(self.expression(omega_raw[n], _join(_join(key, "omega"), n),
                                       ind_symbols, forbidden) for n in dep_names)
         return Constraint(dependent=dependent, independent=independent, omega=omega,
-                          joint_symbols=symbols)
+                          joint_symbols=symbols, min_conditioning=threshold)
 
     def surface(self, value, key: str, dep_names: list[str]) -> Surface:
         """constraint.surface: frame, point, phi (one per dependent joint, in x, y, z), guess."""
@@ -668,10 +695,17 @@ class _Loader:
 
     def trajectory(self, value, names: tuple[str, ...], constraint: Constraint) -> Trajectory:
         key = "trajectory"
+        if isinstance(value, dict) and "task" in value:
+            return self.task_trajectory(value, names, constraint)
+        if constraint.auto_dependent:
+            self.fail(_join(key, "task"), "missing: dependent: auto needs a task trajectory (trajectory.task)")
         tr = self.mapping(value, key, required=("q2d", "lambda_d", "duration", "dt"))
         dep = [names[i] for i in constraint.dependent]
         ind = [names[i] for i in constraint.independent]
         time_only = {n: f"{n}: trajectories are functions of t only" for n in names}
+        if isinstance(tr["lambda_d"], list) and constraint.surface is not None:
+            tr = dict(tr, lambda_d=dict(zip(dep, check_lambda_list(self, tr["lambda_d"], _join(key, "lambda_d"),
+                                                                  len(dep)))))
         q2d_raw = self.joint_mapping(tr["q2d"], _join(key, "q2d"), ind, dep, "independent",
                                      "q2d gives the independent joints only (the dependent "
                                      "ones follow from the constraint)")
@@ -691,6 +725,51 @@ class _Loader:
             self.fail(_join(key, "dt"), f"{ticks:.6g} ticks (duration/dt + 1) exceed the limit "
                                         f"of {MAX_TICKS} ticks")
         trajectory = Trajectory(q2d=q2d, lambda_d=lam, duration=duration, dt=dt)
+        self.check_trajectory(trajectory, constraint, names)
+        return trajectory
+
+    def task_trajectory(self, value, names: tuple[str, ...], constraint: Constraint) -> Trajectory:
+        """trajectory.task (description/task.py), lambda_d per surface equation, duration, dt."""
+        key = "trajectory"
+        if constraint.surface is None:
+            self.fail(_join(key, "task"), "a task trajectory needs a surface constraint (constraint.surface); "
+                                          "with constraint.omega give trajectory.q2d")
+        tr = self.mapping(value, key, required=("task", "lambda_d", "dt"), optional=("duration",))
+        task = read_task(self, tr["task"], _join(key, "task"), names)
+        dep = [names[i] for i in constraint.dependent]
+        time_only = {n: f"{n}: trajectories are functions of t only" for n in names}
+        if isinstance(tr["lambda_d"], list):
+            items = check_lambda_list(self, tr["lambda_d"], _join(key, "lambda_d"), len(dep))
+            lam = tuple(self.expression(e, _join(_join(key, "lambda_d"), i), {"t": T}, time_only)
+                        for i, e in enumerate(items))
+        elif constraint.auto_dependent:
+            self.fail(_join(key, "lambda_d"), "with dependent: auto give a list, one force per surface "
+                                              "equation in the order of phi")
+        else:
+            raw = self.joint_mapping(tr["lambda_d"], _join(key, "lambda_d"), dep,
+                                     [n for n in names if n not in dep], "dependent",
+                                     "lambda_d gives one force per dependent joint")
+            lam = tuple(self.expression(raw[n], _join(_join(key, "lambda_d"), n), {"t": T}, time_only)
+                        for n in dep)
+        dt = self.number(tr["dt"], _join(key, "dt"), positive=True)
+        if "duration" in tr:
+            duration = self.number(tr["duration"], _join(key, "duration"), positive=True,
+                                   limit=MAX_DURATION, unit=" s")
+        elif task.kind == "file":
+            duration = task.samples[-1][0]
+        elif task.kind == "waypoints":
+            from ahcgen.motion.target import waypoint_duration
+
+            duration = math.ceil(waypoint_duration(task) / dt - 1e-9) * dt
+        else:
+            self.fail(_join(key, "duration"), "missing required key (only waypoints and file give their own)")
+        if dt > duration:
+            self.fail(_join(key, "dt"), f"dt = {dt:g} is longer than duration = {duration:g}")
+        ticks = duration / dt + 1
+        if ticks > MAX_TICKS:
+            self.fail(_join(key, "dt"), f"{ticks:.6g} ticks (duration/dt + 1) exceed the limit "
+                                        f"of {MAX_TICKS} ticks")
+        trajectory = Trajectory(q2d=(), lambda_d=lam, duration=duration, dt=dt, task=task)
         self.check_trajectory(trajectory, constraint, names)
         return trajectory
 
@@ -748,6 +827,8 @@ class _Loader:
                                                 f"(|x| <= {MAX_MAGNITUDE:g})"
                                                 + (" in its " + label.split(" (")[1].rstrip(")")
                                                    if " (" in label else ""))
+        if constraint.surface is not None:
+            return  # no Omega: the surface is checked along the trajectory by the build
         q2_samples = np.vstack([np.asarray(v.full()).ravel() for v in values[:3 * len(ind):3]]) \
             if ind else np.zeros((0, TRAJECTORY_SAMPLES))
         om, jac = ca.Function("omega", [q2], [omega_sx, ca.vec(E)]).map(TRAJECTORY_SAMPLES)(q2_samples)

@@ -113,6 +113,12 @@ class Constraint:
     #: sympy Symbol per joint (robot order); only the independent ones appear in omega
     joint_symbols: tuple[sympy.Symbol, ...]
     surface: Surface | None = None
+    #: ``dependent: auto``: the build chose ``dependent`` (ahcgen/motion/resolve.py)
+    auto_dependent: bool = False
+    #: the build refuses a choice of dependent joints whose relative conditioning
+    #: sigma_min(J1) / sigma_max(J) falls below this along the trajectory (robot.yaml
+    #: ``constraint.min_conditioning``; 0 turns the check off); docs/surfaces.md
+    min_conditioning: float = 0.02
 
     @property
     def kind(self) -> str:
@@ -127,6 +133,9 @@ class Trajectory:
     lambda_d: tuple[sympy.Expr, ...]  # order of Constraint.dependent
     duration: float
     dt: float
+    #: robot.yaml ``trajectory.task`` (description/task.py Task): the contact point's path,
+    #: solved for q off line (ahcgen/motion); q2d is then empty
+    task: object = None
 
     @property
     def n_ticks(self) -> int:
@@ -263,6 +272,9 @@ class RobotSpec:
     #: joints held fixed by robot.yaml ``lock`` (name, value), folded into the model
     locked: tuple[tuple[str, float], ...] = ()
     friction: Friction = field(default_factory=Friction)
+    #: a task trajectory's off-line solution (motion/task_solve.py TaskSolution), solved once
+    #: when the robot is loaded; the producer of the build's desired motion (gains/along.py)
+    motion: object = field(default=None, compare=False, repr=False)
 
     @property
     def n(self) -> int:

@@ -80,21 +80,69 @@ def _mapped(f: ca.Function, args: list[np.ndarray], outputs=None) -> list[np.nda
 
 @dataclass(frozen=True, eq=False)  # compared by identity (it holds an array)
 class DesiredPath:
-    """The desired configuration at every tick t_k = k dt (N x len(config), a few doubles
-    per tick), from the constraint form's ``desired_configurations``."""
+    """The desired motion at every tick t_k = k dt, computed once per robot and read by every
+    consumer at build time (the table, ``gains: auto``, the sampled-loop check, the force
+    law's design, the joint-limit check): the configuration on the constraint (N x
+    len(config)), and q2d, dq2d, ddq2d (N x m), lam_d (N x (n-m)).  Its producer is the
+    constraint form's ``desired_configurations`` along the closed-form q2d(t), or, for a
+    task trajectory, the task's off-line solution (ahcgen/motion)."""
 
     config: np.ndarray
     #: (smallest singular value of J1, its time) along the path; None for a form without J1
     conditioning: tuple[float, float] | None = None
+    q2d: np.ndarray | None = None
+    dq2d: np.ndarray | None = None
+    ddq2d: np.ndarray | None = None
+    lam_d: np.ndarray | None = None
+    #: a task trajectory: (N, n) q, dq, ddq in robot order (None otherwise)
+    q: np.ndarray | None = None
+    dq: np.ndarray | None = None
+    ddq: np.ndarray | None = None
+
+    def desired(self, ticks) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(q2d, dq2d, ddq2d, lam_d) at the ticks."""
+        return self.q2d[ticks], self.dq2d[ticks], self.ddq2d[ticks], self.lam_d[ticks]
 
 
 #: id(spec) -> (weak reference to the spec, its DesiredPath); an entry leaves with its spec
 _PATHS: dict[int, tuple[weakref.ref, DesiredPath]] = {}
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+def _task_path(form, t: np.ndarray) -> DesiredPath:
+    """The DesiredPath of a task trajectory: the solution of spec.motion (motion/resolve.py)."""
+    spec = form.spec
+    sol = spec.motion.solution
+    ind = list(spec.constraint.independent)
+    (lam_d,) = _mapped(lambda_function(spec), [t[:, None]])
+    cond = None
+    if hasattr(form, "J1"):
+        from ..motion import conditioning
+
+        J = conditioning.jacobians(form, sol.q)
+        c = conditioning.along(J, spec.constraint.dependent, t)
+        cond = (c.smallest, c.smallest_t)
+    return DesiredPath(_frozen(sol.q), cond, _frozen(sol.q[:, ind]), _frozen(sol.dq[:, ind]),
+                       _frozen(sol.ddq[:, ind]), _frozen(lam_d[:, :, 0]), sol.q, sol.dq, sol.ddq)
+
+
+def lambda_function(spec) -> ca.Function:
+    """t -> lambda_d(t) alone (a task trajectory has no closed-form q2d)."""
+    from ..functions import to_casadi
+    from ..description.schema import T
+
+    t = ca.SX.sym("t")
+    return ca.Function("lambda_d", [t], [ca.vertcat(*[to_casadi(e, {T: t}) for e in spec.trajectory.lambda_d])])
+
+
 def desired_path(form) -> DesiredPath:
-    """The desired configurations of every tick for ``form`` (a ConstraintForm), computed
-    once per loaded robot (``form.spec``, by identity: the joint-limit check's form and the
+    """The desired motion of every tick for ``form`` (a ConstraintForm), computed once per
+    loaded robot (``form.spec``, by identity: the joint-limit check's form and the
     derivation's share it) and then read from memory.  Raises the form's InputError (naming
     the time) where the trajectory leaves the constraint."""
     spec = form.spec
@@ -104,10 +152,13 @@ def desired_path(form) -> DesiredPath:
     else:
         tr = spec.trajectory
         t = np.arange(tr.n_ticks, dtype=float) * float(tr.dt)
-        (q2d,) = _mapped(trajectory_function(spec), [t[:, None]], outputs=(0,))
-        config = np.ascontiguousarray(form.desired_configurations(t, q2d[:, :, 0]), dtype=float)
-        config.flags.writeable = False
-        path = DesiredPath(config, form.conditioning())
+        if getattr(spec, "motion", None) is not None:
+            path = _task_path(form, t)
+        else:
+            q2d, dq2d, ddq2d, lam_d = (x[:, :, 0] for x in _mapped(trajectory_function(spec), [t[:, None]]))
+            config = _frozen(form.desired_configurations(t, q2d))
+            path = DesiredPath(config, form.conditioning(), _frozen(q2d), _frozen(dq2d), _frozen(ddq2d),
+                               _frozen(lam_d))
         key = id(spec)
         _PATHS[key] = (weakref.ref(spec), path)
         weakref.finalize(spec, _PATHS.pop, key, None)
@@ -125,10 +176,9 @@ def along_trajectory(spec, cm, reg=None, regressors: bool = False, path: Desired
     tr = spec.trajectory
     ticks = sample_ticks(tr.n_ticks)
     t = ticks * float(tr.dt)
-    desired = trajectory_function(spec)
-    q2d, dq2d, ddq2d, lam_d = _mapped(desired, [t[:, None]])
-    q2d, dq2d, ddq2d, lam_d = (x[:, :, 0] for x in (q2d, dq2d, ddq2d, lam_d))
-    config = (path or desired_path(cm.ck)).config[ticks]
+    path = path or desired_path(cm.ck)
+    q2d, dq2d, ddq2d, lam_d = (np.ascontiguousarray(x) for x in path.desired(ticks))
+    config = path.config[ticks]
     (Mbar,) = _mapped(ca.Function("Mbar", [cm.config], [cm.Mbar]), [config])
     W = W_std = None
     if regressors:
