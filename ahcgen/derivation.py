@@ -68,6 +68,7 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     # the desired configurations of every tick and the model at sampled ticks: once, for the
     # gains, their check, the force design and the table (docs/performance.md, "Build time")
     path = desired_path(model.ck)
+    check_conditioning(spec, model.ck, path, progress)
     along = along_trajectory(spec, model, reg, regressors=spec.gains.auto is not None,
                              path=path, finite=False)
     # per-controller and automatic gains (docs/gains.md)
@@ -78,6 +79,22 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     d = Derivation(spec, model, reg, kernels, controllers, force, path, along)
     validate(d)
     return d
+
+
+def check_conditioning(spec: RobotSpec, form, path: DesiredPath, progress: Progress = quiet) -> None:
+    """The dependent joints' hold on the constraint along the desired motion, for every form:
+    InputError below constraint.min_conditioning (ahcgen/motion/conditioning.py)."""
+    from .gains.along import sample_ticks
+    from .motion import conditioning
+
+    ticks = sample_ticks(len(path.config))
+    J = conditioning.jacobians(form, np.asarray(path.config[ticks]))
+    cond = conditioning.along(J, spec.constraint.dependent, ticks * float(spec.trajectory.dt))
+    names = ", ".join(spec.joint_names[j] for j in spec.constraint.dependent)
+    progress(f"{spec.name}: conditioning of the dependent joints ({names}) along the trajectory: "
+             f"sigma_min(J1)/sigma_max(J) >= {cond.relative:.3g} (at t = {cond.relative_t:.6g} s; "
+             f"constraint.min_conditioning = {spec.constraint.min_conditioning:g})")
+    conditioning.check(spec, cond, names)
 
 
 def validate(d: Derivation) -> None:

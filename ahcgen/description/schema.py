@@ -118,7 +118,7 @@ class Constraint:
     #: the build refuses a choice of dependent joints whose relative conditioning
     #: sigma_min(J1) / sigma_max(J) falls below this along the trajectory (robot.yaml
     #: ``constraint.min_conditioning``; 0 turns the check off); docs/surfaces.md
-    min_conditioning: float = 0.02
+    min_conditioning: float = 0.05
 
     @property
     def kind(self) -> str:

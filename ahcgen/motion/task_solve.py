@@ -150,13 +150,18 @@ def solve_task(spec: RobotSpec, target: TargetSamples, kin: Kinematics | None = 
     P, dP, ddP = _params(target, oriented)
     N = len(target.t)
     f_all = ca.Function("r_all", [kin.q, P_sym], [r_all, ca.jacobian(r_all, kin.q)])
+    # the first solve matches R itself (vee(R_d' R - R' R_d) vanishes at a half turn too)
+    r_first = r_all if not oriented else ca.vertcat(r_all[0:3], ca.vec(kin.R - rpy_matrix(P_sym[3:6])))
+    f_first = ca.Function("r_first", [kin.q, P_sym], [r_first, ca.jacobian(r_first, kin.q)])
     q0 = seed(spec)
     # 1. the first pose: minimum-norm Gauss-Newton steps from the seed
     q = q0.copy()
     for _ in range(FIRST_MAX_ITER):
-        r, J = (np.asarray(x.full()) for x in f_all(q, P[0]))
+        r, J = (np.asarray(x.full()) for x in f_first(q, P[0]))
         r = r.ravel()
         if np.abs(r).max() <= TASK_TOL:
+            r, J = (np.asarray(x.full()) for x in f_all(q, P[0]))
+            r = r.ravel()
             break
         step = np.linalg.lstsq(J, -r, rcond=None)[0]
         norm = np.linalg.norm(step)
@@ -172,7 +177,11 @@ def solve_task(spec: RobotSpec, target: TargetSamples, kin: Kinematics | None = 
     r_sel = r_all[list(rows)]
     Jr = ca.jacobian(r_sel, kin.q)
     held = _held_joints(task, np.asarray(ca.Function("J", [kin.q, P_sym], [Jr])(q, P[0]).full()))
-    if held:
+    if len(rows) == n:
+        held = ()  # a square task: no freedom left, the posture only seeds the first solve
+        mu = ca.SX.sym("mu", 0)
+        G = r_sel
+    elif held:
         # the posture names exactly the joints the task leaves free: they are held there
         # (the nearest solution, at distance 0), a square system without second derivatives
         mu = ca.SX.sym("mu", 0)
@@ -191,7 +200,7 @@ def solve_task(spec: RobotSpec, target: TargetSamples, kin: Kinematics | None = 
     residual = Evaluator(ca.Function("kkt_residual", [z, P_sym], [ca.densify(G)]))
     nr = len(rows)
     # 3. the nearest-posture point at t = 0: damped Newton on G from the first pose
-    if held:
+    if held or len(rows) == n:
         zk = q
     else:
         mu0 = np.linalg.lstsq(np.asarray(ca.Function("J", [kin.q, P_sym], [Jr])(q, P[0]).full()).T,
@@ -316,7 +325,7 @@ def _newton(f, z, P, n, nr, damped=False):
         G = G.ravel()
         if not np.isfinite(G).all():
             return None
-        if np.abs(G[:nr]).max() <= TASK_TOL and np.abs(G[nr:]).max() <= OPT_TOL:
+        if np.abs(G[:nr]).max() <= TASK_TOL and np.abs(G[nr:]).max(initial=0.0) <= OPT_TOL:
             return z
         try:
             step = np.linalg.solve(A, G)
