@@ -13,8 +13,14 @@ def plot_result(result, path, title: str | None = None) -> None:
 
     a, names, s = result.series, result.names, result.summary
     t = a["t"]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9.5), constrained_layout=True)
-    (ax_q, ax_f), (ax_p, ax_tau), (ax_v, ax_txt) = axes
+    task = "path_err" in s and "task_p" in a
+    fig, axes = plt.subplots(4 if task else 3, 2, figsize=(11, 12.5 if task else 9.5), constrained_layout=True)
+    (ax_q, ax_f), (ax_p, ax_tau), (ax_v, ax_txt) = axes[:3]
+    if task:  # the contact point's path on the surface (simulate/task_space.py)
+        from .task_space import plot_path, plot_path_error
+
+        plot_path(axes[3][0], result)
+        plot_path_error(axes[3][1], result)
 
     for j, name in enumerate(names["independent"]):
         ax_q.plot(t, a["q2t"][:, j], lw=1.2, label=name)

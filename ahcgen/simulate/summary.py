@@ -39,6 +39,10 @@ def summarize(a, opts, spec, Kf, dt, basis, wall, complete):
         out["contact_lost_s"] = out["surface"]["pulling_ticks"] * dt
     else:
         out["contact_lost_s"] = 0.0  # a joint-space constraint is bilateral
+    if getattr(spec, "motion", None) is not None:  # a task trajectory: path_err, orientation_err
+        from .task_space import task_errors
+
+        out |= task_errors(a, spec)
     out["limits"] = limit_report(a, spec)  # docs/limits.md
     out["limits_given"] = any(lim.any() for lim in spec.limits or ())
     return out
@@ -134,6 +138,10 @@ def format_summary(s: dict) -> str:
         r = s["residual_2_3"]
         lines.append(f"  residual of (2.3) M ddq + C dq + G - tau - A' lambda: max {r['max']:.3g} "
                      f"({r['relative']:.3g} relative to max |tau|)")
+    if "path_err" in s:
+        from .task_space import format_task
+
+        lines += format_task(s)
     if "limits" in s:
         lines += format_limits(s["limits"], s.get("limits_given", True))
     if "surface" in s:
