@@ -388,3 +388,32 @@ def test_panda_circle_closed_loop():
     assert set(s["path_err"]) == {"initial", "final", "steady_rms", "max"}
     assert s["orientation_err"]["final"] < 0.01
     assert s["lambda_err"]["steady_rms"] < 0.1
+
+
+def test_redundancy_nearest_the_posture(tmp_path):
+    """Orientation free: 2 task equations (x, y) for 3 joints and a posture on two joints:
+    the nearest-posture solution (optimality conditions).  Checked independently: the
+    task holds, the gradient of the posture cost is orthogonal to the task's null space
+    (first-order optimality, from Pinocchio's Jacobian), and the derivatives are those of
+    the positions."""
+    from ahcgen.description.load import load_robot
+    from ahcgen.motion.task_solve import POSTURE_WEAK
+
+    doc = changed(**{"trajectory.task.orientation": None,
+                     "trajectory.task.posture": {"q1": 0.6, "q2": -0.9}})
+    spec = load_robot(write(tmp_path, doc))
+    sol = spec.motion.solution
+    model = planar_pinocchio(spec)
+    data = model.createData()
+    fid = model.getFrameId("contact")
+    q0 = np.array([0.6, -0.9, 0.0])  # the posture; q3: no guess, no limits -> 0 (docs/surfaces.md)
+    w = np.array([1.0, 1.0, POSTURE_WEAK])
+    for k in range(0, len(sol.t), 211):
+        J = pin.computeFrameJacobian(model, data, sol.q[k], fid, pin.LOCAL_WORLD_ALIGNED)[:2]
+        null = np.linalg.svd(J)[2][-1]  # the task's null direction
+        assert abs(null @ (w * (sol.q[k] - q0))) <= 1e-9
+        p, _ = fk_pinocchio(model, data, "contact", sol.q[k:k + 1])
+        assert abs(p[0, 1] - (0.42 + 0.05 * np.sin(sol.t[k]))) <= 1e-9
+    dt = spec.trajectory.dt
+    for x, dx in ((sol.q, sol.dq), (sol.dq, sol.ddq)):
+        assert np.abs(central(x, dt) - dx[1:-1]).max() <= 1e-6 * np.abs(dx).max()
