@@ -7,6 +7,10 @@
  * check them, then run 3 control ticks from the state on the desired trajectory at
  * t = 0 (numbers baked in at build time), integrating the parameter estimate with explicit
  * Euler steps of dt, and print the torques.  Exits 0 when every call returned PANDA_OK.
+ *
+ * The desired motion of tick k (q2d, dq2d, ddq2d, lam_d: the first blocks of
+ * panda_table_row(&table, k, &row)) is the build's, also for a task trajectory (robot.yaml
+ * trajectory.task, solved off line): a real controller streams its ticks from the table.
  */
 #include <stdio.h>
 #include <string.h>
