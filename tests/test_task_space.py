@@ -417,3 +417,14 @@ def test_redundancy_nearest_the_posture(tmp_path):
     dt = spec.trajectory.dt
     for x, dx in ((sol.q, sol.dq), (sol.dq, sol.ddq)):
         assert np.abs(central(x, dt) - dx[1:-1]).max() <= 1e-6 * np.abs(dx).max()
+
+
+def test_same_task_gives_the_same_files(planar, tmp_path):
+    """Solved again from a fresh load: byte-identical files, motion.npy and table.bin too."""
+    from ahcgen.build import build
+    from ahcgen.description.load import load_robot
+
+    b0, _ = planar
+    b1 = build(load_robot(write(tmp_path, PLANAR_TASK)), table_dir=tmp_path)
+    assert b1.files.sha256() == b0.files.sha256()
+    assert "motion.npy" in b1.files.sha256() and "table.bin" in b1.files.sha256()

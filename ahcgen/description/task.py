@@ -20,11 +20,8 @@ import csv
 import io
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import sympy
-
-from ahcgen.errors import ExpressionError, InputError
 
 EXPRESSIONS, WAYPOINTS, FILE = "position", "waypoints", "file"
 TASK_KEYS = ("position", "waypoints", "speed", "accel", "file", "orientation", "posture")
@@ -187,5 +184,4 @@ def check_lambda_list(loader, value, key: str, n_phi: int) -> list:
     return items
 
 
-__all__ = ["Task", "read_task", "check_lambda_list", "EXPRESSIONS", "WAYPOINTS", "FILE", "ExpressionError",
-           "InputError", "Path"]
+__all__ = ["Task", "read_task", "check_lambda_list", "EXPRESSIONS", "WAYPOINTS", "FILE"]

@@ -72,7 +72,7 @@ def free_side(spec: RobotSpec, kin: Kinematics, q0: np.ndarray) -> tuple[int, fl
     f = ca.Function("phi", [xyz], [phi])
     q = ca.SX.sym("q", spec.n)
     out = None
-    for i in range(spec.constraint.surface.phi.__len__()):
+    for i in range(len(spec.constraint.surface.phi)):
         for joint in range(spec.constraint.surface.joint, -1, -1):
             _, o = frame_pose(spec, q, joint)
             origin = np.asarray(ca.Function("o", [q], [o])(q0).full()).ravel()
@@ -116,9 +116,7 @@ def resolve_task(spec: RobotSpec) -> RobotSpec:
         ranked = conditioning.rank(Js, t[ticks], nd)
         names = spec.joint_names
         ranking = tuple((", ".join(names[j] for j in dep), cond.relative) for dep, cond in ranked)
-        dependent = ranked[0][0]
-        if not ranked[0][1].relative >= c.min_conditioning or c.min_conditioning <= 0:
-            pass  # the derivation's check refuses it with the measure along every tick
+        dependent = ranked[0][0]  # below the threshold, the derivation's check refuses it
     independent = tuple(j for j in range(spec.n) if j not in dependent)
     guess = tuple(float(solution.q[0, j]) for j in dependent)
     surface = dataclasses.replace(c.surface, guess=guess)
