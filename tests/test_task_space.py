@@ -428,3 +428,27 @@ def test_same_task_gives_the_same_files(planar, tmp_path):
     b1 = build(load_robot(write(tmp_path, PLANAR_TASK)), table_dir=tmp_path)
     assert b1.files.sha256() == b0.files.sha256()
     assert "motion.npy" in b1.files.sha256() and "table.bin" in b1.files.sha256()
+
+
+def test_path_err_of_a_run(planar):
+    """simulate's path_err/orientation_err on series made here: the solution itself gives
+    zero; a q shifted by 0.01 rad on q1 gives Pinocchio's distance of the contact point."""
+    from ahcgen.simulate.task_space import format_task, task_errors
+
+    b, _ = planar
+    sol = b.spec.motion.solution
+    a = {"t": sol.t.copy(), "q": sol.q.copy()}
+    e = task_errors(a, b.spec)
+    assert set(e["path_err"]) == {"initial", "final", "steady_rms", "max"}
+    assert e["path_err"]["max"] <= 1e-9 and e["orientation_err"]["max"] <= 1e-9
+    q = sol.q.copy()
+    q[:, 0] += 0.01
+    e = task_errors({"t": sol.t.copy(), "q": q}, b.spec)
+    model = planar_pinocchio(b.spec)
+    p, _ = fk_pinocchio(model, model.createData(), "contact", q[[0, -1]])
+    p0, _ = fk_pinocchio(model, model.createData(), "contact", sol.q[[0, -1]])
+    want = np.linalg.norm(p - p0, axis=1)
+    assert e["path_err"]["initial"] == pytest.approx(want[0], abs=1e-9)
+    assert e["path_err"]["final"] == pytest.approx(want[-1], abs=1e-9)
+    assert e["orientation_err"]["max"] == pytest.approx(0.01, abs=1e-9)  # a planar rotation by 0.01
+    assert "path (contact point - requested, m)" in "\n".join(format_task(e))

@@ -17,8 +17,9 @@ def _kinematics(spec):
 
 
 def realised(spec, q: np.ndarray, t: np.ndarray):
-    """(p (K, 3) realised, p_d (K, 3) requested, angle (K,) or None) at the run's ticks;
-    after the trajectory's end the requested pose is its last one."""
+    """(p (K, 3) realised, p_d (K, 3) requested, angle (K,) between the realised contact
+    frame and the requested one (orientation free: the planned one, the frame along the
+    solved motion)) at the run's ticks; after the trajectory's end the last pose."""
     from ..motion.task_solve import rotation_angle, rpy_matrices
 
     kin = _kinematics(spec)
@@ -29,14 +30,16 @@ def realised(spec, q: np.ndarray, t: np.ndarray):
     p = np.asarray(p.full()).T
     R = np.asarray(R.full()).reshape(3, K, 3).transpose(1, 0, 2)
     target = sol.target
-    angle = None
     if target.rpy is not None:
-        angle = rotation_angle(np.einsum("nji,njk->nik", rpy_matrices(target.rpy[k]), R))
-    return p, target.p[k], angle
+        Rd = rpy_matrices(target.rpy[k])
+    else:  # orientation free: against the planned one, the contact frame along the solution
+        _, Rd = kin.fk.map(K)(sol.q[k].T)
+        Rd = np.asarray(Rd.full()).reshape(3, K, 3).transpose(1, 0, 2)
+    return p, target.p[k], rotation_angle(np.einsum("nji,njk->nik", Rd, R))
 
 
 def task_errors(a, spec) -> dict:
-    """{"path_err": {initial, final, steady_rms, max} (m), "orientation_err": {...} (rad)};
+    """{"path_err": {initial, final, steady_rms, max} (m), "orientation_err": the same (rad)};
     steady: the last 20 % of the run, as lambda_err's."""
     t = a["t"]
     p, pd, angle = realised(spec, a["q"], t)
@@ -48,7 +51,7 @@ def task_errors(a, spec) -> dict:
                 "steady_rms": float(np.sqrt(np.mean(e[tail] ** 2))), "max": float(e.max())}
 
     out = {"path_err": stats(np.linalg.norm(p - pd, axis=1))}
-    out["orientation_err"] = stats(angle) if angle is not None else None
+    out["orientation_err"] = stats(angle)
     return out
 
 
@@ -58,8 +61,7 @@ def format_task(s: dict) -> list[str]:
     e, o = s["path_err"], s["orientation_err"]
     lines = [f"  path (contact point - requested, m)  initial {e['initial']:.4g}  max {e['max']:.4g}  "
              f"final {e['final']:.4g}  steady (last 20%) rms {e['steady_rms']:.4g}"]
-    lines.append("  orientation (rad)  free" if o is None else
-                 f"  orientation (rad)  initial {o['initial']:.4g}  max {o['max']:.4g}  final {o['final']:.4g}  "
+    lines.append(f"  orientation (rad)  initial {o['initial']:.4g}  max {o['max']:.4g}  final {o['final']:.4g}  "
                  f"steady rms {o['steady_rms']:.4g}")
     return lines
 
@@ -88,8 +90,7 @@ def plot_path_error(ax, result) -> None:
     a = result.series
     p, pd, angle = a["task_p"], a["task_pd"], a["task_angle"]
     ax.semilogy(a["t"], np.maximum(np.linalg.norm(p - pd, axis=1), 1e-12), lw=1.0, label="|p - p_d| (m)")
-    if angle is not None:
-        ax.semilogy(a["t"], np.maximum(angle, 1e-12), lw=1.0, label="orientation (rad)")
+    ax.semilogy(a["t"], np.maximum(angle, 1e-12), lw=1.0, label="orientation (rad)")
     ax.set_title("task-space errors", fontsize=10)
     ax.set_xlabel("t [s]")
     ax.legend(fontsize=8)
