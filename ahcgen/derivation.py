@@ -95,6 +95,16 @@ def check_conditioning(spec: RobotSpec, form, path: DesiredPath, progress: Progr
              f"sigma_min(J1)/sigma_max(J) >= {cond.relative:.3g} (at t = {cond.relative_t:.6g} s; "
              f"constraint.min_conditioning = {spec.constraint.min_conditioning:g})")
     conditioning.check(spec, cond, names)
+    if spec.constraint.surface is not None and spec.trajectory.task is None:
+        # phi > 0 is free space (a task trajectory is refused otherwise, motion/resolve.py)
+        from .motion.resolve import free_side
+
+        side = free_side(spec, None, np.asarray(path.config[0]))
+        if side is not None:
+            i, value = side
+            progress(f"{spec.name}: warning: constraint.surface.phi[{i}]: the robot's side at t = 0 has phi = "
+                     f"{value:.3g} < 0, but phi > 0 is free space (f > 0 pushes the tool into the surface); "
+                     f"if the robot approaches from there, write it as -({spec.constraint.surface.phi[i]})")
 
 
 def validate(d: Derivation) -> None:

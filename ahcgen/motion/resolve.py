@@ -62,7 +62,7 @@ def check_on_surface(spec: RobotSpec, t: np.ndarray, p: np.ndarray) -> None:
                          f"(constraint.surface.phi; allowed {ON_SURFACE:g} m)")
 
 
-def free_side(spec: RobotSpec, kin: Kinematics, q0: np.ndarray) -> tuple[int, float] | None:
+def free_side(spec: RobotSpec, kin: Kinematics | None, q0: np.ndarray) -> tuple[int, float] | None:
     """(surface equation, phi) where the robot's side at t = 0 has phi < 0, else None.  The
     robot's side: the origin of the contact frame's parent joint frame, or, where that lies
     on the surface, the first origin down the chain off it."""
