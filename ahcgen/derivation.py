@@ -89,6 +89,8 @@ def check_conditioning(spec: RobotSpec, form, path: DesiredPath, progress: Progr
 
     ticks = sample_ticks(len(path.config))
     J = conditioning.jacobians(form, np.asarray(path.config[ticks]))
+    if not np.isfinite(J).all():
+        return  # the trajectory leaves the constraint's domain: the table names the first tick
     cond = conditioning.along(J, spec.constraint.dependent, ticks * float(spec.trajectory.dt))
     names = ", ".join(spec.joint_names[j] for j in spec.constraint.dependent)
     progress(f"{spec.name}: conditioning of the dependent joints ({names}) along the trajectory: "

@@ -67,10 +67,13 @@ def measure(J: np.ndarray, dependent) -> tuple[np.ndarray, np.ndarray]:
 
 
 def along(J: np.ndarray, dependent, t: np.ndarray) -> Conditioning:
+    """The worst values over the samples where J is finite (a trajectory that leaves the
+    constraint's domain is refused by the table, which names the first tick); none: 1."""
+    ok = np.isfinite(J).all(axis=(1, 2))
+    if not ok.any():
+        return Conditioning(1.0, 0.0, 1.0, 0.0)
+    J, t = J[ok], t[ok]
     s1, rel = measure(J, dependent)
-    if not (np.isfinite(s1).all() and np.isfinite(rel).all()):
-        k = int(np.argmax(~np.isfinite(rel)))
-        return Conditioning(0.0, float(t[k]), 0.0, float(t[k]))
     a, b = int(np.argmin(s1)), int(np.argmin(rel))
     return Conditioning(float(s1[a]), float(t[a]), float(rel[b]), float(t[b]))
 
