@@ -241,10 +241,20 @@ def solve_task(spec: RobotSpec, target: TargetSamples, kin: Kinematics | None = 
     if bad.any():
         k = int(np.argmax(bad))
         raise InputError(spec.source, key, f"the pose at t = {target.t[k]:.6g} s is singular")
-    dZ = -np.linalg.solve(A, b[..., None])[..., 0]
-    f2 = ca.Function("second", [z, P_sym, dz_sym, dP_sym, ddP_sym], [second]).map(N)
-    c = np.asarray(f2(Z.T, P.T, dZ.T, dP.T, ddP.T).full()).T
-    ddZ = -np.linalg.solve(A, c[..., None])[..., 0]
+    try:
+        dZ = -np.linalg.solve(A, b[..., None])[..., 0]
+        f2 = ca.Function("second", [z, P_sym, dz_sym, dP_sym, ddP_sym], [second]).map(N)
+        c = np.asarray(f2(Z.T, P.T, dZ.T, dP.T, ddP.T).full()).T
+        ddZ = -np.linalg.solve(A, c[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # an exactly singular tick: find it
+        k = next((k for k in range(N) if np.linalg.matrix_rank(A[k]) < nz), 0)
+        dZ = ddZ = np.zeros((N, nz))
+        dZ[k] = np.nan
+    bad = ~(np.isfinite(dZ).all(axis=1) & np.isfinite(ddZ).all(axis=1))
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise InputError(spec.source, key, f"the pose at t = {target.t[k]:.6g} s is singular (the task's "
+                                           "Jacobian loses rank there)")
     qs = np.ascontiguousarray(Z[:, :n])
     pos_err, ori_err = task_errors(kin, qs, target)
     worst = max(pos_err.max(), ori_err.max())
