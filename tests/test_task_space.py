@@ -453,3 +453,12 @@ def test_path_err_of_a_run(planar):
     assert e["path_err"]["final"] == pytest.approx(want[-1], abs=1e-9)
     assert e["orientation_err"]["max"] == pytest.approx(0.01, abs=1e-9)  # a planar rotation by 0.01
     assert "path (contact point - requested, m)" in "\n".join(format_task(e))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", ["panda/panda_circle.yaml", "ur6/ur6_grind.yaml",
+                                     "kinova/kinova_whiteboard.yaml", "panda/panda_draw.yaml"])
+def test_task_examples_build(tmp_path, example):
+    r = ahcgen("build", ROOT / "examples" / example, "-o", tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "largest error of the solved path" in r.stderr
