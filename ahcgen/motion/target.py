@@ -3,11 +3,12 @@ fixes it, the contact frame's roll, pitch, yaw rpy_d(t), each with its first two
 derivatives (docs/surfaces.md, "Task-space motion").
 
 - expressions in t: differentiated symbolically (sympy), evaluated by one casadi map;
-- waypoints: straight segments, each traversed from rest to rest with the 7th-order
-  polynomial time law s(tau) = 35 tau^4 - 84 tau^5 + 70 tau^6 - 20 tau^7 (zero velocity,
-  acceleration and jerk at both ends, so the motion is three times continuously
-  differentiable through the stops); each segment's duration is the shortest that keeps
-  |v| <= speed and |a| <= accel;
+- waypoints: straight segments, each traversed from rest to rest with the 9th-order
+  polynomial time law s(tau) = 126 tau^5 - 420 tau^6 + 540 tau^7 - 315 tau^8 + 70 tau^9
+  (zero velocity, acceleration, jerk and snap at both ends, so the motion is four times
+  continuously differentiable through the stops, and the desired accelerations are
+  smooth); each segment's duration is the shortest that keeps |v| <= speed and
+  |a| <= accel;
 - a CSV of sampled poses: an interpolating spline of degree 5 (scipy) through the
   positions and the unwrapped roll, pitch, yaw of the quaternions.
 
@@ -25,9 +26,11 @@ from ..description.schema import T
 from ..description.task import EXPRESSIONS, FILE, WAYPOINTS, Task
 from ..functions import to_casadi
 
-#: the septic rest-to-rest law: peak of ds/dtau and of d2s/dtau2 (on tau in [0, 1])
-PEAK_VELOCITY = 35.0 / 16.0
-PEAK_ACCEL = 84.0 * np.sqrt(5.0) / 25.0
+#: the rest-to-rest law: peak of ds/dtau (at tau = 1/2) and of |d2s/dtau2| (at
+#: tau = 1/2 -+ sqrt(7)/14, where the jerk vanishes) on tau in [0, 1]
+PEAK_VELOCITY = 630.0 / 256.0
+_TAU_A = 0.5 - np.sqrt(7.0) / 14.0
+PEAK_ACCEL = float(abs(2520.0 * _TAU_A ** 3 * (_TAU_A - 1.0) ** 3 * (2.0 * _TAU_A - 1.0)))
 
 
 @dataclass(frozen=True)
@@ -53,7 +56,7 @@ def _expressions(exprs, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def segment_durations(task: Task) -> np.ndarray:
-    """Each waypoint segment's duration: the shortest septic law within speed and accel."""
+    """Each waypoint segment's duration: the shortest rest-to-rest law within speed and accel."""
     pts = np.asarray(task.waypoints, dtype=float)
     L = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     return np.maximum(PEAK_VELOCITY * L / task.speed, np.sqrt(PEAK_ACCEL * L / task.accel))
@@ -63,12 +66,12 @@ def waypoint_duration(task: Task) -> float:
     return float(segment_durations(task).sum())
 
 
-def _septic(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def rest_to_rest(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """s, ds/dtau, d2s/dtau2 of the rest-to-rest law (tau clipped to [0, 1])."""
     x = np.clip(tau, 0.0, 1.0)
-    s = x ** 4 * (35 - 84 * x + 70 * x ** 2 - 20 * x ** 3)
-    ds = x ** 3 * (140 - 420 * x + 420 * x ** 2 - 140 * x ** 3)
-    dds = x ** 2 * (420 - 1680 * x + 2100 * x ** 2 - 840 * x ** 3)
+    s = x ** 5 * (126 - 420 * x + 540 * x ** 2 - 315 * x ** 3 + 70 * x ** 4)
+    ds = 630 * x ** 4 * (1 - x) ** 4
+    dds = 2520 * x ** 3 * (x - 1) ** 3 * (2 * x - 1)
     return s, ds, dds
 
 
@@ -83,7 +86,7 @@ def _waypoints(task: Task, t: np.ndarray):
         sel = (t >= t0) & ((t < t0 + Ti) | last & (t <= t0 + Ti))
         if not sel.any():
             continue
-        s, ds, dds = _septic((t[sel] - t0) / Ti)
+        s, ds, dds = rest_to_rest((t[sel] - t0) / Ti)
         d = pts[i + 1] - pts[i]
         p[sel] = pts[i] + s[:, None] * d
         dp[sel] = (ds / Ti)[:, None] * d
@@ -108,7 +111,7 @@ def _spline(ts: np.ndarray, values: np.ndarray, t: np.ndarray):
     k = 5 if len(ts) >= 6 else 3
     sp = make_interp_spline(ts, values, k=k, axis=0)
     tt = np.minimum(t, ts[-1])
-    hold = t > ts[-1]
+    hold = t > ts[-1] + 1e-9 * max(1.0, ts[-1])  # after the last sample (not its rounding)
     out = [sp(tt), sp(tt, 1), sp(tt, 2)]
     out[1][hold] = 0.0
     out[2][hold] = 0.0
@@ -136,4 +139,4 @@ def target_samples(task: Task, t: np.ndarray) -> TargetSamples:
     return TargetSamples(t, p, dp, ddp, *rpy)
 
 
-__all__ = ["TargetSamples", "target_samples", "waypoint_duration", "segment_durations", "quaternion_rpy"]
+__all__ = ["TargetSamples", "target_samples", "waypoint_duration", "segment_durations", "quaternion_rpy", "rest_to_rest"]

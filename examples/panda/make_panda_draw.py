@@ -1,7 +1,7 @@
 """Writes panda_draw.csv, the path of examples/panda/panda_draw.yaml: on the table z = 0.45 m,
 one turn of a 6 cm circle, then the word "ahc" in one stroke (as CAM software would
-export it: t, x, y, z at 100 Hz).  Every stroke starts and ends at rest (the 7th-order
-rest-to-rest law of ahcgen/motion/target.py), so the sampled path is smooth.
+export it: t, x, y, z at 100 Hz).  Every stroke starts and ends at rest (the rest-to-rest
+law of the waypoints, ahcgen/motion/target.py), so the sampled path is smooth.
 
     python examples/panda/make_panda_draw.py
 """
@@ -9,25 +9,26 @@ from pathlib import Path
 
 import numpy as np
 
+from ahcgen.motion.target import PEAK_VELOCITY, rest_to_rest
+
 Z = 0.45
 RATE = 100.0  # samples per second
 SPEED = 0.08  # m/s, the largest along a straight stroke
 
 
-def septic(x):
-    x = np.clip(x, 0.0, 1.0)
-    return x ** 4 * (35 - 84 * x + 70 * x ** 2 - 20 * x ** 3)
+def law(x):
+    return rest_to_rest(x)[0]
 
 
 def circle(centre, radius, duration):
-    s = septic(np.arange(0.0, duration, 1.0 / RATE) / duration)
+    s = law(np.arange(0.0, duration, 1.0 / RATE) / duration)
     a = 2 * np.pi * s
     return np.c_[centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a)]
 
 
 def stroke(a, b):
-    duration = max(35 / 16 * np.linalg.norm(np.subtract(b, a)) / SPEED, 0.3)
-    s = septic(np.arange(0.0, duration, 1.0 / RATE) / duration)[:, None]
+    duration = max(PEAK_VELOCITY * np.linalg.norm(np.subtract(b, a)) / SPEED, 0.3)
+    s = law(np.arange(0.0, duration, 1.0 / RATE) / duration)[:, None]
     return np.asarray(a) + s * (np.asarray(b) - np.asarray(a))
 
 

@@ -14,6 +14,6 @@ trajectory:
     orientation: {rpy: [pi, 0, 0]}             # the tool's z axis straight down
     posture: {panda_joint3: 0}                 # the arm's redundancy: joint 3 held at 0
   lambda_d: ["10"]                             # newtons, per surface equation
-  dt: 0.002                                    # duration: the file's
+  dt: 0.001                                    # duration: the file's
 gains: {auto: {bandwidth: 40}, Kf: 2, sigma: 1}
 friction: {from_urdf: false}

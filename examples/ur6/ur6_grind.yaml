@@ -16,5 +16,5 @@ trajectory:
     orientation: {rpy: ["atan2(-0.1, -sqrt(1.0225))", "atan(0.15)", 0]}   # tool0's z = -normal
     posture: {shoulder_pan: 0, shoulder_lift: -1.0, elbow: 1.5, wrist_1: -2.0, wrist_2: -1.57, wrist_3: 0}
   lambda_d: ["15"]
-  dt: 0.001        # duration: the waypoints' (15.3 s)
+  dt: 0.001        # duration: the waypoints' (17.3 s)
 gains: {auto: {bandwidth: 20}, Kf: 2, sigma: 1}
