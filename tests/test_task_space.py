@@ -470,3 +470,18 @@ def test_task_examples_build(tmp_path, example):
     r = ahcgen("build", ROOT / "examples" / example, "-o", tmp_path)
     assert r.returncode == 0, r.stderr[-3000:]
     assert "largest error of the solved path" in r.stderr
+
+
+def test_lambda_d_as_a_list_on_a_joint_space_surface(tmp_path):
+    """lambda_d per surface equation (a list) with q2d too: the same as the mapping."""
+    from ahcgen.description.load import load_robot
+
+    src = ROOT / "examples" / "planar3_wall.yaml"
+    doc = yaml.safe_load(src.read_text())
+    doc["trajectory"]["lambda_d"] = ["5 + sin(t)"]
+    a = load_robot(src)
+    b = load_robot(write(tmp_path, doc))
+    assert a.trajectory.lambda_d == b.trajectory.lambda_d
+    doc["trajectory"]["lambda_d"] = ["5", "6"]
+    r = ahcgen("build", "-q", write(tmp_path, doc), "-o", tmp_path / "out")
+    assert r.returncode == 2 and "trajectory.lambda_d" in r.stderr and len(r.stderr.strip().splitlines()) == 1
