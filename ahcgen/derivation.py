@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 
 from .controllers import CONTROLLERS
 from .controllers import force_law
@@ -66,6 +68,7 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     # the desired configurations of every tick and the model at sampled ticks: once, for the
     # gains, their check, the force design and the table (docs/performance.md, "Build time")
     path = desired_path(model.ck)
+    check_conditioning(spec, model.ck, path, progress)
     along = along_trajectory(spec, model, reg, regressors=spec.gains.auto is not None,
                              path=path, finite=False)
     # per-controller and automatic gains (docs/gains.md)
@@ -76,6 +79,34 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     d = Derivation(spec, model, reg, kernels, controllers, force, path, along)
     validate(d)
     return d
+
+
+def check_conditioning(spec: RobotSpec, form, path: DesiredPath, progress: Progress = quiet) -> None:
+    """The dependent joints' hold on the constraint along the desired motion, for every form:
+    InputError below constraint.min_conditioning (ahcgen/motion/conditioning.py)."""
+    from .gains.along import sample_ticks
+    from .motion import conditioning
+
+    ticks = sample_ticks(len(path.config))
+    J = conditioning.jacobians(form, np.asarray(path.config[ticks]))
+    if not np.isfinite(J).all():
+        return  # the trajectory leaves the constraint's domain: the table names the first tick
+    cond = conditioning.along(J, spec.constraint.dependent, ticks * float(spec.trajectory.dt))
+    names = ", ".join(spec.joint_names[j] for j in spec.constraint.dependent)
+    progress(f"{spec.name}: conditioning of the dependent joints ({names}) along the trajectory: "
+             f"sigma_min(J1)/sigma_max(J) >= {cond.relative:.3g} (at t = {cond.relative_t:.6g} s; "
+             f"constraint.min_conditioning = {spec.constraint.min_conditioning:g})")
+    conditioning.check(spec, cond, names)
+    if spec.constraint.surface is not None and spec.trajectory.task is None:
+        # phi > 0 is free space (a task trajectory is refused otherwise, motion/resolve.py)
+        from .motion.resolve import free_side
+
+        side = free_side(spec, None, np.asarray(path.config[0]))
+        if side is not None:
+            i, value = side
+            progress(f"{spec.name}: warning: constraint.surface.phi[{i}]: the robot's side at t = 0 has phi = "
+                     f"{value:.3g} < 0, but phi > 0 is free space (f > 0 pushes the tool into the surface); "
+                     f"if the robot approaches from there, write it as -({spec.constraint.surface.phi[i]})")
 
 
 def validate(d: Derivation) -> None:

@@ -29,10 +29,16 @@ def make_figure(result, title: str | None = None):
 
     a, names, s = result.series, result.names, result.summary
     t = a["t"]
-    fig = plt.figure(figsize=(11, 9.5), layout="constrained")
-    grid = fig.add_gridspec(3, 2)
+    task = "path_err" in s and "task_p" in a
+    fig = plt.figure(figsize=(11, 12.5 if task else 9.5), layout="constrained")
+    grid = fig.add_gridspec(4 if task else 3, 2)
     ax_q, ax_f, ax_tau = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])
     ax_v, ax_txt = fig.add_subplot(grid[2, 0]), fig.add_subplot(grid[2, 1])
+    if task:  # the contact point's path on the surface (simulate/task_space.py)
+        from .task_space import plot_path, plot_path_error
+
+        plot_path(fig.add_subplot(grid[3, 0]), result)
+        plot_path_error(fig.add_subplot(grid[3, 1]), result)
 
     for j, name in enumerate(names["independent"]):
         ax_q.plot(t, a["q2t"][:, j], lw=1.2, label=name)
