@@ -46,11 +46,15 @@ def _parse_gain(text: str):
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the force noise.")
 @click.option("--substeps", type=int, default=10, show_default=True,
               help="mujoco: physics steps per control tick (torque held).")
+@click.option("--set", "plant_numbers", multiple=True, metavar="NAME=VALUE",
+              help="A number of the true plant from robot.yaml, changed without rebuilding the controller "
+                   "(repeatable): contact.stiffness, contact.damping_ratio, contact.friction, "
+                   "joint.<NAME>.viscous|coulomb|armature, payload.mass (docs/sweep.md).")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Write a figure (PNG).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), default=None, help="Write the time series.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def simulate_cmd(robot, controller, backend, duration, initial_error, param_scale, kf, gains, force_feedback,
-                 force_law, plant, force_noise, seed, substeps, plot, csv_path, as_json):
+                 force_law, plant, force_noise, seed, substeps, plant_numbers, plot, csv_path, as_json):
     """Closed loop on the true constrained plant; prints tracking and force errors."""
     import json
     import sys
@@ -84,8 +88,13 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         from ahcgen.simulate.mujoco_plant import check_supported
 
         check_supported(load_robot(robot))
+    numbers = parse_plant_numbers(robot, plant_numbers)
     spec, pkg, _ = prepare(robot, backend=backend, progress=lambda m: click.echo(f"ahcgen: {m}", err=True),
                            force_law=force_law)
+    if numbers:  # the plant changes; the controller stays the one built from robot.yaml
+        from ahcgen.simulate import overrides
+
+        spec = overrides.apply(spec, numbers)
     try:
         result = simulate(spec, pkg, opts, csv_path=csv_path)
     except SimulationFailure as exc:
@@ -98,8 +107,7 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
 
             plot_result(exc.result, plot)
         if as_json:
-            click.echo(json.dumps(exc.result.summary | {"failure": {"t": exc.t, "tick": exc.tick, "where": exc.where,
-                                                                     "why": exc.why}}, indent=2))
+            click.echo(json.dumps(failure_summary(exc), indent=2))
         sys.exit(1)
     if plot:
         from ahcgen.simulate.plots import plot_result
@@ -109,6 +117,35 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         click.echo(json.dumps(result.summary, indent=2))
     else:
         click.echo(format_summary(result.summary))
+
+
+def failure_summary(exc) -> dict:
+    """The summary of a run that stopped (a SimulationFailure), with its ``failure``: when,
+    where and why (what ``--json`` prints)."""
+    return exc.result.summary | {"failure": {"t": exc.t, "tick": exc.tick, "where": exc.where, "why": exc.why}}
+
+
+def parse_plant_numbers(robot: str, items) -> dict:
+    """--set NAME=VALUE items -> {name: value}, each checked against the robot (exit 2)."""
+    from ahcgen.description.load import load_robot
+    from ahcgen.errors import InputError
+    from ahcgen.simulate import overrides
+
+    if not items:
+        return {}
+    spec = load_robot(robot)
+    out = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            raise InputError(robot, "--set", f"expected NAME=VALUE with VALUE a number, got {text!r}")
+        overrides.check(spec, name.strip(), number)
+        out[name.strip()] = number
+    return out
 
 
 def check_table_duration(robot: str, controller: str, duration) -> None:

@@ -90,7 +90,7 @@ def generator_fingerprint() -> str:
 
     pkg = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
-    files = [p for p in sorted(pkg.rglob("*.py")) if "simulate" not in p.parts and "commands" not in p.parts]
+    files = [p for p in sorted(pkg.rglob("*.py")) if not {"simulate", "commands", "sweep"} & set(p.parts)]
     files += sorted(Path(TEMPLATE_DIR).rglob("*.jinja"))
     for p in files:
         rel = p.relative_to(pkg) if p.is_relative_to(pkg) else Path("templates") / p.relative_to(TEMPLATE_DIR)
