@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -124,6 +125,37 @@ def test_force_noise_on_the_rigid_plant_is_refused(tmp_path):
     assert res.exit_code == 2 and "--plant mujoco" in res.stderr and len(res.stderr.strip().splitlines()) == 1
 
 
+def test_payload_is_the_parallel_axis_sum_of_pinocchio():
+    import pinocchio as pin
+
+    from ahcgen.description.load import load_robot
+    from ahcgen.simulate import overrides
+
+    spec = load_robot(str(ROOT / "examples" / "planar3_wall.yaml"))
+    heavy = overrides.apply(spec, {"payload.mass": 0.7, "contact.stiffness": 3e4, "joint.q1.armature": 0.02})
+    j = spec.constraint.surface.joint
+    p = spec.constraint.surface.point_in_joint_frame()
+    a = spec.joints[j].inertia
+    expected = pin.Inertia(a.mass, np.array(a.com), np.array(a.inertia_com)) + pin.Inertia(0.7, p, np.zeros((3, 3)))
+    b = heavy.joints[j].inertia
+    assert b.mass == pytest.approx(expected.mass, rel=1e-14)
+    assert np.allclose(b.com, expected.lever, atol=1e-14)
+    assert np.allclose(b.inertia_com, expected.inertia, atol=1e-14)
+    assert heavy.contact.stiffness == 3e4 and heavy.joints[0].armature == 0.02
+    assert [x.inertia for i, x in enumerate(heavy.joints) if i != j] == [x.inertia for i, x in enumerate(spec.joints)
+                                                                         if i != j]
+    with pytest.raises(InputError, match="contact.stiffness: must be finite and > 0"):
+        overrides.apply(spec, {"contact.stiffness": 0.0})
+
+
+def test_report_quantiles_match_numpy():
+    from ahcgen.sweep.report import quantile
+
+    x = sorted(np.random.default_rng(2).normal(size=37))
+    for q in (0.0, 0.05, 0.5, 0.95, 1.0):
+        assert quantile(x, q) == pytest.approx(float(np.quantile(x, q)), rel=1e-14)
+
+
 # ---- campaigns on a LocalCluster of 2 worker processes --------------------------------------
 
 DURATION = "0.5"
@@ -168,6 +200,7 @@ def _dotted(summary, key):
     return summary
 
 
+@pytest.mark.slow
 def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
     client, address = cluster
     out = tmp_path / "c"
@@ -187,6 +220,13 @@ def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
         for key in METRICS:
             assert r[key] == pytest.approx(_dotted(s, key), rel=1e-9, abs=1e-12), (r["run"], key)
         assert r["limits_crossed"] == len(s["limits"]) and r["wall_seconds"] > 0
+    # the command the report prints for a run reproduces it
+    from ahcgen.sweep.report import reproduce_command
+    from ahcgen.sweep.store import read_campaign
+
+    again = _cli(shlex.split(reproduce_command(read_campaign(out), rows[3]))[1:])
+    assert again.exit_code == 0, again.output
+    assert rows[3]["q2_err.final"] == pytest.approx(json.loads(again.stdout)["q2_err"]["final"], rel=1e-9)
     # the viscous friction of the plant did act: the runs differ from the same run without it
     plain = json.loads(_cli(["simulate", PLANAR3, "--controller", "lagrange", "--duration", DURATION,
                              "--param-scale", repr(rows[0]["param-scale"]), "--initial-error",
@@ -199,6 +239,7 @@ def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
     assert (tmp_path / "c.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_campaign_loses_no_row(cluster, tmp_path):
     """SIGKILL the worker process that is running a task when the first row arrives: its
     nanny restarts it and Dask runs the lost task again; all 8 rows arrive, all finished."""
@@ -236,6 +277,7 @@ def test_a_worker_killed_mid_campaign_loses_no_row(cluster, tmp_path):
     client.wait_for_workers(2, timeout=60)  # the nanny brought the worker back
 
 
+@pytest.mark.slow
 def test_resume_after_a_kill_runs_only_the_missing_points(cluster, tmp_path):
     client, address = cluster
     out = tmp_path / "c"

@@ -128,7 +128,8 @@ def plot_campaign(campaign: dict, rows, path) -> None:
 
     records = rows.to_pylist()
     inputs = varied_names(campaign)
-    metrics = [m for m in METRICS if m != "wall_seconds" and _finite(r.get(m) for r in records)]
+    metrics = [m for m in METRICS if m != "wall_seconds" and len(set(_finite(r.get(m) for r in records))) > 1]
+    metrics = metrics or ["wall_seconds"]  # every metric constant: draw at least the run times
     log_inputs = {t.split("=", 1)[0] for t in campaign["vary"] if t.endswith(("log", "loggrid"))}
     fig, axes = plt.subplots(len(metrics), len(inputs) + 1, figsize=(3.2 * (len(inputs) + 1), 2.4 * len(metrics)),
                              squeeze=False)
