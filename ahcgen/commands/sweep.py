@@ -148,6 +148,7 @@ def _check_point(robot, spec, base, point, force_law):
 
 def _run(robot, outdir, campaign, the_plan, shipped_args, scheduler, workers, resume, quiet):
     import sys
+    from contextlib import ExitStack
 
     from tqdm import tqdm
 
@@ -160,42 +161,45 @@ def _run(robot, outdir, campaign, the_plan, shipped_args, scheduler, workers, re
     from ahcgen.controllers import BY_CLI_NAME
 
     check_writable_dir(robot, "-o", outdir)
-    if store.has_campaign(outdir):
-        if not resume:
-            raise InputError(robot, "-o", f"{outdir} holds a campaign already; --resume continues it "
-                                          f"(or choose another folder)")
+    resuming = store.has_campaign(outdir)
+    if resuming and not resume:
+        raise InputError(robot, "-o", f"{outdir} holds a campaign already; --resume continues it "
+                                      f"(or choose another folder)")
+    if resuming:
         old = store.read_campaign(outdir)
         diff = [k for k in campaign if k != "robot" and old.get(k) != campaign[k]]
         if diff:
             raise InputError(robot, "--resume", f"{outdir} holds another campaign (it differs in: {', '.join(diff)})")
-        done = store.finished_runs(outdir)
-    else:
-        store.create(outdir, campaign, the_plan)
-        done = set()
-    points = [p for p in store.read_plan(outdir) if p["run"] not in done]
     echo = (lambda m: None) if quiet else (lambda m: click.echo(f"ahcgen: {m}", err=True))
     spec, base, sets = shipped_args
+    # the package first: a build that fails leaves no campaign folder behind
     _, _, directory = prepare(robot, backend=base["backend"], progress=echo, force_law=base["force_law"])
-    files = package_files(directory, with_table=BY_CLI_NAME[base["controller"]].uses_table)
-    option_sets = {k: v for k, v in sets.items() if not k.startswith(("contact.", "joint.", "payload."))}
-    shipped = Shipped(spec=spec, name=spec.name, files=files, digest=digest_of(files),
-                      options=_fixed_options(base, option_sets), plant={k: v for k, v in sets.items()
-                                                                        if k not in option_sets})
-    echo(f"{len(done)} of {campaign['runs']} runs already in {outdir}; running {len(points)}" if done
-         else f"running {len(points)} runs into {outdir}")
-    if not points:
-        return
-    writer = store.RowWriter(outdir)
-    bar = tqdm(total=campaign["runs"], initial=len(done), file=sys.stderr, unit="run", disable=quiet or None,
-               desc=f"{spec.name} sweep", mininterval=0.5)
-    try:
-        with client_for(scheduler, workers) as client:
-            run_points(client, shipped, points, writer.add, bar.update)
-    except OSError as exc:
-        raise InputError(robot, "--scheduler", f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
-    finally:
-        writer.close()
-        bar.close()
+    with ExitStack() as stack:
+        try:
+            client = stack.enter_context(client_for(scheduler, workers))
+        except OSError as exc:
+            raise InputError(robot, "--scheduler", f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
+        if resuming:
+            done = store.finished_runs(outdir)
+        else:
+            store.create(outdir, campaign, the_plan)
+            done = set()
+        points = [p for p in store.read_plan(outdir) if p["run"] not in done]
+        files = package_files(directory, with_table=BY_CLI_NAME[base["controller"]].uses_table)
+        option_sets = {k: v for k, v in sets.items() if not k.startswith(("contact.", "joint.", "payload."))}
+        shipped = Shipped(spec=spec, name=spec.name, files=files, digest=digest_of(files),
+                          options=_fixed_options(base, option_sets), plant={k: v for k, v in sets.items()
+                                                                            if k not in option_sets})
+        echo(f"{len(done)} of {campaign['runs']} runs already in {outdir}; running {len(points)}" if done
+             else f"running {len(points)} runs into {outdir}")
+        if not points:
+            return
+        bar = tqdm(total=campaign["runs"], initial=len(done), file=sys.stderr, unit="run", disable=quiet or None,
+                   desc=f"{spec.name} sweep", mininterval=0.5)
+        stack.callback(bar.close)
+        writer = store.RowWriter(outdir)
+        stack.callback(writer.close)  # a killed or interrupted campaign keeps every finished row
+        run_points(client, shipped, points, writer.add, bar.update)
 
 
 def _fixed_options(base: dict, option_sets: dict) -> dict:

@@ -44,7 +44,7 @@ def lost_contact(row: dict) -> bool:
     after = row.get("mujoco.liftoff_ticks_after_0.2s")
     if after is not None:
         return after > 0
-    return bool(row.get("contact_lost_s") or 0) > 0
+    return (row.get("contact_lost_s") or 0) > 0
 
 
 def worst_rows(rows, by: str, count: int) -> list[dict]:
