@@ -156,6 +156,18 @@ def test_report_quantiles_match_numpy():
         assert quantile(x, q) == pytest.approx(float(np.quantile(x, q)), rel=1e-14)
 
 
+@pytest.mark.parametrize("item, problem", [
+    ("contact.stiffness=-1", "contact.stiffness: must be finite and > 0"),
+    ("joint.q9.viscous=1", "unknown plant number 'joint.q9.viscous'"),
+    ("contact.stiffness", "expected NAME=VALUE"),
+])
+def test_simulate_set_refuses_bad_plant_numbers_before_any_build(tmp_path, item, problem):
+    res = _cli(["simulate", PLANAR3, "--controller", "lagrange", "--set", item, "--csv", str(tmp_path / "r.csv")])
+    assert res.exit_code == 2 and not (tmp_path / "r.csv").exists()
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"ahcgen: error: {PLANAR3}: --set: ") and problem in lines[0]
+
+
 # ---- campaigns on a LocalCluster of 2 worker processes --------------------------------------
 
 DURATION = "0.5"
