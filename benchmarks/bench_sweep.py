@@ -32,20 +32,19 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=1, help="alternating rounds of bare / 1 worker / 2 workers")
     args = ap.parse_args()
 
-    from ahcgen.commands.sweep import _fixed_options, _set_up
+    from ahcgen.commands.sweep import set_up_campaign
     from ahcgen.simulate.run import simulate
     from ahcgen.simulate.setup import prepare
     from ahcgen.sweep import store
     from ahcgen.sweep.engine import client_for, run_points
-    from ahcgen.sweep.runner import Shipped, digest_of, options_for, package_files
+    from ahcgen.sweep.runner import options_for, ship
 
     varies = ("param-scale=0.5:1.5", "initial-error=0:0.1")
-    campaign, plan, (spec, base, _) = _set_up(args.robot, args.controller, "rigid", None, "python", "algebraic",
-                                              args.duration, varies, (), "lhs", args.runs, None, 1)
+    campaign, plan, (spec, base, sets) = set_up_campaign(args.robot, args.controller, "rigid", None, "python",
+                                                         "algebraic", args.duration, varies, (), "lhs", args.runs,
+                                                         None, 1)
     _, pkg, directory = prepare(args.robot)
-    files = package_files(directory, with_table=False)
-    shipped = Shipped(spec=spec, name=spec.name, files=files, digest=digest_of(files),
-                      options=_fixed_options(base, {}), plant={})
+    shipped = ship(spec, directory, base, sets)
     points = [{"run": i, "seed": plan["seed"][i], **{k: v[i] for k, v in plan["columns"].items()}}
               for i in range(plan["count"])]
 

@@ -168,6 +168,28 @@ def test_simulate_set_refuses_bad_plant_numbers_before_any_build(tmp_path, item,
     assert len(lines) == 1 and lines[0].startswith(f"ahcgen: error: {PLANAR3}: --set: ") and problem in lines[0]
 
 
+def test_a_run_that_diverges_or_raises_is_a_row_with_its_reason(tmp_path, monkeypatch):
+    """run_point in this process: a start far off the wall's valid region stops the run
+    (status diverged, the failure's when and why); a run shorter than one tick raises
+    (status error); neither raises out of run_point."""
+    from ahcgen.commands.sweep import set_up_campaign
+    from ahcgen.simulate.setup import prepare
+    from ahcgen.sweep.runner import run_point, ship
+
+    monkeypatch.setenv("AHCGEN_CACHE", str(tmp_path / "cache"))
+    _, _, (spec, base, sets) = set_up_campaign(PLANAR3, "lagrange", "rigid", None, "python", "algebraic", 0.05,
+                                               ["initial-error=0:3"], (), "random", 1, None, 0)
+    _, _, directory = prepare(PLANAR3)
+    shipped = ship(spec, directory, base, sets)
+    far = run_point(shipped, 0, {"initial-error": 3.0}, 11)
+    assert far["status"] == "diverged" and far["reason"] and far["failure.why"] and far["failure.t"] >= 0
+    assert far["run"] == 0 and far["seed"] == 11 and far["initial-error"] == 3.0 and far["complete"] is False
+    near = run_point(shipped, 1, {"initial-error": 0.01}, 12)
+    assert near["status"] == "ok" and near["reason"] == "" and near["complete"] is True
+    short = run_point(ship(spec, directory, base | {"duration": 1e-5}, {}), 2, {"initial-error": 0.01}, 13)
+    assert short["status"] == "error" and "shorter than one control period" in short["reason"]
+
+
 # ---- campaigns on a LocalCluster of 2 worker processes --------------------------------------
 
 DURATION = "0.5"
@@ -255,20 +277,17 @@ def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
 def test_a_worker_killed_mid_campaign_loses_no_row(cluster, tmp_path):
     """SIGKILL the worker process that is running a task when the first row arrives: its
     nanny restarts it and Dask runs the lost task again; all 8 rows arrive, all finished."""
-    from ahcgen.commands.sweep import _set_up
+    from ahcgen.commands.sweep import set_up_campaign
     from ahcgen.simulate.setup import prepare
     from ahcgen.sweep.engine import run_points
-    from ahcgen.sweep.runner import Shipped, digest_of, package_files
-    from ahcgen.commands.sweep import _fixed_options
+    from ahcgen.sweep.runner import ship
 
     client, _ = cluster
     args = [f"{v}" for v in VARY[1::2]]
-    campaign, the_plan, (spec, base, sets) = _set_up(PLANAR3, "lagrange", "rigid", None, "python", "algebraic",
-                                                     float(DURATION), args, (), "lhs", 8, None, 4)
+    campaign, the_plan, (spec, base, sets) = set_up_campaign(PLANAR3, "lagrange", "rigid", None, "python",
+                                                             "algebraic", float(DURATION), args, (), "lhs", 8, None, 4)
     _, _, directory = prepare(PLANAR3)
-    files = package_files(directory, with_table=False)
-    shipped = Shipped(spec=spec, name=spec.name, files=files, digest=digest_of(files),
-                      options=_fixed_options(base, {}), plant={})
+    shipped = ship(spec, directory, base, sets)
     points = [{"run": i, "seed": the_plan["seed"][i], **{k: v[i] for k, v in the_plan["columns"].items()}}
               for i in range(the_plan["count"])]
     rows, killed = [], []

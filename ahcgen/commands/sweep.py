@@ -64,7 +64,7 @@ def sweep_cmd(robot, controller, plant, force_law, backend, force_feedback, dura
         raise InputError(robot, "--controller", "missing (one of " + ", ".join(c.cli_name for c in CONTROLLERS) + ")")
     if outdir is None:
         raise InputError(robot, "-o", "missing: the campaign's folder")
-    campaign, the_plan, shipped_args = _set_up(robot, controller, plant, force_law, backend, force_feedback,
+    campaign, the_plan, shipped_args = set_up_campaign(robot, controller, plant, force_law, backend, force_feedback,
                                               duration, varies, constants, design, samples, grid_points, seed)
     if plot:
         from ahcgen.commands.checks import check_output_file, figure_formats
@@ -74,7 +74,7 @@ def sweep_cmd(robot, controller, plant, force_law, backend, force_feedback, dura
     _report(outdir, plot, worst, worst_by)
 
 
-def _set_up(robot, controller, plant, force_law, backend, force_feedback, duration, varies, constants, design,
+def set_up_campaign(robot, controller, plant, force_law, backend, force_feedback, duration, varies, constants, design,
             samples, grid_points, seed):
     """Everything checked before anything runs or is written: (campaign description, plan,
     the shared options)."""
@@ -157,8 +157,7 @@ def _run(robot, outdir, campaign, the_plan, shipped_args, scheduler, workers, re
     from ahcgen.simulate.setup import prepare
     from ahcgen.sweep import store
     from ahcgen.sweep.engine import client_for, run_points
-    from ahcgen.sweep.runner import Shipped, package_files, digest_of
-    from ahcgen.controllers import BY_CLI_NAME
+    from ahcgen.sweep.runner import ship
 
     check_writable_dir(robot, "-o", outdir)
     resuming = store.has_campaign(outdir)
@@ -185,11 +184,7 @@ def _run(robot, outdir, campaign, the_plan, shipped_args, scheduler, workers, re
             store.create(outdir, campaign, the_plan)
             done = set()
         points = [p for p in store.read_plan(outdir) if p["run"] not in done]
-        files = package_files(directory, with_table=BY_CLI_NAME[base["controller"]].uses_table)
-        option_sets = {k: v for k, v in sets.items() if not k.startswith(("contact.", "joint.", "payload."))}
-        shipped = Shipped(spec=spec, name=spec.name, files=files, digest=digest_of(files),
-                          options=_fixed_options(base, option_sets), plant={k: v for k, v in sets.items()
-                                                                            if k not in option_sets})
+        shipped = ship(spec, directory, base, sets)
         echo(f"{len(done)} of {campaign['runs']} runs already in {outdir}; running {len(points)}" if done
              else f"running {len(points)} runs into {outdir}")
         if not points:
@@ -200,20 +195,6 @@ def _run(robot, outdir, campaign, the_plan, shipped_args, scheduler, workers, re
         writer = store.RowWriter(outdir)
         stack.callback(writer.close)  # a killed or interrupted campaign keeps every finished row
         run_points(client, shipped, points, writer.add, bar.update)
-
-
-def _fixed_options(base: dict, option_sets: dict) -> dict:
-    """The Options fields every run shares: the campaign's flags and its --set options."""
-    from ahcgen.sweep.design import OPTION_FIELDS
-
-    fields = {k: v for k, v in base.items()}
-    gains = {}
-    for name, value in option_sets.items():
-        if name.startswith("gain."):
-            gains[name[5:]] = value
-        else:
-            fields[OPTION_FIELDS[name]] = int(value) if name == "substeps" else value
-    return fields | {"gains": gains}
 
 
 def _report(directory, plot, worst, worst_by):

@@ -30,6 +30,25 @@ class Shipped:
     plant: dict  # the campaign's constant plant numbers
 
 
+def ship(spec, directory, base: dict, constants: dict) -> Shipped:
+    """The Shipped of a campaign: the package in ``directory`` (table.bin only for a
+    controller that reads it), the Options fields ``base`` and the ``--set`` constants,
+    split into options and plant numbers."""
+    from ahcgen.controllers import BY_CLI_NAME
+    from ahcgen.simulate import overrides
+
+    files = package_files(directory, with_table=BY_CLI_NAME[base["controller"]].uses_table)
+    options, gains = dict(base), {}
+    for name, value in constants.items():
+        if name.startswith("gain."):
+            gains[name[5:]] = value
+        elif name in OPTION_FIELDS:
+            options[OPTION_FIELDS[name]] = int(value) if name == "substeps" else value
+    plant = {k: v for k, v in constants.items() if overrides.is_plant_name(k)}
+    return Shipped(spec=spec, name=spec.name, files=files, digest=digest_of(files), options=options | {"gains": gains},
+                   plant=plant)
+
+
 def package_files(directory, with_table: bool) -> dict:
     """The generated package's files as bytes (table.bin only when the controller reads it)."""
     from pathlib import Path
@@ -166,5 +185,5 @@ def options_dict(opts) -> dict:
     return dataclasses.asdict(opts)
 
 
-__all__ = ["Shipped", "run_point", "options_for", "flatten", "package_files", "digest_of", "load_shipped",
+__all__ = ["Shipped", "ship", "run_point", "options_for", "flatten", "package_files", "digest_of", "load_shipped",
            "OK", "DIVERGED", "ERROR"]
