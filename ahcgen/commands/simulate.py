@@ -107,7 +107,7 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
 
             plot_result(exc.result, plot)
         if as_json:
-            click.echo(json.dumps(failure_summary(exc), indent=2))
+            click.echo(json.dumps(exc.summary(), indent=2))
         sys.exit(1)
     if plot:
         from ahcgen.simulate.plots import plot_result
@@ -117,12 +117,6 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         click.echo(json.dumps(result.summary, indent=2))
     else:
         click.echo(format_summary(result.summary))
-
-
-def failure_summary(exc) -> dict:
-    """The summary of a run that stopped (a SimulationFailure), with its ``failure``: when,
-    where and why (what ``--json`` prints)."""
-    return exc.result.summary | {"failure": {"t": exc.t, "tick": exc.tick, "where": exc.where, "why": exc.why}}
 
 
 def parse_plant_numbers(robot: str, items) -> dict:

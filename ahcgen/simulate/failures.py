@@ -24,6 +24,11 @@ class SimulationFailure(RuntimeError):
         self.t, self.tick, self.where, self.why, self.result = t, tick, where, why, result
         super().__init__(f"simulation stopped at t = {t:.6g} s (tick {tick}): {where}: {why}")
 
+    def summary(self) -> dict:
+        """The partial run's summary with its ``failure``: when, where and why (what
+        ``ahcgen simulate --json`` prints for a run that stopped)."""
+        return self.result.summary | {"failure": {"t": self.t, "tick": self.tick, "where": self.where, "why": self.why}}
+
 
 class Diagnosis:
     """Builds the SimulationFailure of a tick: the time from the tick, the state's joint

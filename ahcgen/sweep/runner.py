@@ -128,9 +128,7 @@ def run_point(shipped: Shipped, run: int, values: dict, seed: int) -> dict:
         try:
             summary = simulate(spec, pkg, opts, progress=False).summary
         except SimulationFailure as exc:
-            from ahcgen.commands.simulate import failure_summary
-
-            summary, status, reason = failure_summary(exc), DIVERGED, str(exc)
+            summary, status, reason = exc.summary(), DIVERGED, str(exc)
     except Exception as exc:  # a run that raises is a row with its reason, not a crashed campaign
         summary, status, reason = None, ERROR, f"{type(exc).__name__}: {exc}"
     if summary is not None:
