@@ -14,10 +14,24 @@ from contextlib import contextmanager
 from .runner import ERROR, Shipped, run_point
 
 
+#: Dask's statistical profiler samples every worker thread's stack each 10 ms, its GIL
+#: monitor runs each 1 ms, the nanny reads the worker's memory each 100 ms and every
+#: process polls its system counters each 500 ms: together about 12 % of a core for one
+#: idle worker (its nanny and the scheduler), measured on this project's machine, and 2 %
+#: with these settings.  Set in the LocalCluster's processes (the user's own setting wins);
+#: set the same variables for `dask scheduler` and `dask worker` (docs/sweep.md).
+QUIET_CLUSTER = {"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
+                 "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__GIL__ENABLED": "False",
+                 "DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL": "1s",
+                 "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "2s",
+                 "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "500ms"}
+
+
 @contextmanager
 def client_for(scheduler: str | None = None, workers: int | None = None):
     """A distributed Client: connected to ``scheduler``, or to a fresh LocalCluster (no
     dashboard, random ports) that is closed on exit."""
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -28,6 +42,9 @@ def client_for(scheduler: str | None = None, workers: int | None = None):
             client.close()
         return
     n = workers or os.cpu_count() or 1
+    for key, value in QUIET_CLUSTER.items():  # inherited by the worker processes; the user's setting wins
+        os.environ.setdefault(key, value)
+    dask.config.refresh()
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                            silence_logs=logging.ERROR, scheduler_port=0)
     try:

@@ -114,12 +114,13 @@ def _write_once(files: dict, target) -> None:
 
 def run_point(shipped: Shipped, run: int, values: dict, seed: int) -> dict:
     """One row: ``run``, the varied inputs as given, ``seed``, the flattened summary,
-    ``status``, ``reason``, ``wall_seconds``.  Never raises for a failing run."""
+    ``status``, ``reason``, ``wall_seconds`` and ``cpu_seconds`` (the worker process's CPU
+    time over the run).  Never raises for a failing run."""
     from ahcgen.simulate import overrides
     from ahcgen.simulate.run import SimulationFailure, simulate
 
     row = {"run": run, **values, "seed": seed}
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     try:
         pkg = load_shipped(shipped)
         opts, plant = options_for(shipped, values, seed)
@@ -133,7 +134,8 @@ def run_point(shipped: Shipped, run: int, values: dict, seed: int) -> dict:
         summary, status, reason = None, ERROR, f"{type(exc).__name__}: {exc}"
     if summary is not None:
         row |= flatten(summary)
-    row |= {"status": status, "reason": reason, "wall_seconds": time.perf_counter() - t0}
+    row |= {"status": status, "reason": reason, "wall_seconds": time.perf_counter() - t0,
+            "cpu_seconds": time.process_time() - cpu0}  # the worker process's, all its threads
     return row
 
 
