@@ -109,6 +109,7 @@ def _cli(args):
     ("initial-error=0.1", "expected NAME=LO:HI"),
     ("param-scale=-1:1", "--param-scale: must be a positive number"),  # the range leaves simulate's bounds
     ("joint.nope.viscous=0:1", "unknown name 'joint.nope.viscous'"),
+    ("contact.stiffness=1e4:1e6:log", "contact.stiffness: the rigid plant has no contact stiffness"),
 ])
 def test_bad_vary_is_exit_2_with_one_line_and_nothing_written(tmp_path, vary, key):
     out = tmp_path / "campaign"
@@ -157,9 +158,10 @@ def test_report_quantiles_match_numpy():
 
 
 @pytest.mark.parametrize("item, problem", [
-    ("contact.stiffness=-1", "contact.stiffness: must be finite and > 0"),
+    ("contact.stiffness=-1", "contact.stiffness: must be finite and > 0"),  # checked before the plant
     ("joint.q9.viscous=1", "unknown plant number 'joint.q9.viscous'"),
     ("contact.stiffness", "expected NAME=VALUE"),
+    ("contact.stiffness=1e5", "use --plant mujoco"),
 ])
 def test_simulate_set_refuses_bad_plant_numbers_before_any_build(tmp_path, item, problem):
     res = _cli(["simulate", PLANAR3, "--controller", "lagrange", "--set", item, "--csv", str(tmp_path / "r.csv")])

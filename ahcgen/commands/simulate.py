@@ -88,7 +88,7 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         from ahcgen.simulate.mujoco_plant import check_supported
 
         check_supported(load_robot(robot))
-    numbers = parse_plant_numbers(robot, plant_numbers)
+    numbers = parse_plant_numbers(robot, plant_numbers, plant)
     spec, pkg, _ = prepare(robot, backend=backend, progress=lambda m: click.echo(f"ahcgen: {m}", err=True),
                            force_law=force_law)
     if numbers:  # the plant changes; the controller stays the one built from robot.yaml
@@ -119,7 +119,7 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
         click.echo(format_summary(result.summary))
 
 
-def parse_plant_numbers(robot: str, items) -> dict:
+def parse_plant_numbers(robot: str, items, plant: str = "rigid") -> dict:
     """--set NAME=VALUE items -> {name: value}, each checked against the robot (exit 2)."""
     from ahcgen.description.load import load_robot
     from ahcgen.errors import InputError
@@ -138,6 +138,7 @@ def parse_plant_numbers(robot: str, items) -> dict:
         if not sep:
             raise InputError(robot, "--set", f"expected NAME=VALUE with VALUE a number, got {text!r}")
         overrides.check(spec, name.strip(), number)
+        overrides.check_plant(spec, name.strip(), plant)
         out[name.strip()] = number
     return out
 

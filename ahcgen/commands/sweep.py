@@ -144,6 +144,7 @@ def _check_point(robot, spec, base, point, force_law):
         check_gain(robot, opts.controller, name, value, spec.force_law.law)
     for name, value in plant.items():
         overrides.check(spec, name, value, key=name)
+        overrides.check_plant(spec, name, opts.plant, key=name)
 
 
 def _run(robot, outdir, campaign, the_plan, shipped_args, scheduler, workers, resume, quiet):

@@ -53,6 +53,14 @@ def check(spec, name: str, value: float, key: str = "--set") -> None:
         raise InputError(spec.source, key, f"{name}: {value:g} is out of range (<= {MAX_PLANT_NUMBER:g})")
 
 
+def check_plant(spec, name: str, plant: str, key: str = "--set") -> None:
+    """The contact's numbers exist on the MuJoCo plant only (the rigid plant's contact is
+    the constraint itself)."""
+    if name.startswith("contact.") and plant != "mujoco":
+        raise InputError(spec.source, key, f"{name}: the rigid plant has no contact stiffness, damping or "
+                                           f"friction (its contact is the constraint); use --plant mujoco")
+
+
 def apply(spec, values: dict):
     """``spec`` with the plant numbers ``values`` ({name: float}) changed; checked first."""
     for name, value in values.items():
@@ -97,4 +105,4 @@ def with_point_mass(inertia, point, mass: float):
                                inertia_com=tuple(tuple(float(x) for x in row) for row in I_c))
 
 
-__all__ = ["apply", "check", "plant_names", "is_plant_name", "with_point_mass", "CONTACT_KEYS", "JOINT_KEYS"]
+__all__ = ["apply", "check", "check_plant", "plant_names", "is_plant_name", "with_point_mass", "CONTACT_KEYS", "JOINT_KEYS"]
