@@ -45,7 +45,9 @@ def client_for(scheduler: str | None = None, workers: int | None = None):
     for key, value in QUIET_CLUSTER.items():  # inherited by the worker processes; the user's setting wins
         os.environ.setdefault(key, value)
     dask.config.refresh()
+    # no dashboard; the scheduler's own HTTP routes on a random port (8787 may be another's)
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"},
                            silence_logs=logging.ERROR, scheduler_port=0)
     try:
         with Client(cluster) as client:

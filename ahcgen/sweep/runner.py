@@ -3,7 +3,6 @@ its cache, imported once per process), the point's options and plant numbers, th
 loop of ``ahcgen simulate`` in-process, and its summary flattened into one row."""
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import math
@@ -179,10 +178,6 @@ def flatten(summary: dict, prefix: str = "") -> dict:
         else:
             out[name] = value
     return out
-
-
-def options_dict(opts) -> dict:
-    return dataclasses.asdict(opts)
 
 
 __all__ = ["Shipped", "ship", "run_point", "options_for", "flatten", "package_files", "digest_of", "load_shipped",
