@@ -54,6 +54,12 @@ def sweep_cmd(robot, controller, plant, force_law, backend, force_feedback, dura
     """Robustness campaign: ROBOT.yaml under --vary'd options and plant numbers, on Dask."""
     from ahcgen.errors import InputError
 
+    for module in (("pyarrow",) if report_dir is not None else ("pyarrow", "distributed")):
+        try:
+            __import__(module)
+        except ImportError:
+            raise InputError(robot or report_dir or "sweep", "sweep", f"needs the {module} package: "
+                             f"pip install 'ahcgen[sweep]'") from None
     if report_dir is not None:
         if robot or outdir:
             raise InputError("sweep", "--report", "takes only the campaign's folder (and --plot, --worst, --worst-by)")
