@@ -1,5 +1,5 @@
 """A campaign's folder: what it is (``campaign.json``), the points it runs (``plan.parquet``)
-and the rows of the runs that finished (``rows/part-*.parquet``, docs/sweep.md "Results").
+and the rows of the runs that finished (``rows/part-*.parquet``, docs/sweep.md, "Results that survive faults").
 
 Rows are appended in small batches, each written to a temporary file in ``rows/`` and
 renamed into place, so a killed campaign leaves only whole files: every row on disk is a
