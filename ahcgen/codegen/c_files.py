@@ -95,7 +95,7 @@ def extension_context(build) -> dict:
     for c in build.controllers.values():
         d = definition(c)
         first = 3 if d.uses_table else 1  # gains[, table, k]
-        inputs = [{"name": s["name"], "shape": s["shape"]} for s in c_signals(c)]
+        inputs = [{"name": s["name"], "shape": s["shape"], "size": s["size"]} for s in c_signals(c)]
         controllers.append({"ctrl": c.name, "prefix": c_prefix(spec, c), "title": d.title,
                             "uses_table": d.uses_table, "inputs": inputs, "first": first,
                             "nargs": first + len(inputs),
