@@ -188,17 +188,19 @@ def test_bad_inputs_give_the_same_errors(robot, cls_name, monkeypatch):
 
 
 def test_status_errors_propagate(robot, monkeypatch):
-    """A non-finite output and a tick outside the table raise exactly as through ctypes."""
+    """A non-finite input and a tick outside the table raise exactly as through ctypes and
+    as the Python backend: the input named, an ArithmeticError as the C status was."""
     b, pkg = robot("planar3")
     for cls_name in CONTROLLERS:
-        ext, plain, _ = controllers(pkg, cls_name, monkeypatch)
+        ext, plain, py = controllers(pkg, cls_name, monkeypatch)
         args = list(states(b, pkg, cls_name, 1, seed=7)[0])
         args[2] = args[2].copy()
-        args[2][0] = np.nan  # dq
-        a, c = outcome(ext.step, *args), outcome(plain.step, *args)
-        assert type(a) is Raised and a == c and a[0] is ArithmeticError and "status 2" in a[1], (a, c)
+        args[2][0] = np.nan  # lam (dq for the table's step)
+        a, c, p = outcome(ext.step, *args), outcome(plain.step, *args), outcome(py.step, *args)
+        assert type(a) is Raised and a == c == p and issubclass(a[0], ArithmeticError), (a, c, p)
+        assert a[0].__name__ == "NonFiniteInputError" and " is not finite: " in a[1], a
         args[2][0] = np.inf
-        assert outcome(ext.step, *args) == outcome(plain.step, *args)
+        assert outcome(ext.step, *args) == outcome(plain.step, *args) == outcome(py.step, *args)
     ext, plain, _ = controllers(pkg, "TableController", monkeypatch)
     args = states(b, pkg, "TableController", 1, seed=8)[0]
     for k in (-1, ext.table.n_ticks, ext.table.n_ticks + 10):

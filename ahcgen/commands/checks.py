@@ -100,7 +100,7 @@ def check_c_compiler(source: str) -> None:
 
 def check_gain(source: str, controller: str, name: str, value, force_law: str = "paper") -> None:
     """A --gain override: a gain of this controller (and of the integral force law: Ki,
-    f_max, lift_off), finite, > 0 (lift_off: any sign) and bounded."""
+    f_max, lift_off), finite, > 0 with a finite inverse (lift_off: any sign) and bounded."""
     allowed = CONTROLLER_GAINS[controller] + (("Ki", "f_max", "lift_off") if force_law == "integral" else ())
     if name not in allowed:
         raise InputError(source, "--gain", f"{name} is not a gain of the {controller} controller "
@@ -112,6 +112,8 @@ def check_gain(source: str, controller: str, name: str, value, force_law: str = 
             raise InputError(source, "--gain", f"{name}: must be finite and > 0, got {x!r}")
         if x > MAX_GAIN:
             raise InputError(source, "--gain", f"{name}: {x:g} is out of range (<= {MAX_GAIN:g})")
+        if not math.isfinite(1.0 / x):  # e.g. Gamma = 1e-320: Gamma^-1 would be infinite
+            raise InputError(source, "--gain", f"{name}: {x!r} is too small (its inverse is not finite)")
 
 
 #: bounds of the simulate options (README, "Input limits")
