@@ -8,10 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
 import sys
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +19,7 @@ import numpy as np
 from . import __version__
 from .codegen.python import function_context, math_imports
 from .codegen.status import status_context
+from .codegen.outdir import Staging, crash_point, write_tree
 from .codegen.render import diff_against_disk, render, write_atomically
 from .codegen.c_files import c_support_files
 from .codegen.constraint_files import constraint_files
@@ -255,28 +253,22 @@ def diff_build(result: Build, target: Path) -> list[str]:
     return diff_against_disk(files, target)
 
 
-def write_build(result: Build, target: Path) -> None:
+def write_build(result: Build, target: Path, stage: Staging | None = None) -> None:
     """write_atomically of the build's files, table.bin moved into place from its stream
-    (never held in memory): the same sibling temp dir and swap by renames."""
-    if not isinstance(result.files, BuildFiles) or result.table is None:
-        write_atomically(dict(result.files), target)
-        return
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.stage.", dir=target.parent)) / target.name
-    try:
-        write_atomically(result.files.in_memory(), stage)
-        result.table.move_to(stage / TABLE)
-        old = None
-        if target.exists():
-            old = target.parent / f".{target.name}.old.{os.getpid()}"
-            target.rename(old)
-        stage.rename(target)
-        result.table.path = target / TABLE
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    finally:
-        shutil.rmtree(stage.parent, ignore_errors=True)
+    (never held in memory): the files written into the staging folder ``stage`` (a new one
+    when None), then the atomic swap (ahcgen/codegen/outdir.py)."""
+    if stage is None:
+        with Staging(target) as own:
+            return write_build(result, target, own)
+    files = result.files.in_memory() if isinstance(result.files, BuildFiles) else dict(result.files)
+    tree = stage.tree()
+    write_tree(files, tree)
+    if result.table is not None:
+        result.table.move_to(tree / TABLE)
+    crash_point("files")
+    stage.commit()
+    if result.table is not None:
+        result.table.path = Path(target) / TABLE
 
 
 def build_file(path: str | Path, outdir: str | Path = "generated", check: bool = False,
@@ -285,17 +277,20 @@ def build_file(path: str | Path, outdir: str | Path = "generated", check: bool =
     """Load, build and write (or, with ``check``, diff against disk).  Returns the build
     and the diff lines (empty when written, or when the check found no difference).
     ``before_build(spec)``: input checks run after loading, before any derivation (the
-    CLI's joint-limit check, docs/limits.md); they raise InputError to stop."""
+    CLI's joint-limit check, docs/limits.md); they raise InputError to stop.  A build
+    that writes works in a staging folder next to the output from the start (the table is
+    streamed there, so that writing it is a rename), which a killed build leaves for the
+    next one to clean (ahcgen/codegen/outdir.py)."""
     spec = load_robot(path)
     if before_build is not None:
         before_build(spec)
     target = Path(outdir) / spec.name
-    # the table is streamed next to the output, so that writing it is a rename
-    parent = target.parent if not check and target.parent.is_dir() else None
-    result = build(spec, progress, table_dir=parent)
     if check:
+        result = build(spec, progress)
         return result, diff_build(result, target)
-    write_build(result, target)
+    with Staging(target) as stage:
+        result = build(spec, progress, table_dir=stage.path)
+        write_build(result, target, stage)
     return result, []
 
 

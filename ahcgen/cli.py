@@ -56,6 +56,8 @@ def build_cmd(robot: str, outdir: str, check: bool, quiet: bool, allow_limits: b
     from .commands.checks import check_writable_dir
     from .commands.limits import enforce_trajectory_limits
 
+    if not outdir.strip():  # '' would silently mean the current folder
+        raise InputError(robot, "-o", "empty folder name (write -o . for the current folder)")
     if not check:
         check_writable_dir(robot, "-o", outdir)
     try:

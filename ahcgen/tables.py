@@ -49,6 +49,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .codegen.outdir import crash_point
 from .codegen.render import render
 from .errors import InputError
 from .symbolic.trajectory import trajectory_function
@@ -296,6 +297,7 @@ def write_table(build, out) -> tuple[str, int]:
         sha.update(data)
         out.write(data)
         size += len(data)
+        crash_point("table")  # a test hook: AHCGEN_CRASH_AT=table kills the build while it streams
     trailer = TRAILER.pack(crc, END_MAGIC)
     sha.update(trailer)
     out.write(trailer)
@@ -335,12 +337,25 @@ def _unlink(path: str) -> None:
         pass
 
 
+def _create_temporary(directory: Path) -> tuple[int, str]:
+    """A new file ``.table.<random>.bin`` in ``directory``, opened for writing, with the mode
+    of the umask (mkstemp's 0600 would end up in the output: another account could not read
+    the package's table)."""
+    for _ in range(100):
+        name = str(directory / f".table.{os.urandom(6).hex()}.bin")
+        try:
+            return os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), name
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary table name in {directory}")
+
+
 def stream_table(build, directory: str | Path | None = None) -> TableFile:
     """table.bin of ``build`` written block by block to a temporary file in ``directory``
-    (default: the system's temporary directory)."""
+    (default: the system's temporary directory; ``ahcgen build``: its staging folder)."""
     if directory is not None:
         Path(directory).mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=".table.", suffix=".bin", dir=directory)
+    fd, name = _create_temporary(Path(directory) if directory is not None else Path(tempfile.gettempdir()))
     try:
         with os.fdopen(fd, "wb", buffering=1 << 20) as f:
             sha, size = write_table(build, f)

@@ -10,15 +10,12 @@ from __future__ import annotations
 import difflib
 import functools
 import importlib.resources
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import jinja2
 
 from ..errors import GenerationError
-
+from . import outdir
 
 
 def _template_dir() -> Path:
@@ -63,86 +60,9 @@ def render(template: str, **context) -> str:
 
 def write_atomically(files: dict[str, bytes], target: Path) -> None:
     """Replace directory ``target`` by exactly ``files`` (relative path -> bytes), or leave
-    it untouched if anything fails: write a sibling temp dir ``.<name>.tmp.<pid>.<random>``,
-    then swap by two renames (target -> ``.<name>.old.<pid>``, temp -> target).
-
-    A build killed on the way leaves such siblings behind; each build first cleans those
-    of processes that no longer run, and if a kill fell between the two renames (target
-    missing, ``.<name>.old.<pid>`` present) it restores the previous output first."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    _recover_leftovers(target)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp.{os.getpid()}.", dir=target.parent))
-    try:
-        for rel, data in sorted(files.items()):
-            p = tmp / rel
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_bytes(data)
-        old = None
-        if target.exists():
-            old = target.parent / f".{target.name}.old.{os.getpid()}"
-            if old.exists():
-                shutil.rmtree(old, ignore_errors=True)
-            target.rename(old)
-        tmp.rename(target)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-#: a leftover temp dir of the older naming (``.<name>.<random>``) is stale after this long
-_LEGACY_STALE_S = 600.0
-
-
-def _pid_alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return False  # our own leftovers are from an earlier, interrupted call
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OSError):
-        return True
-    return True
-
-
-def _recover_leftovers(target: Path) -> None:
-    """Restore ``target`` from a dead build's ``.<name>.old.<pid>`` when it is missing;
-    remove the temp and old dirs of dead builds."""
-    import re
-    import time
-
-    name = re.escape(target.name)
-    tmp_re = re.compile(rf"\.{name}\.tmp\.(\d+)\..+\Z")
-    old_re = re.compile(rf"\.{name}\.old\.(\d+)\Z")
-    legacy_re = re.compile(rf"\.{name}\.[A-Za-z0-9_]{{8}}\Z")
-    try:
-        siblings = [p for p in target.parent.iterdir() if p.name.startswith(f".{target.name}.") and p.is_dir()]
-    except OSError:
-        return
-    for p in sorted(siblings):
-        m = old_re.match(p.name)
-        if m and not _pid_alive(int(m.group(1))):
-            if not target.exists():
-                try:
-                    p.rename(target)  # the previous output, interrupted between the renames
-                    continue
-                except OSError:
-                    pass
-            shutil.rmtree(p, ignore_errors=True)
-            continue
-        m = tmp_re.match(p.name)
-        if m and not _pid_alive(int(m.group(1))):
-            shutil.rmtree(p, ignore_errors=True)
-            continue
-        if legacy_re.match(p.name):
-            try:
-                if time.time() - p.stat().st_mtime > _LEGACY_STALE_S:
-                    shutil.rmtree(p, ignore_errors=True)
-            except OSError:
-                pass
+    it untouched if anything fails: staged in a sibling folder, swapped in by two renames,
+    the leftovers of killed builds recovered first (ahcgen/codegen/outdir.py)."""
+    outdir.write_atomically(files, target)
 
 
 def _artefact(rel: str) -> bool:
