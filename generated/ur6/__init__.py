@@ -8,6 +8,9 @@ from .computed_torque import ComputedTorqueController
 from .lagrange import LagrangeController
 from .newton_euler import NewtonEulerController
 from .table import TableController
-from .tablefile import load_table
+from ._runtime import ControllerInputError, DomainError, InputShapeError, InputTypeError, NonFiniteInputError
+from .tablefile import TableError, TickRangeError, load_table
 
-__all__ = ["model", "LagrangeController", "TableController", "NewtonEulerController", "ComputedTorqueController", "load_table"]
+__all__ = ["model", "LagrangeController", "TableController", "NewtonEulerController", "ComputedTorqueController", "load_table",
+           "ControllerInputError", "InputTypeError", "InputShapeError", "NonFiniteInputError", "DomainError",
+           "TableError", "TickRangeError"]

@@ -14,8 +14,11 @@ from math import sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, 
 import numpy as _np
 
 from . import model as _model
-from ._runtime import _flat, check_shapes, domain_checked, gamma_inverse, matrix_gain, scalar_gain, threshold, tick_index, vector_gain
-from .tablefile import Table as _Table, TableError as _TableError, TickRangeError as _TickRangeError, load_table as _load_table
+from ._runtime import (ControllerInputError, DomainError, InputShapeError, InputTypeError, NonFiniteInputError, _flat,
+                       batch_inputs, gamma_inverse, matrix_gain, scalar_gain, step_failure, step_inputs, threshold,
+                       tick_index, vector_gain)
+from ._runtime import batch_ticks
+from .tablefile import Table as _Table, TableError as _TableError, TickRangeError, load_table as _load_table
 
 #: the C status codes (ahcgen/codegen/status.py, the same table as c/ur6_common.h)
 _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (NaN or infinite)', 3: 'control tick outside the table', 4: 'cannot open or read the table file', 5: 'not a table file, or another format version', 6: 'table of another robot, dimensions, dt or trajectory', 7: 'table data corrupted', 8: 'table file shorter than its header says', 9: "caller's buffer too small", 10: 'a gain is not positive (definite)', 11: 'Newton projection onto the surface did not converge'}
@@ -1118,15 +1121,15 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     w1074 = w716 * w758
     w1075 = w1073 + w1074
     return _np.array([w182, w302, w422, w555, w611, w731]), _np.array([w734, w735, w736, w737, w738, w739, w740, w741, w742, w743, w744, w745, w746, w747, w760, w769, w778, w787, w796, w805, w814, w823, w832, w841, w850, w859, w868, w877, w886, w895, w904, w913, w922, w931, w940, w949, w958, w967, w976, w985, w994, w1003, w1012, w1021, w1030, w1039, w1048, w1057, w1066, w1075])
-_kernel = domain_checked(_kernel)
-#: declared shape of every step() signal; both backends check them first
-_SHAPES = {"q": (6,), "dq": (6,), "lam": (1,), "theta": (50,), "q2d": (5,), "dq2d": (5,), "ddq2d": (5,), "lam_d": (1,), "W1": (14,), "W2": (180,), }
-#: the C backend's packed row (ur6_table_controller_step_batch in c/ur6_table_controller.h): the inputs in order,
-#: and the outputs' shapes and places in the output row
+#: step()'s array arguments and their shapes (validated by _runtime.step_inputs in both backends),
+#: in the order of the C backend's packed row (ur6_table_controller_step_batch in c/ur6_table_controller.h), and the
+#: outputs' shapes and places in the output row
 _C_SHAPES = (("q", (6,)), ("dq", (6,)), ("lam", (1,)), ("theta", (50,)), )
 _C_EXACT = tuple(shape for _, shape in _C_SHAPES)
 _C_OUT_SHAPES = ((6,), (50,), )
 _C_OUT_SLICES = ((0, 6), (6, 56), )
+#: what error messages name: the method (the same words in both backends, _runtime.step_inputs)
+_WHERE, _WHERE_BATCH = "TableController.step", "TableController.step_batch"
 
 
 class _Gains(_ct.Structure):
@@ -1172,6 +1175,7 @@ class TableController:
         # what the kernel takes: diagonal gains (gains.structure: diagonal) as their diagonals
         self._gains = [self.kr, _np.diag(self.Kv).copy(), _np.diag(self.Kp).copy(), _np.diag(self.Kf).copy(), self.sigma, ]
         self.table = table if isinstance(table, _Table) else _load_table(table)
+        self._n_ticks = self.table.n_ticks
         if backend not in ("python", "c"):
             raise ValueError("backend must be 'python' or 'c', got %r" % (backend,))
         self.backend = backend
@@ -1195,8 +1199,12 @@ class TableController:
         lam (n-m,): measured contact multiplier lambda, DEPENDENT order (N m or N, joint space)
         theta (p1+p2,): parameter estimate theta_hat = [theta1; theta2] (model.theta_from_pi)
         returns (tau (n,) joint torques/forces, dtheta (p1+p2,) its time derivative Gamma^-1 y, for the caller to integrate)
+        Refuses (both backends alike, _runtime.py): a tick that is not an integer
+        (InputTypeError) or outside the table (TickRangeError), arguments that are not real
+        numbers (InputTypeError) or of the wrong shape (InputShapeError), NaN or infinite
+        entries (NonFiniteInputError); DomainError when finite inputs give no finite result.
         """
-        if self._ext is not None:  # exact float64 arrays: the extension module, else None
+        if self._ext is not None:  # exact float64 arrays, finite, an int tick: the extension module, else None
             try:
                 out = self._ext(self._cgbytes, self._ctbytes, k, q, dq, lam, theta)
             except self._ext_status as exc:
@@ -1204,54 +1212,55 @@ class TableController:
             if out.__class__ is tuple:
                 return out
             if out is not None:
-                self._c_failed(out, k=k)
-        k = tick_index(k)
-        if self._c is not None:  # checks the shapes itself (a fast path for exact arrays)
+                self._c_failed(out, _WHERE, (q, dq, lam, theta), k)
+        k = tick_index(k, self._n_ticks, self.table.path, _WHERE)
+        if self._c is not None:  # checks the inputs itself (a fast path for exact arrays)
             return self._step_c(k, q, dq, lam, theta)
-        check_shapes(_SHAPES, (q, dq, lam, theta))
+        return self._step_python(_WHERE, k, *step_inputs(_WHERE, _C_SHAPES, (q, dq, lam, theta)))
+
+    def _step_python(self, where, k, q, dq, lam, theta):
+        """The Python backend's step on validated inputs (step_inputs) and tick."""
         q2d, dq2d, ddq2d, lam_d, W1, W2 = self.table.row(k)
-        tau, y = _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, *self._gains)
-        return self._checked(tau, self._adapt(y))
+        try:
+            tau, y = _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, *self._gains)
+        except (ArithmeticError, ValueError):  # math's domain error, an overflow: no finite result
+            raise step_failure(where, _C_SHAPES, (q, dq, lam, theta)) from None
+        return self._checked(where, (q, dq, lam, theta), tau, self._adapt(y))
 
     @staticmethod
-    def _checked(tau, d, *rest):
+    def _checked(where, inputs, tau, d, *rest):
         if not (_np.isfinite(tau).all() and _np.isfinite(d).all() and all(_np.isfinite(r).all() for r in rest)):
-            raise ArithmeticError("table controller: non-finite torque or adaptation (inputs out of the constraint's domain?)")
+            raise step_failure(where, _C_SHAPES, inputs)
         return (tau, d) + rest
 
     # ---- batched steps --------------------------------------------------------------
     def step_batch(self, k, q, dq, lam, theta):
         """Many steps in one call: every argument stacked along a new first axis of length N
         (k: N integer ticks; q (N,6), dq (N,6), lam (N,1), theta (N,50)).
-        Returns (tau (N,6), dtheta (N,50)), row r equal to step() on row r.
-        backend="c": one call of ur6_table_controller_step_batch (c/ur6_table_controller.h); backend="python":
-        step() row by row.  A failing row raises like step(), naming the row."""
-        arrays = [_np.asarray(x, dtype=float) for x in (q, dq, lam, theta)]
-        count = arrays[0].shape[0] if arrays[0].ndim else -1
-        for a, (name, shape) in zip(arrays, _C_SHAPES):
-            if a.shape != (count,) + shape:
-                raise ValueError("step_batch: %s must have shape (N,) + %s with N = %d (from %s), got %s"
-                                 % (name, shape, count, _C_SHAPES[0][0], a.shape))
-        ticks = _np.asarray(k)
-        if ticks.shape != (count,) or ticks.dtype.kind not in "iu":
-            raise ValueError("step_batch: k must be %d integer ticks, got %s %s" % (count, ticks.dtype, ticks.shape))
+        Returns (tau (N,6), dtheta (N,50)), row r equal to step() on row r
+        (N = 0: empty arrays).  backend="c": one call of ur6_table_controller_step_batch
+        (c/ur6_table_controller.h); backend="python": step() row by row.  A failing row raises like
+        step(), naming the row; arguments are validated as by step()."""
+        count, arrays = batch_inputs(_WHERE_BATCH, _C_SHAPES, (q, dq, lam, theta))
+        ticks = batch_ticks(_WHERE_BATCH, k, count, self._n_ticks, self.table.path)
+        if count == 0:
+            return tuple(_np.empty((0,) + shape) for shape in _C_OUT_SHAPES)
         if self._c is None:
             outs = []
             for r in range(count):
-                try:
-                    outs.append(self.step(int(ticks[r]), *(a[r] for a in arrays)))
-                except (ArithmeticError, IndexError) as exc:  # IndexError: a tick outside the table
-                    raise type(exc)("step_batch row %d: %s" % (r, exc)) from None
+                where = "%s row %d" % (_WHERE_BATCH, r)
+                outs.append(self._step_python(where, int(ticks[r]), *step_inputs(where, _C_SHAPES, [a[r] for a in arrays])))
             return tuple(_np.array([o[i] for o in outs]).reshape((count,) + shape)
                          for i, shape in enumerate(_C_OUT_SHAPES))
-        packed = _np.concatenate([a.reshape(count, -1) for a in arrays], axis=1)
+        packed = _np.concatenate([a.reshape(count, a[0].size) for a in arrays], axis=1)
         out = _np.empty((count, 56))
         failed = _ct.c_long(-1)
-        ticks = _np.ascontiguousarray(ticks, dtype="i%d" % _ct.sizeof(_ct.c_long))
+        ticks = _np.ascontiguousarray(ticks, dtype="i%d" % _ct.sizeof(_ct.c_long))  # in [0, n_ticks): no wrap
         status = self._c(self._cargs[0], self._cargs[1], ticks.ctypes.data_as(_ct.c_void_p), _ct.c_long(count),
                          packed.ctypes.data_as(_ct.c_void_p), out.ctypes.data_as(_ct.c_void_p), _ct.byref(failed))
         if status != 0:
-            self._c_failed(status, "step_batch row %d: " % failed.value, int(ticks[failed.value]))
+            r = failed.value
+            self._c_failed(status, "%s row %d" % (_WHERE_BATCH, r), [a[r] for a in arrays], int(ticks[r]))
         return tuple(out[:, a:b].reshape((count,) + shape) for (a, b), shape in zip(_C_OUT_SLICES, _C_OUT_SHAPES))
 
     # ---- C backend ----------------------------------------------------------------
@@ -1290,10 +1299,13 @@ class TableController:
             self._ctbytes = bytes(self._ctable)  # its rows pointer into self._cbuffer, which we keep
         return fn
 
-    def _c_failed(self, status, where="", k=None):
+    def _c_failed(self, status, where, inputs, k=None):
+        """Raise the error of a nonzero C status, as the Python backend would for these inputs."""
         if status == 3:
-            raise _TickRangeError("%s%s: tick %d outside the table [0, %d)" % (where, self.table.path, k, self._ctable.n_ticks))
-        raise ArithmeticError("%sur6_table_controller_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
+            tick_index(k, self._n_ticks, self.table.path, where)  # raises TickRangeError
+        if status == 2:  # a non-finite input or output: name the input, else a DomainError
+            raise step_failure(where, _C_SHAPES, inputs)
+        raise ArithmeticError("%s: ur6_table_controller_step: status %d (%s)" % (where, status, _STATUS.get(status, "?")))
 
     def _load_c_table(self, lib):
         """Load the same table file through the generated C loader into numpy-owned memory."""
@@ -1314,21 +1326,22 @@ class TableController:
         return table, buffer
 
     def _step_c(self, k, q, dq, lam, theta):
-        # fast path: arrays of exactly the declared shapes, packed (and cast to double) by one
-        # concatenate; anything else (lists, row or column vectors) through check_shapes
+        # fast path: float64 arrays of exactly the declared shapes, packed by one concatenate
+        # (casting "equiv": any other dtype raises); anything else (lists, row or column
+        # vectors, other dtypes) through step_inputs, as the Python backend
+        values = (q, dq, lam, theta)
         try:
             exact = (q.shape, dq.shape, lam.shape, theta.shape, ) == _C_EXACT
             if exact:
-                _np.concatenate((q, dq, lam, theta, ), out=self._crow)
-        except AttributeError:  # no .shape, or a .shape but no .reshape (a memoryview)
+                _np.concatenate((q, dq, lam, theta, ), out=self._crow, casting="equiv")
+        except (AttributeError, TypeError):  # no .shape or .reshape (a list, a memoryview), another dtype
             exact = False
         if not exact:
-            values = (q, dq, lam, theta)
-            check_shapes(_SHAPES, values)
-            _np.concatenate([_np.asarray(v, dtype=float).reshape(-1) for v in values], out=self._crow)
-        self._ck[0] = k
-        status = self._c(*self._cone)
+            values = step_inputs(_WHERE, _C_SHAPES, values)
+            _np.concatenate([v.reshape(-1) for v in values], out=self._crow)
+        self._ck[0] = k  # in [0, n_ticks) (tick_index): a C long holds it
+        status = self._c(*self._cone)  # ur6_table_controller_step_batch of one row: refuses NaN and infinite inputs too
         if status != 0:
-            self._c_failed(status, k=k)
+            self._c_failed(status, _WHERE, values, k)
         out = self._cout.copy()
         return out[0:6], out[6:56]

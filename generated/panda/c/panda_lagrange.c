@@ -7609,10 +7609,27 @@ void panda_lagrange_gains_default(panda_lagrange_gains *gains)
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int panda_lagrange_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int panda_lagrange_gains_check(const panda_lagrange_gains *gains)
 {
     int i;
     if (gains == NULL) return PANDA_ERR_NULL;
+    if (!panda_lagrange_finite(&gains->kr, 1)) return PANDA_ERR_GAINS;
+    if (!panda_lagrange_finite(gains->Kv, 6)) return PANDA_ERR_GAINS;
+    if (!panda_lagrange_finite(gains->Kp, 6)) return PANDA_ERR_GAINS;
+    if (!panda_lagrange_finite(gains->Kf, 1)) return PANDA_ERR_GAINS;
+    if (!panda_lagrange_finite(gains->Gamma_inv, 5041)) return PANDA_ERR_GAINS;
     if (!(gains->kr > 0.0)) return PANDA_ERR_GAINS;
     for (i = 0; i < 6; ++i)
         if (!(gains->Kv[i] > 0.0)) return PANDA_ERR_GAINS;
@@ -7625,16 +7642,6 @@ int panda_lagrange_gains_check(const panda_lagrange_gains *gains)
         if (!(gains->Gamma_inv[b * 5041 + r * 71 + r] > 0.0)) return PANDA_ERR_GAINS;
     }
     return PANDA_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int panda_lagrange_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 int panda_lagrange_step(const panda_lagrange_gains *gains,
@@ -7681,7 +7688,12 @@ int panda_lagrange_step_batch(const panda_lagrange_gains *gains,
     for (r = 0; r < count; ++r) {
         const double *x = in + r * PANDA_LAGRANGE_BATCH_IN;
         double *o = out + r * PANDA_LAGRANGE_BATCH_OUT;
-        int status = panda_lagrange_step(gains, x + 0, x + 7, x + 14, x + 15, x + 21, x + 27, x + 33, x + 34, o + 0, o + 7);
+        int status;
+        if (!panda_lagrange_finite(x, PANDA_LAGRANGE_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return PANDA_ERR_NONFINITE;
+        }
+        status = panda_lagrange_step(gains, x + 0, x + 7, x + 14, x + 15, x + 21, x + 27, x + 33, x + 34, o + 0, o + 7);
         if (status != PANDA_OK) {
             if (failed != NULL) *failed = r;
             return status;

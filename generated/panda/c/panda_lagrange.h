@@ -33,8 +33,10 @@ typedef struct {
 /* The gains of robot.yaml (Gamma_inv from its Gamma). */
 void panda_lagrange_gains_default(panda_lagrange_gains *gains);
 
-/* PANDA_OK if scalar gains and the diagonals of the matrix gains are positive,
- * else PANDA_ERR_GAINS (definiteness of full matrices is the caller's duty). */
+/* PANDA_OK if every entry of every gain and of Gamma_inv is finite (an infinite
+ * Gamma_inv, from a Gamma too small to invert, is refused) and the scalar gains and the
+ * diagonals of the matrix gains are positive, else PANDA_ERR_GAINS (definiteness of
+ * full matrices is the caller's duty). */
 int panda_lagrange_gains_check(const panda_lagrange_gains *gains);
 
 /* One control tick: the joint torques tau (PANDA_N_JOINTS) and the time derivative of
@@ -55,6 +57,8 @@ int panda_lagrange_step(const panda_lagrange_gains *gains,
 /* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
  * IN (PANDA_LAGRANGE_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d theta one after
  * the other, row r of OUT (PANDA_LAGRANGE_BATCH_OUT entries) receives tau dtheta.
+ * A row whose inputs hold NaN or an infinity is refused (PANDA_ERR_NONFINITE, not
+ * computed; panda_lagrange_step itself checks only its outputs).
  * Returns PANDA_OK, or the status of the first row that fails (its index in *FAILED
  * if FAILED is not NULL; the rows before it are written). */
 #define PANDA_LAGRANGE_BATCH_IN 105

@@ -2518,10 +2518,26 @@ void panda_newton_euler_gains_default(panda_newton_euler_gains *gains)
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int panda_newton_euler_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int panda_newton_euler_gains_check(const panda_newton_euler_gains *gains)
 {
     int i;
     if (gains == NULL) return PANDA_ERR_NULL;
+    if (!panda_newton_euler_finite(&gains->kr, 1)) return PANDA_ERR_GAINS;
+    if (!panda_newton_euler_finite(&gains->rho, 1)) return PANDA_ERR_GAINS;
+    if (!panda_newton_euler_finite(gains->Kf, 1)) return PANDA_ERR_GAINS;
+    if (!panda_newton_euler_finite(gains->Gamma_inv, 700)) return PANDA_ERR_GAINS;
     if (!(gains->kr > 0.0)) return PANDA_ERR_GAINS;
     if (!(gains->rho > 0.0)) return PANDA_ERR_GAINS;
     for (i = 0; i < 1; ++i)
@@ -2531,16 +2547,6 @@ int panda_newton_euler_gains_check(const panda_newton_euler_gains *gains)
         if (!(gains->Gamma_inv[b * 100 + r * 10 + r] > 0.0)) return PANDA_ERR_GAINS;
     }
     return PANDA_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int panda_newton_euler_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 int panda_newton_euler_step(const panda_newton_euler_gains *gains,
@@ -2587,7 +2593,12 @@ int panda_newton_euler_step_batch(const panda_newton_euler_gains *gains,
     for (r = 0; r < count; ++r) {
         const double *x = in + r * PANDA_NEWTON_EULER_BATCH_IN;
         double *o = out + r * PANDA_NEWTON_EULER_BATCH_OUT;
-        int status = panda_newton_euler_step(gains, x + 0, x + 7, x + 14, x + 15, x + 21, x + 27, x + 33, x + 34, o + 0, o + 7);
+        int status;
+        if (!panda_newton_euler_finite(x, PANDA_NEWTON_EULER_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return PANDA_ERR_NONFINITE;
+        }
+        status = panda_newton_euler_step(gains, x + 0, x + 7, x + 14, x + 15, x + 21, x + 27, x + 33, x + 34, o + 0, o + 7);
         if (status != PANDA_OK) {
             if (failed != NULL) *failed = r;
             return status;

@@ -32,8 +32,10 @@ typedef struct {
 /* The gains of robot.yaml (Gamma_inv from its Gamma). */
 void panda_newton_euler_gains_default(panda_newton_euler_gains *gains);
 
-/* PANDA_OK if scalar gains and the diagonals of the matrix gains are positive,
- * else PANDA_ERR_GAINS (definiteness of full matrices is the caller's duty). */
+/* PANDA_OK if every entry of every gain and of Gamma_inv is finite (an infinite
+ * Gamma_inv, from a Gamma too small to invert, is refused) and the scalar gains and the
+ * diagonals of the matrix gains are positive, else PANDA_ERR_GAINS (definiteness of
+ * full matrices is the caller's duty). */
 int panda_newton_euler_gains_check(const panda_newton_euler_gains *gains);
 
 /* One control tick: the joint torques tau (PANDA_N_JOINTS) and the time derivative of
@@ -54,6 +56,8 @@ int panda_newton_euler_step(const panda_newton_euler_gains *gains,
 /* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
  * IN (PANDA_NEWTON_EULER_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d m_hat one after
  * the other, row r of OUT (PANDA_NEWTON_EULER_BATCH_OUT entries) receives tau dm_hat.
+ * A row whose inputs hold NaN or an infinity is refused (PANDA_ERR_NONFINITE, not
+ * computed; panda_newton_euler_step itself checks only its outputs).
  * Returns PANDA_OK, or the status of the first row that fails (its index in *FAILED
  * if FAILED is not NULL; the rows before it are written). */
 #define PANDA_NEWTON_EULER_BATCH_IN 104

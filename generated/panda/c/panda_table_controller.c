@@ -5376,10 +5376,28 @@ void panda_table_controller_gains_default(panda_table_controller_gains *gains)
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int panda_table_controller_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int panda_table_controller_gains_check(const panda_table_controller_gains *gains)
 {
     int i;
     if (gains == NULL) return PANDA_ERR_NULL;
+    if (!panda_table_controller_finite(&gains->kr, 1)) return PANDA_ERR_GAINS;
+    if (!panda_table_controller_finite(gains->Kv, 6)) return PANDA_ERR_GAINS;
+    if (!panda_table_controller_finite(gains->Kp, 6)) return PANDA_ERR_GAINS;
+    if (!panda_table_controller_finite(gains->Kf, 1)) return PANDA_ERR_GAINS;
+    if (!panda_table_controller_finite(&gains->sigma, 1)) return PANDA_ERR_GAINS;
+    if (!panda_table_controller_finite(gains->Gamma_inv, 5041)) return PANDA_ERR_GAINS;
     if (!(gains->kr > 0.0)) return PANDA_ERR_GAINS;
     for (i = 0; i < 6; ++i)
         if (!(gains->Kv[i] > 0.0)) return PANDA_ERR_GAINS;
@@ -5393,16 +5411,6 @@ int panda_table_controller_gains_check(const panda_table_controller_gains *gains
         if (!(gains->Gamma_inv[b * 5041 + r * 71 + r] > 0.0)) return PANDA_ERR_GAINS;
     }
     return PANDA_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int panda_table_controller_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 /* The regressor products of one block W (R x P, row-major, R <= 6):
@@ -5513,7 +5521,12 @@ int panda_table_controller_step_batch(const panda_table_controller_gains *gains,
     for (r = 0; r < count; ++r) {
         const double *x = in + r * PANDA_TABLE_CONTROLLER_BATCH_IN;
         double *o = out + r * PANDA_TABLE_CONTROLLER_BATCH_OUT;
-        int status = panda_table_controller_step(gains, table, k[r], x + 0, x + 7, x + 14, x + 15, o + 0, o + 7);
+        int status;
+        if (!panda_table_controller_finite(x, PANDA_TABLE_CONTROLLER_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return PANDA_ERR_NONFINITE;
+        }
+        status = panda_table_controller_step(gains, table, k[r], x + 0, x + 7, x + 14, x + 15, o + 0, o + 7);
         if (status != PANDA_OK) {
             if (failed != NULL) *failed = r;
             return status;

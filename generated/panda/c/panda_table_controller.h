@@ -35,8 +35,10 @@ typedef struct {
 /* The gains of robot.yaml (Gamma_inv from its Gamma). */
 void panda_table_controller_gains_default(panda_table_controller_gains *gains);
 
-/* PANDA_OK if scalar gains and the diagonals of the matrix gains are positive,
- * else PANDA_ERR_GAINS (definiteness of full matrices is the caller's duty). */
+/* PANDA_OK if every entry of every gain and of Gamma_inv is finite (an infinite
+ * Gamma_inv, from a Gamma too small to invert, is refused) and the scalar gains and the
+ * diagonals of the matrix gains are positive, else PANDA_ERR_GAINS (definiteness of
+ * full matrices is the caller's duty). */
 int panda_table_controller_gains_check(const panda_table_controller_gains *gains);
 
 /* One control tick: the joint torques tau (PANDA_N_JOINTS) and the time derivative of
@@ -56,6 +58,8 @@ int panda_table_controller_step(const panda_table_controller_gains *gains,
  * IN (PANDA_TABLE_CONTROLLER_BATCH_IN entries) packs the step's array inputs q dq lam theta one after
  * the other, row r of OUT (PANDA_TABLE_CONTROLLER_BATCH_OUT entries) receives tau dtheta.
  * k[r] is row r's control tick.
+ * A row whose inputs hold NaN or an infinity is refused (PANDA_ERR_NONFINITE, not
+ * computed; panda_table_controller_step itself checks only its outputs).
  * Returns PANDA_OK, or the status of the first row that fails (its index in *FAILED
  * if FAILED is not NULL; the rows before it are written). */
 #define PANDA_TABLE_CONTROLLER_BATCH_IN 86

@@ -509,10 +509,27 @@ void planar3_computed_torque_gains_default(planar3_computed_torque_gains *gains)
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int planar3_computed_torque_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int planar3_computed_torque_gains_check(const planar3_computed_torque_gains *gains)
 {
     int i;
     if (gains == NULL) return PLANAR3_ERR_NULL;
+    if (!planar3_computed_torque_finite(&gains->kr, 1)) return PLANAR3_ERR_GAINS;
+    if (!planar3_computed_torque_finite(gains->Kv, 2)) return PLANAR3_ERR_GAINS;
+    if (!planar3_computed_torque_finite(gains->Kp, 2)) return PLANAR3_ERR_GAINS;
+    if (!planar3_computed_torque_finite(gains->Kf, 1)) return PLANAR3_ERR_GAINS;
+    if (!planar3_computed_torque_finite(gains->Gamma_inv, 144)) return PLANAR3_ERR_GAINS;
     if (!(gains->kr > 0.0)) return PLANAR3_ERR_GAINS;
     for (i = 0; i < 2; ++i)
         if (!(gains->Kv[i] > 0.0)) return PLANAR3_ERR_GAINS;
@@ -525,16 +542,6 @@ int planar3_computed_torque_gains_check(const planar3_computed_torque_gains *gai
         if (!(gains->Gamma_inv[b * 144 + r * 12 + r] > 0.0)) return PLANAR3_ERR_GAINS;
     }
     return PLANAR3_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int planar3_computed_torque_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 int planar3_computed_torque_step(const planar3_computed_torque_gains *gains,
@@ -569,7 +576,12 @@ int planar3_computed_torque_step_batch(const planar3_computed_torque_gains *gain
     for (r = 0; r < count; ++r) {
         const double *x = in + r * PLANAR3_COMPUTED_TORQUE_BATCH_IN;
         double *o = out + r * PLANAR3_COMPUTED_TORQUE_BATCH_OUT;
-        int status = planar3_computed_torque_step(gains, x + 0, x + 3, x + 6, x + 7, x + 9, x + 11, x + 13, x + 14, o + 0, o + 3);
+        int status;
+        if (!planar3_computed_torque_finite(x, PLANAR3_COMPUTED_TORQUE_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return PLANAR3_ERR_NONFINITE;
+        }
+        status = planar3_computed_torque_step(gains, x + 0, x + 3, x + 6, x + 7, x + 9, x + 11, x + 13, x + 14, o + 0, o + 3);
         if (status != PLANAR3_OK) {
             if (failed != NULL) *failed = r;
             return status;

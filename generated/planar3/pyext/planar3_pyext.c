@@ -10,7 +10,9 @@
  * controller object), k an int.  An array input is read in place through the buffer protocol
  * when it is a C-contiguous float64 array or buffer of exactly the declared shape; otherwise the
  * function returns None (and sets no exception) so that the Python wrapper takes its general
- * path (check_shapes, conversion) with its own error messages.  On success it returns a tuple
+ * path (_runtime.step_inputs, conversion) with its own error messages; so it does for an input
+ * holding NaN or an infinity (the wrapper names it), and for a tick that is not exactly a
+ * Python int (a bool, a numpy integer, one beyond a C long: the wrapper checks it).  On success it returns a tuple
  * of new float64 arrays (tau, d/dt estimate[, dz]); on a nonzero status of <prefix>_step it
  * raises _planar3_ext.Status(status), which the wrapper turns into its usual error.
  */
@@ -18,6 +20,8 @@
 #include <Python.h>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
+#include <float.h>
+#include <math.h>
 #include <string.h>
 
 #include "planar3_lagrange.h"
@@ -70,6 +74,15 @@ static int exact_doubles(PyObject *obj, arg_t *a, int ndim, Py_ssize_t d0, Py_ss
     return 1;
 }
 
+/* 1 when the COUNT doubles at X are all finite (branch-free, as <prefix>_finite). */
+static int all_finite(const double *x, Py_ssize_t count)
+{
+    Py_ssize_t i;
+    int bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
 static void release(arg_t *args, int count)
 {
     int i;
@@ -112,20 +125,28 @@ static PyObject *ext_lagrange(PyObject *self, PyObject *const *args, Py_ssize_t 
     if (gains == NULL) return NULL;
     if (!exact_doubles(args[1], &arg[0], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[0].data, 3)) goto fallback;
     if (!exact_doubles(args[2], &arg[1], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[1].data, 3)) goto fallback;
     if (!exact_doubles(args[3], &arg[2], 1, 1, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[2].data, 1)) goto fallback;
     if (!exact_doubles(args[4], &arg[3], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[3].data, 2)) goto fallback;
     if (!exact_doubles(args[5], &arg[4], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[4].data, 2)) goto fallback;
     if (!exact_doubles(args[6], &arg[5], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[5].data, 2)) goto fallback;
     if (!exact_doubles(args[7], &arg[6], 1, 1, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[6].data, 1)) goto fallback;
     if (!exact_doubles(args[8], &arg[7], 1, 12, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[7].data, 12)) goto fallback;
     out[0] = new_doubles(1, 3, 1);
     if (out[0] == NULL) goto done;
     out[1] = new_doubles(1, 12, 1);
@@ -173,6 +194,7 @@ static PyObject *ext_table(PyObject *self, PyObject *const *args, Py_ssize_t nar
     if (gains == NULL) return NULL;
     table = (planar3_table const *)struct_bytes(args[1], sizeof(planar3_table), "table");
     if (table == NULL) return NULL;
+    if (!PyLong_CheckExact(args[2])) Py_RETURN_NONE;  /* a bool, a numpy integer, ...: the general path */
     k = PyLong_AsLong(args[2]);
     if (k == -1 && PyErr_Occurred()) {  /* not a C long: the general path decides */
         PyErr_Clear();
@@ -180,12 +202,16 @@ static PyObject *ext_table(PyObject *self, PyObject *const *args, Py_ssize_t nar
     }
     if (!exact_doubles(args[3], &arg[0], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[0].data, 3)) goto fallback;
     if (!exact_doubles(args[4], &arg[1], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[1].data, 3)) goto fallback;
     if (!exact_doubles(args[5], &arg[2], 1, 1, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[2].data, 1)) goto fallback;
     if (!exact_doubles(args[6], &arg[3], 1, 12, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[3].data, 12)) goto fallback;
     out[0] = new_doubles(1, 3, 1);
     if (out[0] == NULL) goto done;
     out[1] = new_doubles(1, 12, 1);
@@ -231,20 +257,28 @@ static PyObject *ext_newton_euler(PyObject *self, PyObject *const *args, Py_ssiz
     if (gains == NULL) return NULL;
     if (!exact_doubles(args[1], &arg[0], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[0].data, 3)) goto fallback;
     if (!exact_doubles(args[2], &arg[1], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[1].data, 3)) goto fallback;
     if (!exact_doubles(args[3], &arg[2], 1, 1, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[2].data, 1)) goto fallback;
     if (!exact_doubles(args[4], &arg[3], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[3].data, 2)) goto fallback;
     if (!exact_doubles(args[5], &arg[4], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[4].data, 2)) goto fallback;
     if (!exact_doubles(args[6], &arg[5], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[5].data, 2)) goto fallback;
     if (!exact_doubles(args[7], &arg[6], 1, 1, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[6].data, 1)) goto fallback;
     if (!exact_doubles(args[8], &arg[7], 2, 3, 10)) goto fallback;
     ++got;
+    if (!all_finite(arg[7].data, 30)) goto fallback;
     out[0] = new_doubles(1, 3, 1);
     if (out[0] == NULL) goto done;
     out[1] = new_doubles(2, 3, 10);
@@ -290,20 +324,28 @@ static PyObject *ext_computed_torque(PyObject *self, PyObject *const *args, Py_s
     if (gains == NULL) return NULL;
     if (!exact_doubles(args[1], &arg[0], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[0].data, 3)) goto fallback;
     if (!exact_doubles(args[2], &arg[1], 1, 3, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[1].data, 3)) goto fallback;
     if (!exact_doubles(args[3], &arg[2], 1, 1, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[2].data, 1)) goto fallback;
     if (!exact_doubles(args[4], &arg[3], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[3].data, 2)) goto fallback;
     if (!exact_doubles(args[5], &arg[4], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[4].data, 2)) goto fallback;
     if (!exact_doubles(args[6], &arg[5], 1, 2, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[5].data, 2)) goto fallback;
     if (!exact_doubles(args[7], &arg[6], 1, 1, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[6].data, 1)) goto fallback;
     if (!exact_doubles(args[8], &arg[7], 1, 12, 1)) goto fallback;
     ++got;
+    if (!all_finite(arg[7].data, 12)) goto fallback;
     out[0] = new_doubles(1, 3, 1);
     if (out[0] == NULL) goto done;
     out[1] = new_doubles(1, 12, 1);

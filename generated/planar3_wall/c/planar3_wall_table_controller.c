@@ -359,10 +359,28 @@ void planar3_wall_table_controller_gains_default(planar3_wall_table_controller_g
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int planar3_wall_table_controller_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int planar3_wall_table_controller_gains_check(const planar3_wall_table_controller_gains *gains)
 {
     int i;
     if (gains == NULL) return PLANAR3_WALL_ERR_NULL;
+    if (!planar3_wall_table_controller_finite(&gains->kr, 1)) return PLANAR3_WALL_ERR_GAINS;
+    if (!planar3_wall_table_controller_finite(gains->Kv, 2)) return PLANAR3_WALL_ERR_GAINS;
+    if (!planar3_wall_table_controller_finite(gains->Kp, 2)) return PLANAR3_WALL_ERR_GAINS;
+    if (!planar3_wall_table_controller_finite(gains->Kf, 1)) return PLANAR3_WALL_ERR_GAINS;
+    if (!planar3_wall_table_controller_finite(&gains->sigma, 1)) return PLANAR3_WALL_ERR_GAINS;
+    if (!planar3_wall_table_controller_finite(gains->Gamma_inv, 144)) return PLANAR3_WALL_ERR_GAINS;
     if (!(gains->kr > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     for (i = 0; i < 2; ++i)
         if (!(gains->Kv[i] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
@@ -376,16 +394,6 @@ int planar3_wall_table_controller_gains_check(const planar3_wall_table_controlle
         if (!(gains->Gamma_inv[b * 144 + r * 12 + r] > 0.0)) return PLANAR3_WALL_ERR_GAINS;
     }
     return PLANAR3_WALL_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int planar3_wall_table_controller_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 /* The regressor products of one block W (R x P, row-major, R <= 2):
@@ -496,7 +504,12 @@ int planar3_wall_table_controller_step_batch(const planar3_wall_table_controller
     for (r = 0; r < count; ++r) {
         const double *x = in + r * PLANAR3_WALL_TABLE_CONTROLLER_BATCH_IN;
         double *o = out + r * PLANAR3_WALL_TABLE_CONTROLLER_BATCH_OUT;
-        int status = planar3_wall_table_controller_step(gains, table, k[r], x + 0, x + 3, x + 6, x + 7, o + 0, o + 3);
+        int status;
+        if (!planar3_wall_table_controller_finite(x, PLANAR3_WALL_TABLE_CONTROLLER_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return PLANAR3_WALL_ERR_NONFINITE;
+        }
+        status = planar3_wall_table_controller_step(gains, table, k[r], x + 0, x + 3, x + 6, x + 7, o + 0, o + 3);
         if (status != PLANAR3_WALL_OK) {
             if (failed != NULL) *failed = r;
             return status;

@@ -403,10 +403,27 @@ void scara4_computed_torque_gains_default(scara4_computed_torque_gains *gains)
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int scara4_computed_torque_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int scara4_computed_torque_gains_check(const scara4_computed_torque_gains *gains)
 {
     int i;
     if (gains == NULL) return SCARA4_ERR_NULL;
+    if (!scara4_computed_torque_finite(&gains->kr, 1)) return SCARA4_ERR_GAINS;
+    if (!scara4_computed_torque_finite(gains->Kv, 3)) return SCARA4_ERR_GAINS;
+    if (!scara4_computed_torque_finite(gains->Kp, 3)) return SCARA4_ERR_GAINS;
+    if (!scara4_computed_torque_finite(gains->Kf, 1)) return SCARA4_ERR_GAINS;
+    if (!scara4_computed_torque_finite(gains->Gamma_inv, 64)) return SCARA4_ERR_GAINS;
     if (!(gains->kr > 0.0)) return SCARA4_ERR_GAINS;
     for (i = 0; i < 3; ++i)
         if (!(gains->Kv[i] > 0.0)) return SCARA4_ERR_GAINS;
@@ -419,16 +436,6 @@ int scara4_computed_torque_gains_check(const scara4_computed_torque_gains *gains
         if (!(gains->Gamma_inv[b * 64 + r * 8 + r] > 0.0)) return SCARA4_ERR_GAINS;
     }
     return SCARA4_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int scara4_computed_torque_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 int scara4_computed_torque_step(const scara4_computed_torque_gains *gains,
@@ -463,7 +470,12 @@ int scara4_computed_torque_step_batch(const scara4_computed_torque_gains *gains,
     for (r = 0; r < count; ++r) {
         const double *x = in + r * SCARA4_COMPUTED_TORQUE_BATCH_IN;
         double *o = out + r * SCARA4_COMPUTED_TORQUE_BATCH_OUT;
-        int status = scara4_computed_torque_step(gains, x + 0, x + 4, x + 8, x + 9, x + 12, x + 15, x + 18, x + 19, o + 0, o + 4);
+        int status;
+        if (!scara4_computed_torque_finite(x, SCARA4_COMPUTED_TORQUE_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return SCARA4_ERR_NONFINITE;
+        }
+        status = scara4_computed_torque_step(gains, x + 0, x + 4, x + 8, x + 9, x + 12, x + 15, x + 18, x + 19, o + 0, o + 4);
         if (status != SCARA4_OK) {
             if (failed != NULL) *failed = r;
             return status;

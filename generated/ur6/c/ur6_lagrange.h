@@ -33,8 +33,10 @@ typedef struct {
 /* The gains of robot.yaml (Gamma_inv from its Gamma). */
 void ur6_lagrange_gains_default(ur6_lagrange_gains *gains);
 
-/* UR6_OK if scalar gains and the diagonals of the matrix gains are positive,
- * else UR6_ERR_GAINS (definiteness of full matrices is the caller's duty). */
+/* UR6_OK if every entry of every gain and of Gamma_inv is finite (an infinite
+ * Gamma_inv, from a Gamma too small to invert, is refused) and the scalar gains and the
+ * diagonals of the matrix gains are positive, else UR6_ERR_GAINS (definiteness of
+ * full matrices is the caller's duty). */
 int ur6_lagrange_gains_check(const ur6_lagrange_gains *gains);
 
 /* One control tick: the joint torques tau (UR6_N_JOINTS) and the time derivative of
@@ -55,6 +57,8 @@ int ur6_lagrange_step(const ur6_lagrange_gains *gains,
 /* COUNT steps in one call (simulations, batched evaluation, the Python bindings): row r of
  * IN (UR6_LAGRANGE_BATCH_IN entries) packs the step's array inputs q dq lam q2d dq2d ddq2d lam_d theta one after
  * the other, row r of OUT (UR6_LAGRANGE_BATCH_OUT entries) receives tau dtheta.
+ * A row whose inputs hold NaN or an infinity is refused (UR6_ERR_NONFINITE, not
+ * computed; ur6_lagrange_step itself checks only its outputs).
  * Returns UR6_OK, or the status of the first row that fails (its index in *FAILED
  * if FAILED is not NULL; the rows before it are written). */
 #define UR6_LAGRANGE_BATCH_IN 79

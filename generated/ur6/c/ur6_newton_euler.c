@@ -2091,10 +2091,26 @@ void ur6_newton_euler_gains_default(ur6_newton_euler_gains *gains)
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int ur6_newton_euler_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int ur6_newton_euler_gains_check(const ur6_newton_euler_gains *gains)
 {
     int i;
     if (gains == NULL) return UR6_ERR_NULL;
+    if (!ur6_newton_euler_finite(&gains->kr, 1)) return UR6_ERR_GAINS;
+    if (!ur6_newton_euler_finite(&gains->rho, 1)) return UR6_ERR_GAINS;
+    if (!ur6_newton_euler_finite(gains->Kf, 1)) return UR6_ERR_GAINS;
+    if (!ur6_newton_euler_finite(gains->Gamma_inv, 600)) return UR6_ERR_GAINS;
     if (!(gains->kr > 0.0)) return UR6_ERR_GAINS;
     if (!(gains->rho > 0.0)) return UR6_ERR_GAINS;
     for (i = 0; i < 1; ++i)
@@ -2104,16 +2120,6 @@ int ur6_newton_euler_gains_check(const ur6_newton_euler_gains *gains)
         if (!(gains->Gamma_inv[b * 100 + r * 10 + r] > 0.0)) return UR6_ERR_GAINS;
     }
     return UR6_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int ur6_newton_euler_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 int ur6_newton_euler_step(const ur6_newton_euler_gains *gains,
@@ -2160,7 +2166,12 @@ int ur6_newton_euler_step_batch(const ur6_newton_euler_gains *gains,
     for (r = 0; r < count; ++r) {
         const double *x = in + r * UR6_NEWTON_EULER_BATCH_IN;
         double *o = out + r * UR6_NEWTON_EULER_BATCH_OUT;
-        int status = ur6_newton_euler_step(gains, x + 0, x + 6, x + 12, x + 13, x + 18, x + 23, x + 28, x + 29, o + 0, o + 6);
+        int status;
+        if (!ur6_newton_euler_finite(x, UR6_NEWTON_EULER_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return UR6_ERR_NONFINITE;
+        }
+        status = ur6_newton_euler_step(gains, x + 0, x + 6, x + 12, x + 13, x + 18, x + 23, x + 28, x + 29, o + 0, o + 6);
         if (status != UR6_OK) {
             if (failed != NULL) *failed = r;
             return status;

@@ -2675,10 +2675,28 @@ void ur6_table_controller_gains_default(ur6_table_controller_gains *gains)
     gains->Gamma_diagonal = 1;
 }
 
+/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
+ * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
+ * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
+static int ur6_table_controller_finite(const double *x, int count)
+{
+    int i, bad = 0;
+    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
+    return !bad;
+}
+
+/* Every entry of every gain and of Gamma_inv finite (an infinite Gamma_inv, from a Gamma
+ * too small to invert, is refused), the scalar gains and the diagonals positive. */
 int ur6_table_controller_gains_check(const ur6_table_controller_gains *gains)
 {
     int i;
     if (gains == NULL) return UR6_ERR_NULL;
+    if (!ur6_table_controller_finite(&gains->kr, 1)) return UR6_ERR_GAINS;
+    if (!ur6_table_controller_finite(gains->Kv, 5)) return UR6_ERR_GAINS;
+    if (!ur6_table_controller_finite(gains->Kp, 5)) return UR6_ERR_GAINS;
+    if (!ur6_table_controller_finite(gains->Kf, 1)) return UR6_ERR_GAINS;
+    if (!ur6_table_controller_finite(&gains->sigma, 1)) return UR6_ERR_GAINS;
+    if (!ur6_table_controller_finite(gains->Gamma_inv, 2500)) return UR6_ERR_GAINS;
     if (!(gains->kr > 0.0)) return UR6_ERR_GAINS;
     for (i = 0; i < 5; ++i)
         if (!(gains->Kv[i] > 0.0)) return UR6_ERR_GAINS;
@@ -2692,16 +2710,6 @@ int ur6_table_controller_gains_check(const ur6_table_controller_gains *gains)
         if (!(gains->Gamma_inv[b * 2500 + r * 50 + r] > 0.0)) return UR6_ERR_GAINS;
     }
     return UR6_OK;
-}
-
-/* 1 when x[0], ..., x[count - 1] are all finite.  Branch-free (|x| <= DBL_MAX is false for
- * an infinity and for NaN), so the compiler vectorizes it: a test and a branch per element
- * cost the table tick a fifth of its time (docs/performance.md, "The output check"). */
-static int ur6_table_controller_finite(const double *x, int count)
-{
-    int i, bad = 0;
-    for (i = 0; i < count; ++i) bad |= !(fabs(x[i]) <= DBL_MAX);
-    return !bad;
 }
 
 /* The regressor products of one block W (R x P, row-major, R <= 5):
@@ -2812,7 +2820,12 @@ int ur6_table_controller_step_batch(const ur6_table_controller_gains *gains, con
     for (r = 0; r < count; ++r) {
         const double *x = in + r * UR6_TABLE_CONTROLLER_BATCH_IN;
         double *o = out + r * UR6_TABLE_CONTROLLER_BATCH_OUT;
-        int status = ur6_table_controller_step(gains, table, k[r], x + 0, x + 6, x + 12, x + 13, o + 0, o + 6);
+        int status;
+        if (!ur6_table_controller_finite(x, UR6_TABLE_CONTROLLER_BATCH_IN)) {  /* NaN or infinite inputs: refused, not computed */
+            if (failed != NULL) *failed = r;
+            return UR6_ERR_NONFINITE;
+        }
+        status = ur6_table_controller_step(gains, table, k[r], x + 0, x + 6, x + 12, x + 13, o + 0, o + 6);
         if (status != UR6_OK) {
             if (failed != NULL) *failed = r;
             return status;
