@@ -278,9 +278,11 @@ def build_file(path: str | Path, outdir: str | Path = "generated", check: bool =
     and the diff lines (empty when written, or when the check found no difference).
     ``before_build(spec)``: input checks run after loading, before any derivation (the
     CLI's joint-limit check, docs/limits.md); they raise InputError to stop.  A build
-    that writes works in a staging folder next to the output from the start (the table is
-    streamed there, so that writing it is a rename), which a killed build leaves for the
-    next one to clean (ahcgen/codegen/outdir.py)."""
+    into an existing folder works in a staging folder next to the output from the start
+    (the table is streamed there, so that writing it is a rename), which a killed build
+    leaves for the next one to clean (ahcgen/codegen/outdir.py); a build into a folder
+    that does not exist yet streams the table to the system's temporary directory and
+    creates the folder only when it writes (a refused build writes nothing)."""
     spec = load_robot(path)
     if before_build is not None:
         before_build(spec)
@@ -288,6 +290,10 @@ def build_file(path: str | Path, outdir: str | Path = "generated", check: bool =
     if check:
         result = build(spec, progress)
         return result, diff_build(result, target)
+    if not target.parent.is_dir():
+        result = build(spec, progress)
+        write_build(result, target)
+        return result, []
     with Staging(target) as stage:
         result = build(spec, progress, table_dir=stage.path)
         write_build(result, target, stage)

@@ -120,6 +120,7 @@ def test_a_build_killed_while_streaming_the_table_is_cleaned_by_the_next(tmp_pat
     between the two renames of the swap; each time the next build leaves only the output."""
     robot = short_planar3(tmp_path)
     out = tmp_path / "out"
+    out.mkdir()  # an existing -o: the build stages there from the start
     res = ahcgen_build(robot, out, crash="table")
     assert res.returncode == -signal.SIGKILL, res.stderr[-2000:]
     leftovers = hidden(out)
@@ -133,7 +134,7 @@ def test_a_build_killed_while_streaming_the_table_is_cleaned_by_the_next(tmp_pat
     res = ahcgen_build(robot, out, crash="swap")
     assert res.returncode == -signal.SIGKILL, res.stderr[-2000:]
     assert not (out / "planar3").exists() and hidden(out)
-    res = ahcgen_build(robot, out)
+    res = ahcgen_build(robot, out)  # restores the previous output, cleans, writes the new one
     assert res.returncode == 0, res.stderr[-2000:]
     assert sorted(p.name for p in out.iterdir()) == ["planar3"]
     assert snapshot(out / "planar3") == good  # the same input: the same bytes
