@@ -106,9 +106,8 @@ def real_array(where, name, x):
                 return _np.array([float(v) for v in flat], dtype=float).reshape(a.shape)
             except (OverflowError, ValueError, TypeError):
                 pass
-        got = type(flat[0]).__name__ if flat.size and not all(isinstance(v, numbers.Real) for v in flat) else "Python objects"
         raise _refused(InputTypeError, name, "%s%s must be real numbers, got %s"
-                       % (_prefix(where), name, _first_not_real(flat) or got))
+                       % (_prefix(where), name, _first_not_real(flat) or "numbers too large for a float"))
     if kind not in _REAL_KINDS:
         raise _refused(InputTypeError, name, "%s%s must be real numbers, got %s (%s)"
                        % (_prefix(where), name, _KIND_NAMES.get(kind, "dtype %s" % a.dtype), a.dtype))
