@@ -111,7 +111,7 @@ def real_array(where, name, x):
     if kind not in _REAL_KINDS:
         raise _refused(InputTypeError, name, "%s%s must be real numbers, got %s (%s)"
                        % (_prefix(where), name, _KIND_NAMES.get(kind, "dtype %s" % a.dtype), a.dtype))
-    return a if a.dtype == _np.float64 else a.astype(_np.float64)
+    return a if a.dtype.char == "d" else a.astype(_np.float64)
 
 
 def _first_not_real(flat):
@@ -130,6 +130,8 @@ def shape_checked(where, name, a, shape):
     """``a`` (a float array) in its declared ``shape``: a vector (n,) may also come as a row
     or a column; a matrix (rows, cols) must come exactly so (m_hat.T is refused, not
     reread).  InputShapeError naming the argument and the expected shape."""
+    if a.shape == shape:
+        return a
     shape = tuple(shape)
     if len(shape) == 2:
         if a.shape != shape:
@@ -158,14 +160,13 @@ def step_inputs(where, args, values):
     real numbers (real_array), the declared shapes (shape_checked), finite.  Returns them as
     float64 arrays of the declared shapes; raises the first refusal, naming the argument.
     Both backends call this on every input that is not an exact float64 array."""
-    out = []
-    for (name, shape), x in zip(args, values):
-        out.append(shape_checked(where, name, real_array(where, name, x), shape))
-    for (name, _), a in zip(args, out):
-        exc = _not_finite(where, name, a)
-        if exc is not None:
-            raise exc
-    return tuple(out)
+    out = tuple(shape_checked(where, name, real_array(where, name, x), shape) for (name, shape), x in zip(args, values))
+    if not _np.isfinite(_np.concatenate([a.reshape(-1) for a in out])).all():  # one test; which one, only if not
+        for (name, _), a in zip(args, out):
+            exc = _not_finite(where, name, a)
+            if exc is not None:
+                raise exc
+    return out
 
 
 def step_failure(where, args, values):
