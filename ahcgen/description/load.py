@@ -162,7 +162,10 @@ def load_robot(path) -> RobotSpec:
     """Read, validate and freeze one robot.yaml."""
     loader = _Loader(path)
     try:
-        return loader.load()
+        # every value is checked explicitly (finite, bounded): numpy's overflow and invalid
+        # warnings would only add lines to the one-line refusal
+        with np.errstate(all="ignore"):
+            return loader.load()
     except UNEXPECTED_IN_LOADING as exc:
         import os
 
