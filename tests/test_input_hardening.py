@@ -445,6 +445,24 @@ def test_newton_euler_layout_places_friction_entries():
     assert out[1, 10:].tolist() == [22.0, 1.0, 23.0]
 
 
+def test_singular_mbar_along_the_trajectory_is_one_line():
+    """A configuration of the trajectory where an independent joint moves no mass: the
+    gains' check names the time and the joint instead of LinAlgError."""
+    from types import SimpleNamespace
+
+    from ahcgen.gains.along import AlongTrajectory, check_inertia
+
+    spec = SimpleNamespace(source="robot.yaml", joint_names=("a", "b", "c"),
+                           constraint=SimpleNamespace(independent=(0, 2)))
+    Mbar = np.array([np.eye(2), np.diag([1.0, 0.0]), np.eye(2)])
+    along = AlongTrajectory(np.array([0.0, 0.5, 1.0]), np.zeros((3, 3)), Mbar)
+    with pytest.raises(InputError) as info:
+        check_inertia(spec, along)
+    assert info.value.key == "trajectory.q2d"
+    assert "t = 0.5 s" in info.value.problem and "joint c" in info.value.problem
+    check_inertia(spec, AlongTrajectory(np.array([0.0]), np.zeros((1, 3)), np.eye(2)[None]))
+
+
 # ---- expressions: bounded as a whole ---------------------------------------------------------------
 @pytest.mark.parametrize("text, word", [
     ("((((5*t)**64)**64)**64)**64", "nested powers"),

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from ..symbolic.trajectory import trajectory_function
 
 #: at most this many ticks of the trajectory are sampled (evenly, always t = 0 and the end)
@@ -55,6 +56,28 @@ class AlongTrajectory:
     def diagonal(self) -> np.ndarray:
         """(S, m): Mbar_jj(t)."""
         return np.einsum("sjj->sj", self.Mbar)
+
+
+#: Mbar's smallest eigenvalue must exceed this fraction of its largest at every sample
+MIN_INERTIA_RATIO = 1e-12
+
+
+def check_inertia(spec, along: AlongTrajectory) -> None:
+    """Mbar (2.6) positive definite at every (finite) sample: InputError naming the time and
+    the independent joint with the largest share of the null direction, instead of a
+    singular-matrix traceback in the gains (a URDF joint that moves no mass there)."""
+    if len(along.t) == 0:
+        return
+    M = 0.5 * (along.Mbar + along.Mbar.transpose(0, 2, 1))
+    w, V = np.linalg.eigh(M)
+    bad = ~(w[:, 0] > MIN_INERTIA_RATIO * np.maximum(w[:, -1], 0.0)) | ~(w[:, -1] > 0)
+    if bad.any():
+        k = int(np.argmax(bad))
+        j = int(np.argmax(np.abs(V[k, :, 0])))
+        name = spec.joint_names[spec.constraint.independent[j]]
+        raise InputError(spec.source, "trajectory.q2d",
+                         f"the reduced inertia Mbar (2.6) is singular at t = {along.t[k]:.6g} s (joint {name} "
+                         f"moves no mass there: smallest eigenvalue {w[k, 0]:.3g}); the controllers cannot act on it")
 
 
 def sample_ticks(n_ticks: int, limit: int = MAX_SAMPLES) -> np.ndarray:

@@ -58,6 +58,9 @@ def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None
         if len(along.t) == 0:
             raise InputError(spec.source, "gains.auto", "Mbar is not finite anywhere along the desired "
                              "trajectory (trajectory.q2d): nothing to compute the gains from")
+        from .along import check_inertia
+
+        check_inertia(spec, along)
         auto = auto_gains(spec, along, reg, CONTROLLERS, g.auto.bandwidth)
         _check_auto(spec, auto)
     per = {name: dict(values) for name, values in g.per_controller}

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..description.schema import gain_matrix
 from ..errors import InputError
+from .along import check_inertia
 
 #: the sampled velocity loop diverges at h Kv_jj / Mbar_jj = 2 (period-2 oscillation)
 SAMPLING_LIMIT = 2.0
@@ -75,6 +76,7 @@ def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
     h = float(spec.trajectory.dt)
     if len(along.t) == 0:  # nowhere finite: the table refuses the trajectory, naming the tick
         return []
+    check_inertia(spec, along)
     names = [spec.joint_names[j] for j in spec.constraint.independent]
     m = spec.m
     notes = []
