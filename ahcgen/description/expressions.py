@@ -459,7 +459,7 @@ def _math_reason(exc: Exception) -> str:
         return "overflow"
     if isinstance(exc, ZeroDivisionError):
         return "division by zero"
-    return "outside the function's domain"
+    return "outside the function's real domain (the value would be complex or infinite)"
 
 
 __all__ = ["parse_expression", "evaluate_constant", "MAX_DEPTH", "MAX_CALL_DEPTH", "MAX_MAGNITUDE", "FUNCTIONS", "CONSTANTS", "RESERVED_NAMES",
