@@ -348,6 +348,21 @@ def test_fixed_joint_zero_axis_accepted(tmp_path):
     assert spec.joint_names == ("j1", "j2", "j3")
 
 
+def test_joint_named_like_a_link_accepted(tmp_path):
+    """Joints and links have separate names in URDF (anymal, z1, so100 reuse them);
+    Pinocchio's reduction of the locked branch found "several frames" by that name.
+    The chain equals the same robot's with the joint renamed."""
+    renamed = BRANCH3.replace('name="j3"', 'name="link3"')
+    document = doc(**{"trajectory.q2d": {"j1": "sin(t)", "link3": "0.05*t"}})
+    a = load_robot(write(tmp_path / "a", document, renamed))
+    b = load_robot(write(tmp_path / "b", doc()))
+    assert a.joint_names == ("j1", "j2", "link3")
+    for x, y in zip(a.joints, b.joints):
+        np.testing.assert_allclose(x.rotation, y.rotation, atol=1e-15)
+        np.testing.assert_allclose(x.translation, y.translation, atol=1e-15)
+        assert x.inertia == y.inertia and x.axis == y.axis
+
+
 needs_robots = pytest.mark.skipif(not KINOVA.exists(), reason="example-robot-data not installed")
 
 

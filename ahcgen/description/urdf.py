@@ -332,7 +332,40 @@ def _reduce_to_path(model: pin.Model, path_ids: list[int], reference: np.ndarray
     lock = [j for j in range(1, model.njoints) if j not in keep]
     if not lock:
         return model
-    return pin.buildReducedModel(model, lock, pin.neutral(model) if reference is None else reference)
+    renamed = _rename_shared_joint_names(model)
+    reduced = pin.buildReducedModel(model, lock, pin.neutral(model) if reference is None else reference)
+    for old, new in renamed.items():  # back to the URDF's names
+        _rename_frames(reduced, new, old)
+        for jid in range(reduced.njoints):
+            if reduced.names[jid] == new:
+                reduced.names[jid] = old
+    return reduced
+
+
+#: suffix that keeps a joint's frame apart from a link of the same name while reducing
+_JOINT_SUFFIX = "\x00joint"
+
+
+def _rename_shared_joint_names(model: pin.Model) -> dict[str, str]:
+    """A URDF may name a joint like a link (real robots do); Pinocchio's buildReducedModel
+    then finds "several frames" by that name.  Rename such joints (and their frames) in
+    ``model`` for the reduction; returns old name -> temporary name."""
+    others = {f.name for f in model.frames if f.type != pin.FrameType.JOINT}
+    renamed = {}
+    for jid in range(1, model.njoints):
+        name = model.names[jid]
+        if name in others:
+            renamed[name] = name + _JOINT_SUFFIX
+            model.names[jid] = renamed[name]
+            _rename_frames(model, name, renamed[name], pin.FrameType.JOINT)
+    return renamed
+
+
+def _rename_frames(model: pin.Model, old: str, new: str, kind=None) -> None:
+    for i, frame in enumerate(model.frames):
+        if frame.name == old and (kind is None or frame.type == kind):
+            frame.name = new
+            model.frames[i] = frame
 
 
 def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
