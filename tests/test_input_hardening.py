@@ -363,6 +363,32 @@ def test_joint_named_like_a_link_accepted(tmp_path):
         assert x.inertia == y.inertia and x.axis == y.axis
 
 
+def test_fixed_joint_named_like_its_link_accepted(tmp_path):
+    """b1-z1's fixed joint gripperStator has the name of its child link."""
+    a = load_robot(write(tmp_path / "a", doc(), BRANCH3.replace('name="mid_fixed"', 'name="link1b"')))
+    b = load_robot(write(tmp_path / "b", doc()))
+    for x, y in zip(a.joints, b.joints):
+        np.testing.assert_allclose(x.translation, y.translation, atol=1e-15)
+        assert x.inertia == y.inertia
+
+
+def test_rounding_negative_moment_accepted_real_one_refused(tmp_path):
+    """icub writes ixx = -5.4e-20 (rounding: taken as 0); -1e-3 is refused."""
+    spec = load_robot(write(tmp_path / "a", doc(), BRANCH3.replace('ixx="0.002"', 'ixx="-5.42101e-20"')))
+    assert min(np.diag(spec.joints[2].inertia.inertia_com)) >= 0
+    with pytest.raises(InputError, match="negative moment"):
+        load_robot(write(tmp_path / "b", doc(), BRANCH3.replace('ixx="0.002"', 'ixx="-1e-3"')))
+
+
+def test_zero_zero_position_limit_is_no_limit(tmp_path):
+    """<limit lower="0" upper="0"> on a revolute joint (double_pendulum.urdf) is "not given"."""
+    urdf = BRANCH3.replace('<limit lower="-3" upper="3" effort="10" velocity="5"/>',
+                           '<limit lower="0" upper="0" effort="0" velocity="0"/>')
+    spec = load_robot(write(tmp_path, doc(), urdf))
+    if spec.limits:
+        assert spec.limits[0].lower is None and spec.limits[0].upper is None
+
+
 needs_robots = pytest.mark.skipif(not KINOVA.exists(), reason="example-robot-data not installed")
 
 

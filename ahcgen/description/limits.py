@@ -118,8 +118,9 @@ class LimitSyntaxError(ValueError):
 def urdf_limits(text: str) -> dict[str, dict[str, float]]:
     """``{joint name: {key: value}}`` from the URDF's ``<limit>`` elements.  Revolute and
     prismatic joints give lower/upper when written (a missing one is no limit, not urdfdom's
-    default 0); continuous joints never have a position limit.  velocity and effort are
-    taken when > 0 (a zero means "not given" in many published URDFs)."""
+    default 0), except lower = upper = 0 (a joint that could not move: "not given", as
+    many published URDFs write it); continuous joints never have a position limit.
+    velocity and effort are taken when > 0 (a zero means "not given" likewise)."""
     import xml.etree.ElementTree as ET
 
     out: dict[str, dict[str, float]] = {}
@@ -145,6 +146,8 @@ def urdf_limits(text: str) -> dict[str, dict[str, float]]:
             if attr in ("velocity", "effort") and x <= 0:
                 continue
             given[attr] = x
+        if given.get("lower") == 0.0 and given.get("upper") == 0.0:  # lower = upper = 0: not given
+            del given["lower"], given["upper"]
         out[name] = given
     return out
 

@@ -152,6 +152,9 @@ MAX_MASS, MAX_INERTIA, MAX_LENGTH, MAX_ANGLE = 1e5, 1e6, 1e3, 1e3
 MAX_AXIS, MIN_AXIS = 1e6, 1e-9
 #: joint types whose <axis> means nothing (a fixed joint's axis is ignored)
 AXISLESS = frozenset({"fixed", "floating"})
+#: a negative moment within INERTIA_ROUNDING of the largest (or MIN_INERTIA_ROUNDING, kg m^2)
+#: is rounding in the file, taken as 0
+INERTIA_ROUNDING, MIN_INERTIA_ROUNDING = 1e-9, 1e-15
 #: element -> attribute -> (number of values, |x| bound or None for "any finite number")
 _NUMERIC = {
     "mass": {"value": (1, MAX_MASS)},
@@ -261,12 +264,14 @@ def check_numbers(text: str) -> None:
 
 def _check_inertia(element, where: str) -> None:
     """No negative moment of inertia ixx, iyy, izz (Pinocchio refuses them with a
-    traceback).  Off-diagonal products are taken as written: real robots' files carry
-    slightly indefinite inertias that Pinocchio accepts."""
-    for k in ("ixx", "iyy", "izz"):
-        raw = element.get(k)
-        if raw is not None and float(raw) < 0:
-            raise UrdfError("file", f"{where}: <inertia {k}={raw!r}>: a negative moment of inertia")
+    traceback) beyond rounding (icub writes -5.4e-20; :func:`_joint` clamps those to 0).
+    Off-diagonal products are taken as written: real robots' files carry slightly
+    indefinite inertias that Pinocchio accepts."""
+    moments = {k: float(element.get(k, "0")) for k in ("ixx", "iyy", "izz")}
+    tolerance = max(INERTIA_ROUNDING * max(abs(x) for x in moments.values()), MIN_INERTIA_ROUNDING)
+    for k, x in moments.items():
+        if x < -tolerance:
+            raise UrdfError("file", f"{where}: <inertia {k}={element.get(k)!r}>: a negative moment of inertia")
 
 
 @contextlib.contextmanager
@@ -332,40 +337,42 @@ def _reduce_to_path(model: pin.Model, path_ids: list[int], reference: np.ndarray
     lock = [j for j in range(1, model.njoints) if j not in keep]
     if not lock:
         return model
-    renamed = _rename_shared_joint_names(model)
+    renamed = _rename_shared_names(model)
     reduced = pin.buildReducedModel(model, lock, pin.neutral(model) if reference is None else reference)
-    for old, new in renamed.items():  # back to the URDF's names
-        _rename_frames(reduced, new, old)
+    if renamed:  # back to the URDF's names
+        for i, frame in enumerate(reduced.frames):
+            if frame.name.endswith(_SHARED_SUFFIX):
+                frame.name = frame.name[:-len(_SHARED_SUFFIX)]
+                reduced.frames[i] = frame
         for jid in range(reduced.njoints):
-            if reduced.names[jid] == new:
-                reduced.names[jid] = old
+            if reduced.names[jid].endswith(_SHARED_SUFFIX):
+                reduced.names[jid] = reduced.names[jid][:-len(_SHARED_SUFFIX)]
     return reduced
 
 
-#: suffix that keeps a joint's frame apart from a link of the same name while reducing
-_JOINT_SUFFIX = "\x00joint"
+#: appended to a joint's (or fixed joint's) frame name that a link shares, while reducing
+_SHARED_SUFFIX = "\x00joint"
 
 
-def _rename_shared_joint_names(model: pin.Model) -> dict[str, str]:
-    """A URDF may name a joint like a link (real robots do); Pinocchio's buildReducedModel
-    then finds "several frames" by that name.  Rename such joints (and their frames) in
-    ``model`` for the reduction; returns old name -> temporary name."""
-    others = {f.name for f in model.frames if f.type != pin.FrameType.JOINT}
-    renamed = {}
-    for jid in range(1, model.njoints):
-        name = model.names[jid]
-        if name in others:
-            renamed[name] = name + _JOINT_SUFFIX
-            model.names[jid] = renamed[name]
-            _rename_frames(model, name, renamed[name], pin.FrameType.JOINT)
-    return renamed
+def _rename_shared_names(model: pin.Model) -> bool:
+    """A URDF may name a joint like a link (anymal, z1, so100 do); Pinocchio's
+    buildReducedModel then finds "several frames" by that name.  Every frame other than
+    the link's (a joint's, a fixed joint's) that shares its name gets _SHARED_SUFFIX in
+    ``model``, joints' names with it; True if any was renamed."""
+    from collections import Counter
 
-
-def _rename_frames(model: pin.Model, old: str, new: str, kind=None) -> None:
+    count = Counter(f.name for f in model.frames)
+    renamed = False
     for i, frame in enumerate(model.frames):
-        if frame.name == old and (kind is None or frame.type == kind):
-            frame.name = new
+        if count[frame.name] > 1 and frame.type != pin.FrameType.BODY:
+            if frame.type == pin.FrameType.JOINT:
+                for jid in range(1, model.njoints):
+                    if model.names[jid] == frame.name:
+                        model.names[jid] = frame.name + _SHARED_SUFFIX
+            frame.name = frame.name + _SHARED_SUFFIX
             model.frames[i] = frame
+            renamed = True
+    return renamed
 
 
 def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
@@ -374,12 +381,15 @@ def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
     kind, axis = _kind_and_axis(jmodel)
     placement = pre * model.jointPlacements[jid]
     inertia = model.inertias[jid]
+    inertia_com = np.array(inertia.inertia)
+    for k in range(3):  # rounding in the file (check_numbers refused real negatives)
+        inertia_com[k, k] = max(inertia_com[k, k], 0.0)
     iv = model.joints[jid].idx_v
     return Joint(
         name=model.names[jid], kind=kind, axis=freeze_vec(axis),
         rotation=freeze_mat(placement.rotation), translation=freeze_vec(placement.translation),
         inertia=Inertia(mass=float(inertia.mass), com=freeze_vec(inertia.lever),
-                        inertia_com=freeze_mat(inertia.inertia)),
+                        inertia_com=freeze_mat(inertia_com)),
         # <dynamics damping friction>: viscous and Coulomb nominal values (docs/theory.md section 10)
         viscous=float(model.damping[iv]), coulomb=float(model.friction[iv]))
 
