@@ -275,6 +275,8 @@ class _Loader:
         friction = self.friction(doc["friction"]) if "friction" in doc else (Friction(), True)
         self.section = "joints"
         joints = self.joint_friction(doc.get("joints"), joints, from_urdf=friction[1])
+        if "urdf" in doc["kinematics"]:  # DH links are checked one by one (positive masses, inertias)
+            self.check_urdf_inertia(joints)
         names = tuple(j.name for j in joints)
         self.check_locked_not_dependent(doc.get("constraint"))
         joint_limits = self.joint_limits(doc.get("joints", {}), joints)
@@ -563,6 +565,15 @@ class _Loader:
         names = [j.name for j in joints]
         self.check_joint_names(names, [_join(key, "file")] * len(names))
         return joints, text.encode("utf-8")
+
+    def check_urdf_inertia(self, joints: tuple[Joint, ...]) -> None:
+        """The chain's mass matrix (with robot.yaml's rotor inertias) is positive definite."""
+        from ahcgen.description.urdf import UrdfError, check_mass_matrix
+
+        try:
+            check_mass_matrix(joints)
+        except UrdfError as exc:
+            self.fail(_join("kinematics.urdf", exc.field), exc.problem)
 
     def check_urdf_locks(self, types: dict[str, str]) -> None:
         """Each lock names a moving joint of the URDF, at a value inside its URDF limits."""

@@ -50,10 +50,8 @@ def urdf_chain_from_text(text: str, root: str, tip: str,
     too, and the root link becomes the base."""
     with _pinocchio_errors():
         chain, base = _select(parse_urdf(text, root, tip), root, tip, lock or {})
-        joints = tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
-                       for i in range(1, chain.njoints))
-        check_mass_matrix(joints)
-    return joints
+        return tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
+                     for i in range(1, chain.njoints))
 
 
 #: configurations (seeded) at which the chain's mass matrix must be positive definite
@@ -63,18 +61,21 @@ MIN_MASS_MATRIX_RATIO = 1e-12
 
 
 def check_mass_matrix(joints) -> None:
-    """The chain's mass matrix M(q) (2.3) is positive definite at q = 0 and at a few
-    seeded configurations: every joint moves some mass or inertia (a URDF without
-    <inertial>, or with masses 0, gives a singular M that no controller inverts)."""
+    """The chain's mass matrix M(q) + Ia (2.3, with the rotor inertias of docs/theory.md
+    section 10) is positive definite at q = 0 and at a few seeded configurations: every
+    joint moves some mass or inertia (a URDF without <inertial>, or with masses 0, gives a
+    singular M that no controller inverts)."""
     from ahcgen.description.pinocchio_model import joints_to_pinocchio
 
-    model = joints_to_pinocchio(joints)
+    with _pinocchio_errors():
+        model = joints_to_pinocchio(joints)
     data = model.createData()
+    armature = np.diag([float(j.armature) for j in joints])
     rng = np.random.default_rng(0)
     for k in range(MASS_MATRIX_SAMPLES):
         q = np.zeros(model.nq) if k == 0 else rng.uniform(-np.pi, np.pi, model.nq)
         M = pin.crba(model, data, q)
-        M = 0.5 * (M + M.T)
+        M = 0.5 * (M + M.T) + armature
         w, V = np.linalg.eigh(M)
         if not np.isfinite(w).all():
             raise UrdfError("file", "the chain's mass matrix is not finite")
@@ -411,5 +412,5 @@ def _kind_and_axis(jmodel) -> tuple[str, np.ndarray]:
     return kind, axis / norm
 
 
-__all__ = ["urdf_chain_from_text", "chain_frames", "urdf_joint_types", "read_urdf_text", "parse_urdf", "UrdfError",
+__all__ = ["check_mass_matrix", "urdf_chain_from_text", "chain_frames", "urdf_joint_types", "read_urdf_text", "parse_urdf", "UrdfError",
            "REVOLUTE_MODELS", "PRISMATIC_MODELS"]
