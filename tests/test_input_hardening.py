@@ -348,6 +348,47 @@ def test_fixed_joint_zero_axis_accepted(tmp_path):
     assert spec.joint_names == ("j1", "j2", "j3")
 
 
+def test_joint_named_like_a_link_accepted(tmp_path):
+    """Joints and links have separate names in URDF (anymal, z1, so100 reuse them);
+    Pinocchio's reduction of the locked branch found "several frames" by that name.
+    The chain equals the same robot's with the joint renamed."""
+    renamed = BRANCH3.replace('name="j3"', 'name="link3"')
+    document = doc(**{"trajectory.q2d": {"j1": "sin(t)", "link3": "0.05*t"}})
+    a = load_robot(write(tmp_path / "a", document, renamed))
+    b = load_robot(write(tmp_path / "b", doc()))
+    assert a.joint_names == ("j1", "j2", "link3")
+    for x, y in zip(a.joints, b.joints):
+        np.testing.assert_allclose(x.rotation, y.rotation, atol=1e-15)
+        np.testing.assert_allclose(x.translation, y.translation, atol=1e-15)
+        assert x.inertia == y.inertia and x.axis == y.axis
+
+
+def test_fixed_joint_named_like_its_link_accepted(tmp_path):
+    """b1-z1's fixed joint gripperStator has the name of its child link."""
+    a = load_robot(write(tmp_path / "a", doc(), BRANCH3.replace('name="mid_fixed"', 'name="link1b"')))
+    b = load_robot(write(tmp_path / "b", doc()))
+    for x, y in zip(a.joints, b.joints):
+        np.testing.assert_allclose(x.translation, y.translation, atol=1e-15)
+        assert x.inertia == y.inertia
+
+
+def test_rounding_negative_moment_accepted_real_one_refused(tmp_path):
+    """icub writes ixx = -5.4e-20 (rounding: taken as 0); -1e-3 is refused."""
+    spec = load_robot(write(tmp_path / "a", doc(), BRANCH3.replace('ixx="0.002"', 'ixx="-5.42101e-20"')))
+    assert min(np.diag(spec.joints[2].inertia.inertia_com)) >= 0
+    with pytest.raises(InputError, match="negative moment"):
+        load_robot(write(tmp_path / "b", doc(), BRANCH3.replace('ixx="0.002"', 'ixx="-1e-3"')))
+
+
+def test_zero_zero_position_limit_is_no_limit(tmp_path):
+    """<limit lower="0" upper="0"> on a revolute joint (double_pendulum.urdf) is "not given"."""
+    urdf = BRANCH3.replace('<limit lower="-3" upper="3" effort="10" velocity="5"/>',
+                           '<limit lower="0" upper="0" effort="0" velocity="0"/>')
+    spec = load_robot(write(tmp_path, doc(), urdf))
+    if spec.limits:
+        assert spec.limits[0].lower is None and spec.limits[0].upper is None
+
+
 needs_robots = pytest.mark.skipif(not KINOVA.exists(), reason="example-robot-data not installed")
 
 
@@ -443,6 +484,24 @@ def test_newton_euler_layout_places_friction_entries():
     assert out[0, :10].tolist() == list(range(1, 11)) and out[1, :10].tolist() == list(range(11, 21))
     assert out[0, 10:].tolist() == [1.0, 21.0, 1.0]
     assert out[1, 10:].tolist() == [22.0, 1.0, 23.0]
+
+
+def test_singular_mbar_along_the_trajectory_is_one_line():
+    """A configuration of the trajectory where an independent joint moves no mass: the
+    gains' check names the time and the joint instead of LinAlgError."""
+    from types import SimpleNamespace
+
+    from ahcgen.gains.along import AlongTrajectory, check_inertia
+
+    spec = SimpleNamespace(source="robot.yaml", joint_names=("a", "b", "c"),
+                           constraint=SimpleNamespace(independent=(0, 2)))
+    Mbar = np.array([np.eye(2), np.diag([1.0, 0.0]), np.eye(2)])
+    along = AlongTrajectory(np.array([0.0, 0.5, 1.0]), np.zeros((3, 3)), Mbar)
+    with pytest.raises(InputError) as info:
+        check_inertia(spec, along)
+    assert info.value.key == "trajectory.q2d"
+    assert "t = 0.5 s" in info.value.problem and "joint c" in info.value.problem
+    check_inertia(spec, AlongTrajectory(np.array([0.0]), np.zeros((1, 3)), np.eye(2)[None]))
 
 
 # ---- expressions: bounded as a whole ---------------------------------------------------------------

@@ -50,10 +50,8 @@ def urdf_chain_from_text(text: str, root: str, tip: str,
     too, and the root link becomes the base."""
     with _pinocchio_errors():
         chain, base = _select(parse_urdf(text, root, tip), root, tip, lock or {})
-        joints = tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
-                       for i in range(1, chain.njoints))
-        check_mass_matrix(joints)
-    return joints
+        return tuple(_joint(chain, i, base if i == 1 else pin.SE3.Identity())
+                     for i in range(1, chain.njoints))
 
 
 #: configurations (seeded) at which the chain's mass matrix must be positive definite
@@ -63,18 +61,21 @@ MIN_MASS_MATRIX_RATIO = 1e-12
 
 
 def check_mass_matrix(joints) -> None:
-    """The chain's mass matrix M(q) (2.3) is positive definite at q = 0 and at a few
-    seeded configurations: every joint moves some mass or inertia (a URDF without
-    <inertial>, or with masses 0, gives a singular M that no controller inverts)."""
+    """The chain's mass matrix M(q) + Ia (2.3, with the rotor inertias of docs/theory.md
+    section 10) is positive definite at q = 0 and at a few seeded configurations: every
+    joint moves some mass or inertia (a URDF without <inertial>, or with masses 0, gives a
+    singular M that no controller inverts)."""
     from ahcgen.description.pinocchio_model import joints_to_pinocchio
 
-    model = joints_to_pinocchio(joints)
+    with _pinocchio_errors():
+        model = joints_to_pinocchio(joints)
     data = model.createData()
+    armature = np.diag([float(j.armature) for j in joints])
     rng = np.random.default_rng(0)
     for k in range(MASS_MATRIX_SAMPLES):
         q = np.zeros(model.nq) if k == 0 else rng.uniform(-np.pi, np.pi, model.nq)
         M = pin.crba(model, data, q)
-        M = 0.5 * (M + M.T)
+        M = 0.5 * (M + M.T) + armature
         w, V = np.linalg.eigh(M)
         if not np.isfinite(w).all():
             raise UrdfError("file", "the chain's mass matrix is not finite")
@@ -152,6 +153,9 @@ MAX_MASS, MAX_INERTIA, MAX_LENGTH, MAX_ANGLE = 1e5, 1e6, 1e3, 1e3
 MAX_AXIS, MIN_AXIS = 1e6, 1e-9
 #: joint types whose <axis> means nothing (a fixed joint's axis is ignored)
 AXISLESS = frozenset({"fixed", "floating"})
+#: a negative moment within INERTIA_ROUNDING of the largest (or MIN_INERTIA_ROUNDING, kg m^2)
+#: is rounding in the file, taken as 0
+INERTIA_ROUNDING, MIN_INERTIA_ROUNDING = 1e-9, 1e-15
 #: element -> attribute -> (number of values, |x| bound or None for "any finite number")
 _NUMERIC = {
     "mass": {"value": (1, MAX_MASS)},
@@ -261,12 +265,14 @@ def check_numbers(text: str) -> None:
 
 def _check_inertia(element, where: str) -> None:
     """No negative moment of inertia ixx, iyy, izz (Pinocchio refuses them with a
-    traceback).  Off-diagonal products are taken as written: real robots' files carry
-    slightly indefinite inertias that Pinocchio accepts."""
-    for k in ("ixx", "iyy", "izz"):
-        raw = element.get(k)
-        if raw is not None and float(raw) < 0:
-            raise UrdfError("file", f"{where}: <inertia {k}={raw!r}>: a negative moment of inertia")
+    traceback) beyond rounding (icub writes -5.4e-20; :func:`_joint` clamps those to 0).
+    Off-diagonal products are taken as written: real robots' files carry slightly
+    indefinite inertias that Pinocchio accepts."""
+    moments = {k: float(element.get(k, "0")) for k in ("ixx", "iyy", "izz")}
+    tolerance = max(INERTIA_ROUNDING * max(abs(x) for x in moments.values()), MIN_INERTIA_ROUNDING)
+    for k, x in moments.items():
+        if x < -tolerance:
+            raise UrdfError("file", f"{where}: <inertia {k}={element.get(k)!r}>: a negative moment of inertia")
 
 
 @contextlib.contextmanager
@@ -332,7 +338,42 @@ def _reduce_to_path(model: pin.Model, path_ids: list[int], reference: np.ndarray
     lock = [j for j in range(1, model.njoints) if j not in keep]
     if not lock:
         return model
-    return pin.buildReducedModel(model, lock, pin.neutral(model) if reference is None else reference)
+    renamed = _rename_shared_names(model)
+    reduced = pin.buildReducedModel(model, lock, pin.neutral(model) if reference is None else reference)
+    if renamed:  # back to the URDF's names
+        for i, frame in enumerate(reduced.frames):
+            if frame.name.endswith(_SHARED_SUFFIX):
+                frame.name = frame.name[:-len(_SHARED_SUFFIX)]
+                reduced.frames[i] = frame
+        for jid in range(reduced.njoints):
+            if reduced.names[jid].endswith(_SHARED_SUFFIX):
+                reduced.names[jid] = reduced.names[jid][:-len(_SHARED_SUFFIX)]
+    return reduced
+
+
+#: appended to a joint's (or fixed joint's) frame name that a link shares, while reducing
+_SHARED_SUFFIX = "\x00joint"
+
+
+def _rename_shared_names(model: pin.Model) -> bool:
+    """A URDF may name a joint like a link (anymal, z1, so100 do); Pinocchio's
+    buildReducedModel then finds "several frames" by that name.  Every frame other than
+    the link's (a joint's, a fixed joint's) that shares its name gets _SHARED_SUFFIX in
+    ``model``, joints' names with it; True if any was renamed."""
+    from collections import Counter
+
+    count = Counter(f.name for f in model.frames)
+    renamed = False
+    for i, frame in enumerate(model.frames):
+        if count[frame.name] > 1 and frame.type != pin.FrameType.BODY:
+            if frame.type == pin.FrameType.JOINT:
+                for jid in range(1, model.njoints):
+                    if model.names[jid] == frame.name:
+                        model.names[jid] = frame.name + _SHARED_SUFFIX
+            frame.name = frame.name + _SHARED_SUFFIX
+            model.frames[i] = frame
+            renamed = True
+    return renamed
 
 
 def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
@@ -341,12 +382,15 @@ def _joint(model: pin.Model, jid: int, pre: pin.SE3) -> Joint:
     kind, axis = _kind_and_axis(jmodel)
     placement = pre * model.jointPlacements[jid]
     inertia = model.inertias[jid]
+    inertia_com = np.array(inertia.inertia)
+    for k in range(3):  # rounding in the file (check_numbers refused real negatives)
+        inertia_com[k, k] = max(inertia_com[k, k], 0.0)
     iv = model.joints[jid].idx_v
     return Joint(
         name=model.names[jid], kind=kind, axis=freeze_vec(axis),
         rotation=freeze_mat(placement.rotation), translation=freeze_vec(placement.translation),
         inertia=Inertia(mass=float(inertia.mass), com=freeze_vec(inertia.lever),
-                        inertia_com=freeze_mat(inertia.inertia)),
+                        inertia_com=freeze_mat(inertia_com)),
         # <dynamics damping friction>: viscous and Coulomb nominal values (docs/theory.md section 10)
         viscous=float(model.damping[iv]), coulomb=float(model.friction[iv]))
 
@@ -368,5 +412,5 @@ def _kind_and_axis(jmodel) -> tuple[str, np.ndarray]:
     return kind, axis / norm
 
 
-__all__ = ["urdf_chain_from_text", "chain_frames", "urdf_joint_types", "read_urdf_text", "parse_urdf", "UrdfError",
+__all__ = ["check_mass_matrix", "urdf_chain_from_text", "chain_frames", "urdf_joint_types", "read_urdf_text", "parse_urdf", "UrdfError",
            "REVOLUTE_MODELS", "PRISMATIC_MODELS"]
