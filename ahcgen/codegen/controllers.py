@@ -179,6 +179,11 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         "gains": _gain_entries(spec, c, force), "gamma_blocks": list(c.gamma_blocks),
         "gamma_storage": sum(b * b for b in c.gamma_blocks), "n_estimate": sum(c.gamma_blocks),
         "gamma_inv_default": gamma_inv, "gamma_diagonal_default": diag,
+        # its diagonal, block by block: <prefix>_gains_default fills Gamma_inv with a loop
+        # over this table (2500 single stores took gcc -O2 16 s for ur6; docs/testing.md)
+        "gamma_inv_diagonal": [gamma_inv[b * size * size + r * size + r]
+                               for size in c.gamma_blocks[:1] for b in range(len(c.gamma_blocks))
+                               for r in range(size)],
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
         "kernel_lines": kernel_lines,
