@@ -1,4 +1,4 @@
-"""Command line: ``ahcgen build | flops | simulate``.  Parses arguments and calls down.
+"""Command line: ``ahcgen build | flops | simulate | cache``.  Parses arguments and calls down.
 
 Exit codes: 0 success; 1 a check failed; 2 bad input (one line naming file, key, problem)."""
 from __future__ import annotations
@@ -80,9 +80,11 @@ def build_cmd(robot: str, outdir: str, check: bool, quiet: bool, allow_limits: b
 
 
 def _register() -> None:
+    from .commands.cache import cache_cmd
     from .commands.flops import flops_cmd
     from .commands.simulate import simulate_cmd
 
+    main.add_command(cache_cmd)
     main.add_command(flops_cmd)
     main.add_command(simulate_cmd)
 

@@ -214,9 +214,11 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
 
     opts.validate(spec.source)
     surfaces_of(spec)
-    wall0 = time.perf_counter()
     md = pkg.model
-    ctrl = ControllerAdapter(pkg, opts)
+    setup0 = time.perf_counter()
+    ctrl = ControllerAdapter(pkg, opts)  # the C backend compiles here on its first use
+    setup = time.perf_counter() - setup0
+    wall0 = time.perf_counter()
     dt = ctrl.dt
     K = tick_count(spec, opts, dt, ctrl.table)
     names = series_names(md, opts.controller, ctrl.true)
@@ -236,7 +238,8 @@ def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None
 
     def result(complete: bool) -> Result:
         arrays = rec.arrays()
-        summary = summarize(arrays, opts, spec, ctrl.Kf, dt, basis, time.perf_counter() - wall0, complete)
+        summary = summarize(arrays, opts, spec, ctrl.Kf, dt, basis, time.perf_counter() - wall0, complete,
+                            setup=setup)
         summary |= _mujoco_summary(arrays, np.array(touching, dtype=bool), plant, opts, spec, dt)
         if "V" in summary:
             summary["V"]["claimed_non_increasing"] = False  # the theorems are for the rigid plant

@@ -42,8 +42,10 @@ def simulate(spec, pkg, opts: Options, csv_path=None, progress: bool | None = No
         from .mujoco_plant import simulate_mujoco
 
         return simulate_mujoco(spec, pkg, opts, csv_path, progress, identifiable)
+    setup0 = time.perf_counter()
+    ctrl = ControllerAdapter(pkg, opts)  # the C backend compiles here on its first use
+    setup = time.perf_counter() - setup0
     wall0 = time.perf_counter()
-    ctrl = ControllerAdapter(pkg, opts)
     plant = Plant(spec, pkg.model)
     K = tick_count(spec, opts, ctrl.dt, ctrl.table)
     names = series_names(pkg.model, opts.controller, ctrl.true)
@@ -53,8 +55,8 @@ def simulate(spec, pkg, opts: Options, csv_path=None, progress: bool | None = No
 
     def result(complete: bool) -> Result:
         arrays = rec.arrays()
-        return Result(summarize(arrays, opts, spec, ctrl.Kf, ctrl.dt, basis, time.perf_counter() - wall0, complete),
-                      arrays, names)
+        return Result(summarize(arrays, opts, spec, ctrl.Kf, ctrl.dt, basis, time.perf_counter() - wall0, complete,
+                                setup=setup), arrays, names)
 
     bar = _progress_bar(K, f"{spec.name} {opts.controller}", progress)
     err_state = np.seterr(invalid="ignore", divide="ignore", over="ignore")  # NaNs are checked explicitly

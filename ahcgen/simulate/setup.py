@@ -7,11 +7,12 @@ from ahcgen.controllers import CONTROLLERS as REGISTRY
 import hashlib
 import json
 import math
-import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ahcgen.description.schema import FORCE_LAWS
+from ahcgen import cache
 from ahcgen.errors import InputError
 
 CONTROLLERS = tuple(c.cli_name for c in REGISTRY)
@@ -100,8 +101,7 @@ def generator_fingerprint() -> str:
 
 
 def cache_root() -> Path:
-    env = os.environ.get("AHCGEN_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "ahcgen" / "sim"
+    return cache.simulate_root()
 
 
 def _usable(directory: Path, spec, backend: str) -> bool:
@@ -141,14 +141,20 @@ def prepare(robot_yaml, backend: str = "python", progress=None, force_law: str |
             return spec, load(cand), cand
     key = f"{spec.input_hash[:16]}-{generator_fingerprint()[:12]}"
     target = cache_root() / key / spec.name
-    if not _usable(target, spec, backend):
+    if _usable(target, spec, backend):
+        cache.touch(target.parent)  # its last use, for the least-recently-used eviction
+    else:
         from ahcgen.build import build
         from ahcgen.codegen.render import write_atomically
 
         if progress:
             progress(f"building {spec.name} into {target}")
+        t0 = time.perf_counter()
         b = build(spec, progress or (lambda _m: None))
         write_atomically(b.files, target)
+        if progress:
+            progress(f"built {spec.name} in {time.perf_counter() - t0:.1f} s (cached for the next run)")
+        cache.prune(keep=target.parent)  # within $AHCGEN_CACHE_LIMIT, least recently used first
     return spec, load(target), target
 
 

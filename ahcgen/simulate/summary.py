@@ -12,8 +12,10 @@ V_TOL_FACTOR = 2.0
 V_TOL_REL = 1e-12
 
 
-def summarize(a, opts, spec, Kf, dt, basis, wall, complete):
-    """The summary of the series ``a`` (a dict of arrays, see recorder.SERIES)."""
+def summarize(a, opts, spec, Kf, dt, basis, wall, complete, setup=0.0):
+    """The summary of the series ``a`` (a dict of arrays, see recorder.SERIES).  ``wall``: the
+    seconds of the closed loop; ``setup``: those of constructing the controller before it
+    (the C backend's compile on first use, ~0 once cached)."""
     t = a["t"]
     N = len(t)
     out = {
@@ -23,7 +25,7 @@ def summarize(a, opts, spec, Kf, dt, basis, wall, complete):
         "dt": dt, "duration": float(t[-1]) if N else 0.0, "ticks": N,
         "initial_error": opts.initial_error, "param_scale": opts.param_scale,
         "Kf": Kf.tolist() if Kf.size > 1 else float(Kf[0, 0]),
-        "wall_seconds": wall,
+        "wall_seconds": wall, "compile_seconds": setup,
     }
     if N == 0:
         return out
@@ -106,7 +108,9 @@ def format_summary(s: dict) -> str:
     lines = [f"{s['robot']}: {s['controller']} controller ({s['backend']} backend), "
              f"{s['force_feedback']} force feedback, {s.get('force_law', 'paper')} force law, Kf = {s['Kf']}"
              + (f", {s['plant']} plant" if s.get("plant", "rigid") != "rigid" else ""),
-             f"  {s['ticks'] - 1} ticks of {s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_seconds']:.2f} s;"
+             f"  {s['ticks'] - 1} ticks of {s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_seconds']:.2f} s"
+             + (f" (+ {s['compile_seconds']:.2f} s compiling or loading the C backend)"
+                if s.get("backend") == "c" and s.get("compile_seconds", 0.0) >= 0.5 else "") + ";"
              f" initial error {s['initial_error']:g} per joint, estimate = parameters of {s['param_scale']:g} x nominal"]
     if "q2_err" not in s:
         return "\n".join(lines)
