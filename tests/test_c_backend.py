@@ -26,18 +26,6 @@ def examples(slow=("ur6",), full=()):
     return [pytest.param(n, marks=pytest.mark.slow) if n in slow else n for n in SHIPPED + tuple(full)]
 
 
-@pytest.fixture(scope="module", autouse=True)
-def private_cache(tmp_path_factory):
-    """Compile into a fresh cache: the tests see the compile path, not a stale library."""
-    old = os.environ.get("AHCGEN_CACHE")
-    os.environ["AHCGEN_CACHE"] = str(tmp_path_factory.mktemp("ahcgen-cache"))
-    yield
-    if old is None:
-        os.environ.pop("AHCGEN_CACHE", None)
-    else:
-        os.environ["AHCGEN_CACHE"] = old
-
-
 @pytest.fixture(scope="module")
 def cbuilt(built):
     """name -> (Build, package, package directory), with the C support files present."""

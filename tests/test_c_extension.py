@@ -23,12 +23,11 @@ CONTROLLERS = ("LagrangeController", "TableController", "NewtonEulerController",
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory, monkeypatch_module):
-    """A fresh $AHCGEN_CACHE for this module: the extension is built here, not found."""
-    root = tmp_path_factory.mktemp("ext_cache")
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(root))
+def cache(session_cache, monkeypatch_module):
+    """The session's $AHCGEN_CACHE (conftest.py; keyed by content, so the extension found
+    there is the one of these sources), the extension enabled."""
     monkeypatch_module.delenv("AHCGEN_C_EXTENSION", raising=False)
-    return root
+    return session_cache
 
 
 @pytest.fixture(scope="module")

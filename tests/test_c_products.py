@@ -39,7 +39,6 @@ CLASSES = {"lagrange": "LagrangeController", "table": "TableController",
 def robot(tmp_path_factory, monkeypatch_module):
     """Packages built with the product loops in all three controllers (the shipped default
     loops the table's only: base.LOOP_PRODUCTS, docs/performance.md)."""
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("products_cache")))
     monkeypatch_module.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED))
     return package_builder(tmp_path_factory.mktemp("products_pkgs"), EXAMPLES)
 

@@ -43,7 +43,6 @@ CASES = {
 
 @pytest.fixture(scope="module")
 def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("contactcache")))
     cache = {}
 
     def get(name, law):

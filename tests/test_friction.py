@@ -49,8 +49,7 @@ def robots(tmp_path_factory):
     from ahcgen.description.load import load_robot
 
     tmp = tmp_path_factory.mktemp("friction")
-    mp = pytest.MonkeyPatch()  # the C backend compiles into a cache of this module's own
-    mp.setenv("AHCGEN_CACHE", str(tmp / "cache"))
+    mp = pytest.MonkeyPatch()
     sources = {"planar3_friction": EXAMPLE,
                "wall_friction": variant(tmp, WALL, "wall_friction", WALL_FRICTION),
                "ur6_friction": ROOT / "examples" / "ur6" / "ur6_friction.yaml"}

@@ -35,7 +35,6 @@ from ahcgen.simulate.setup import prepare  # noqa: E402
 
 @pytest.fixture(scope="module")
 def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("mjcache")))
     cache = {}
 
     def get(name):

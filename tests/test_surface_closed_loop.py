@@ -34,7 +34,6 @@ def scaled_gamma(pkg, floor=1e-3):
 
 @pytest.fixture(scope="module")
 def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("simcache")))
     cache = {}
 
     def get(name):
