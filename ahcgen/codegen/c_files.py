@@ -1,6 +1,6 @@
 """Support files of the C backend: the loader ``_cbackend.py`` (ctypes, and the CPython
 extension where Python's headers exist), the extension's source ``pyext/<name>_pyext.c``,
-``c/Makefile`` and the example program ``c/main.c``.
+``c/Makefile``, ``c/CMakeLists.txt`` and the example program ``c/main.c``.
 
 ``c_support_files(build)`` needs only ``build.spec``, ``build.model``, ``build.regressors``
 and ``build.controllers`` (a Build whose ``files`` are not filled yet will do).  The example
@@ -104,13 +104,15 @@ def extension_context(build) -> dict:
 
 
 def c_support_files(build) -> dict[str, bytes]:
-    """{"_cbackend.py", "pyext/<name>_pyext.c", "c/Makefile", "c/main.c"} of generated/<name>/."""
+    """{"_cbackend.py", "pyext/<name>_pyext.c", "c/Makefile", "c/CMakeLists.txt", "c/main.c"} of
+    generated/<name>/."""
     name = build.spec.name
     sources, headers = c_source_names(build)
     return {
         "_cbackend.py": render("_cbackend.py.jinja", name=name, sources=repr(tuple(sources))).encode(),
         f"pyext/{name}_pyext.c": render("c/pyext.c.jinja", **extension_context(build)).encode(),
         "c/Makefile": render("c/Makefile.jinja", name=name, sources=sources, headers=headers).encode(),
+        "c/CMakeLists.txt": render("c/CMakeLists.txt.jinja", name=name, sources=sources, headers=headers).encode(),
         "c/main.c": render("c/main.c.jinja", **main_context(build)).encode(),
     }
 
