@@ -152,6 +152,10 @@ def library_path():
     target_dir = _cache_dir(cc, cflags)
     target = target_dir / ("lib%s.so" % NAME)
     if target.is_file():
+        try:
+            os.utime(str(target_dir))  # its last use: `ahcgen cache prune` evicts the least recent
+        except OSError:
+            pass
         return target
     target_dir.mkdir(parents=True, exist_ok=True)
     work = tempfile.mkdtemp(prefix=".build.", dir=str(target_dir))

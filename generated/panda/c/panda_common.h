@@ -3,6 +3,10 @@
 #ifndef PANDA_COMMON_H
 #define PANDA_COMMON_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define PANDA_N_JOINTS 7
 #define PANDA_N_INDEPENDENT 6
 #define PANDA_N_DEPENDENT 1
@@ -29,5 +33,9 @@ enum {
     PANDA_ERR_GAINS = 10,          /* a gain is not positive (definite) */
     PANDA_ERR_NO_CONVERGENCE = 11  /* Newton projection onto the surface did not converge */
 };
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PANDA_COMMON_H */

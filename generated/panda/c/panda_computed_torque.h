@@ -11,6 +11,10 @@
 #ifndef PANDA_COMPUTED_TORQUE_H
 #define PANDA_COMPUTED_TORQUE_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "panda_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -61,5 +65,9 @@ int panda_computed_torque_step(const panda_computed_torque_gains *gains,
 #define PANDA_COMPUTED_TORQUE_BATCH_OUT 78
 int panda_computed_torque_step_batch(const panda_computed_torque_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PANDA_COMPUTED_TORQUE_H */

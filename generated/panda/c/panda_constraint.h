@@ -7,6 +7,10 @@
 #ifndef PANDA_CONSTRAINT_H
 #define PANDA_CONSTRAINT_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "panda_common.h"
 
 /* Surface residual phi(p(q)), (n-m,): zero on the surface.
@@ -57,5 +61,9 @@ int panda_F(const double *q, const double *dq2, double *F);
  * PANDA_ERR_NULL, PANDA_ERR_NONFINITE or PANDA_ERR_NO_CONVERGENCE (q then holds the last
  * iterate, which is not on the surface). */
 int panda_project(double *q, double tol, int max_iter);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PANDA_CONSTRAINT_H */

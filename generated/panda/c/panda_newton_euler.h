@@ -11,6 +11,10 @@
 #ifndef PANDA_NEWTON_EULER_H
 #define PANDA_NEWTON_EULER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "panda_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -60,5 +64,9 @@ int panda_newton_euler_step(const panda_newton_euler_gains *gains,
 #define PANDA_NEWTON_EULER_BATCH_OUT 77
 int panda_newton_euler_step_batch(const panda_newton_euler_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PANDA_NEWTON_EULER_H */

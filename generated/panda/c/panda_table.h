@@ -19,6 +19,10 @@
 
 #include "panda_common.h"
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define PANDA_TABLE_FORMAT_VERSION 1
 #define PANDA_TABLE_HEADER_SIZE 128
 #define PANDA_TABLE_TRAILER_SIZE 8
@@ -52,5 +56,9 @@ int panda_table_load(const char *path, double *buffer, size_t buffer_bytes, pand
 
 /* *row = the row of tick k, 0 <= k < n_ticks (PANDA_ERR_TICK_RANGE otherwise, *row = NULL). */
 int panda_table_row(const panda_table *table, long k, const double **row);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PANDA_TABLE_H */

@@ -11,6 +11,10 @@
 #ifndef PANDA_TABLE_CONTROLLER_H
 #define PANDA_TABLE_CONTROLLER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "panda_common.h"
 #include "panda_table.h"
 
@@ -62,5 +66,9 @@ int panda_table_controller_step(const panda_table_controller_gains *gains,
 #define PANDA_TABLE_CONTROLLER_BATCH_OUT 78
 int panda_table_controller_step_batch(const panda_table_controller_gains *gains, const panda_table *table, const long *k,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PANDA_TABLE_CONTROLLER_H */

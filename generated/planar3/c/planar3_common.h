@@ -3,6 +3,10 @@
 #ifndef PLANAR3_COMMON_H
 #define PLANAR3_COMMON_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define PLANAR3_N_JOINTS 3
 #define PLANAR3_N_INDEPENDENT 2
 #define PLANAR3_N_DEPENDENT 1
@@ -29,5 +33,9 @@ enum {
     PLANAR3_ERR_GAINS = 10,          /* a gain is not positive (definite) */
     PLANAR3_ERR_NO_CONVERGENCE = 11  /* Newton projection onto the surface did not converge */
 };
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_COMMON_H */

@@ -11,6 +11,10 @@
 #ifndef PLANAR3_COMPUTED_TORQUE_H
 #define PLANAR3_COMPUTED_TORQUE_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "planar3_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -61,5 +65,9 @@ int planar3_computed_torque_step(const planar3_computed_torque_gains *gains,
 #define PLANAR3_COMPUTED_TORQUE_BATCH_OUT 15
 int planar3_computed_torque_step_batch(const planar3_computed_torque_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_COMPUTED_TORQUE_H */

@@ -7,6 +7,10 @@
 #ifndef PLANAR3_CONSTRAINT_H
 #define PLANAR3_CONSTRAINT_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "planar3_common.h"
 
 /* q1 = Omega(q2), dependent joints in DEPENDENT order (2.1).
@@ -20,5 +24,9 @@ int planar3_E(const double *q2, double *E);
 /* F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).
  * q2 (2), dq2 (2) -> F (2) */
 int planar3_F(const double *q2, const double *dq2, double *F);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_CONSTRAINT_H */

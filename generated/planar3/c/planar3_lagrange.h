@@ -11,6 +11,10 @@
 #ifndef PLANAR3_LAGRANGE_H
 #define PLANAR3_LAGRANGE_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "planar3_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -61,5 +65,9 @@ int planar3_lagrange_step(const planar3_lagrange_gains *gains,
 #define PLANAR3_LAGRANGE_BATCH_OUT 15
 int planar3_lagrange_step_batch(const planar3_lagrange_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_LAGRANGE_H */

@@ -11,6 +11,10 @@
 #ifndef PLANAR3_NEWTON_EULER_H
 #define PLANAR3_NEWTON_EULER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "planar3_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -60,5 +64,9 @@ int planar3_newton_euler_step(const planar3_newton_euler_gains *gains,
 #define PLANAR3_NEWTON_EULER_BATCH_OUT 33
 int planar3_newton_euler_step_batch(const planar3_newton_euler_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_NEWTON_EULER_H */

@@ -11,6 +11,10 @@
 #ifndef PLANAR3_TABLE_CONTROLLER_H
 #define PLANAR3_TABLE_CONTROLLER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "planar3_common.h"
 #include "planar3_table.h"
 
@@ -62,5 +66,9 @@ int planar3_table_controller_step(const planar3_table_controller_gains *gains,
 #define PLANAR3_TABLE_CONTROLLER_BATCH_OUT 15
 int planar3_table_controller_step_batch(const planar3_table_controller_gains *gains, const planar3_table *table, const long *k,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_TABLE_CONTROLLER_H */

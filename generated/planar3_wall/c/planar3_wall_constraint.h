@@ -7,6 +7,10 @@
 #ifndef PLANAR3_WALL_CONSTRAINT_H
 #define PLANAR3_WALL_CONSTRAINT_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "planar3_wall_common.h"
 
 /* Surface residual phi(p(q)), (n-m,): zero on the surface.
@@ -57,5 +61,9 @@ int planar3_wall_F(const double *q, const double *dq2, double *F);
  * PLANAR3_WALL_ERR_NULL, PLANAR3_WALL_ERR_NONFINITE or PLANAR3_WALL_ERR_NO_CONVERGENCE (q then holds the last
  * iterate, which is not on the surface). */
 int planar3_wall_project(double *q, double tol, int max_iter);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_WALL_CONSTRAINT_H */

@@ -19,6 +19,10 @@
 
 #include "planar3_wall_common.h"
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define PLANAR3_WALL_TABLE_FORMAT_VERSION 1
 #define PLANAR3_WALL_TABLE_HEADER_SIZE 128
 #define PLANAR3_WALL_TABLE_TRAILER_SIZE 8
@@ -52,5 +56,9 @@ int planar3_wall_table_load(const char *path, double *buffer, size_t buffer_byte
 
 /* *row = the row of tick k, 0 <= k < n_ticks (PLANAR3_WALL_ERR_TICK_RANGE otherwise, *row = NULL). */
 int planar3_wall_table_row(const planar3_wall_table *table, long k, const double **row);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_WALL_TABLE_H */

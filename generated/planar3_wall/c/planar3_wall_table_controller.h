@@ -11,6 +11,10 @@
 #ifndef PLANAR3_WALL_TABLE_CONTROLLER_H
 #define PLANAR3_WALL_TABLE_CONTROLLER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "planar3_wall_common.h"
 #include "planar3_wall_table.h"
 
@@ -62,5 +66,9 @@ int planar3_wall_table_controller_step(const planar3_wall_table_controller_gains
 #define PLANAR3_WALL_TABLE_CONTROLLER_BATCH_OUT 15
 int planar3_wall_table_controller_step_batch(const planar3_wall_table_controller_gains *gains, const planar3_wall_table *table, const long *k,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* PLANAR3_WALL_TABLE_CONTROLLER_H */

@@ -3,6 +3,10 @@
 #ifndef SCARA4_COMMON_H
 #define SCARA4_COMMON_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define SCARA4_N_JOINTS 4
 #define SCARA4_N_INDEPENDENT 3
 #define SCARA4_N_DEPENDENT 1
@@ -29,5 +33,9 @@ enum {
     SCARA4_ERR_GAINS = 10,          /* a gain is not positive (definite) */
     SCARA4_ERR_NO_CONVERGENCE = 11  /* Newton projection onto the surface did not converge */
 };
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SCARA4_COMMON_H */

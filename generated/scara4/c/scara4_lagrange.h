@@ -11,6 +11,10 @@
 #ifndef SCARA4_LAGRANGE_H
 #define SCARA4_LAGRANGE_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "scara4_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -61,5 +65,9 @@ int scara4_lagrange_step(const scara4_lagrange_gains *gains,
 #define SCARA4_LAGRANGE_BATCH_OUT 12
 int scara4_lagrange_step_batch(const scara4_lagrange_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SCARA4_LAGRANGE_H */

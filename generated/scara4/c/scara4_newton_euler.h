@@ -11,6 +11,10 @@
 #ifndef SCARA4_NEWTON_EULER_H
 #define SCARA4_NEWTON_EULER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "scara4_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -60,5 +64,9 @@ int scara4_newton_euler_step(const scara4_newton_euler_gains *gains,
 #define SCARA4_NEWTON_EULER_BATCH_OUT 44
 int scara4_newton_euler_step_batch(const scara4_newton_euler_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SCARA4_NEWTON_EULER_H */

@@ -19,6 +19,10 @@
 
 #include "scara4_common.h"
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define SCARA4_TABLE_FORMAT_VERSION 1
 #define SCARA4_TABLE_HEADER_SIZE 128
 #define SCARA4_TABLE_TRAILER_SIZE 8
@@ -52,5 +56,9 @@ int scara4_table_load(const char *path, double *buffer, size_t buffer_bytes, sca
 
 /* *row = the row of tick k, 0 <= k < n_ticks (SCARA4_ERR_TICK_RANGE otherwise, *row = NULL). */
 int scara4_table_row(const scara4_table *table, long k, const double **row);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SCARA4_TABLE_H */

@@ -188,8 +188,15 @@ static void scara4_table_controller_kernel(const double *q, const double *dq, co
     t2[2] = w77;
 }
 
+/* the diagonal of the default Gamma^-1, block by block (the rest of Gamma_inv is 0) */
+static const double scara4_table_controller_gamma_inv_diagonal[8] = {
+    0.1, 0.1, 0.1, 0.1, 0.1, 0.1,
+    0.1, 0.1
+};
+
 void scara4_table_controller_gains_default(scara4_table_controller_gains *gains)
 {
+    int i;
     gains->kr = 5.0;
     gains->Kv[0] = 20.0;
     gains->Kv[1] = 20.0;
@@ -199,70 +206,9 @@ void scara4_table_controller_gains_default(scara4_table_controller_gains *gains)
     gains->Kp[2] = 5.0;
     gains->Kf[0] = 2.0;
     gains->sigma = 1.0;
-    gains->Gamma_inv[0] = 0.1;
-    gains->Gamma_inv[1] = 0.0;
-    gains->Gamma_inv[2] = 0.0;
-    gains->Gamma_inv[3] = 0.0;
-    gains->Gamma_inv[4] = 0.0;
-    gains->Gamma_inv[5] = 0.0;
-    gains->Gamma_inv[6] = 0.0;
-    gains->Gamma_inv[7] = 0.0;
-    gains->Gamma_inv[8] = 0.0;
-    gains->Gamma_inv[9] = 0.1;
-    gains->Gamma_inv[10] = 0.0;
-    gains->Gamma_inv[11] = 0.0;
-    gains->Gamma_inv[12] = 0.0;
-    gains->Gamma_inv[13] = 0.0;
-    gains->Gamma_inv[14] = 0.0;
-    gains->Gamma_inv[15] = 0.0;
-    gains->Gamma_inv[16] = 0.0;
-    gains->Gamma_inv[17] = 0.0;
-    gains->Gamma_inv[18] = 0.1;
-    gains->Gamma_inv[19] = 0.0;
-    gains->Gamma_inv[20] = 0.0;
-    gains->Gamma_inv[21] = 0.0;
-    gains->Gamma_inv[22] = 0.0;
-    gains->Gamma_inv[23] = 0.0;
-    gains->Gamma_inv[24] = 0.0;
-    gains->Gamma_inv[25] = 0.0;
-    gains->Gamma_inv[26] = 0.0;
-    gains->Gamma_inv[27] = 0.1;
-    gains->Gamma_inv[28] = 0.0;
-    gains->Gamma_inv[29] = 0.0;
-    gains->Gamma_inv[30] = 0.0;
-    gains->Gamma_inv[31] = 0.0;
-    gains->Gamma_inv[32] = 0.0;
-    gains->Gamma_inv[33] = 0.0;
-    gains->Gamma_inv[34] = 0.0;
-    gains->Gamma_inv[35] = 0.0;
-    gains->Gamma_inv[36] = 0.1;
-    gains->Gamma_inv[37] = 0.0;
-    gains->Gamma_inv[38] = 0.0;
-    gains->Gamma_inv[39] = 0.0;
-    gains->Gamma_inv[40] = 0.0;
-    gains->Gamma_inv[41] = 0.0;
-    gains->Gamma_inv[42] = 0.0;
-    gains->Gamma_inv[43] = 0.0;
-    gains->Gamma_inv[44] = 0.0;
-    gains->Gamma_inv[45] = 0.1;
-    gains->Gamma_inv[46] = 0.0;
-    gains->Gamma_inv[47] = 0.0;
-    gains->Gamma_inv[48] = 0.0;
-    gains->Gamma_inv[49] = 0.0;
-    gains->Gamma_inv[50] = 0.0;
-    gains->Gamma_inv[51] = 0.0;
-    gains->Gamma_inv[52] = 0.0;
-    gains->Gamma_inv[53] = 0.0;
-    gains->Gamma_inv[54] = 0.1;
-    gains->Gamma_inv[55] = 0.0;
-    gains->Gamma_inv[56] = 0.0;
-    gains->Gamma_inv[57] = 0.0;
-    gains->Gamma_inv[58] = 0.0;
-    gains->Gamma_inv[59] = 0.0;
-    gains->Gamma_inv[60] = 0.0;
-    gains->Gamma_inv[61] = 0.0;
-    gains->Gamma_inv[62] = 0.0;
-    gains->Gamma_inv[63] = 0.1;
+    for (i = 0; i < 64; ++i) gains->Gamma_inv[i] = 0.0;
+    for (i = 0; i < 8; ++i)
+        gains->Gamma_inv[(i / 8) * 64 + (i % 8) * 9] = scara4_table_controller_gamma_inv_diagonal[i];
     gains->Gamma_diagonal = 1;
 }
 

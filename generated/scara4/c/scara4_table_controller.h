@@ -11,6 +11,10 @@
 #ifndef SCARA4_TABLE_CONTROLLER_H
 #define SCARA4_TABLE_CONTROLLER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "scara4_common.h"
 #include "scara4_table.h"
 
@@ -62,5 +66,9 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
 #define SCARA4_TABLE_CONTROLLER_BATCH_OUT 12
 int scara4_table_controller_step_batch(const scara4_table_controller_gains *gains, const scara4_table *table, const long *k,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SCARA4_TABLE_CONTROLLER_H */

@@ -3,6 +3,10 @@
 #ifndef UR6_COMMON_H
 #define UR6_COMMON_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define UR6_N_JOINTS 6
 #define UR6_N_INDEPENDENT 5
 #define UR6_N_DEPENDENT 1
@@ -29,5 +33,9 @@ enum {
     UR6_ERR_GAINS = 10,          /* a gain is not positive (definite) */
     UR6_ERR_NO_CONVERGENCE = 11  /* Newton projection onto the surface did not converge */
 };
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* UR6_COMMON_H */

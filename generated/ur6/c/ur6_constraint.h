@@ -7,6 +7,10 @@
 #ifndef UR6_CONSTRAINT_H
 #define UR6_CONSTRAINT_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "ur6_common.h"
 
 /* q1 = Omega(q2), dependent joints in DEPENDENT order (2.1).
@@ -20,5 +24,9 @@ int ur6_E(const double *q2, double *E);
 /* F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).
  * q2 (5), dq2 (5) -> F (5) */
 int ur6_F(const double *q2, const double *dq2, double *F);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* UR6_CONSTRAINT_H */

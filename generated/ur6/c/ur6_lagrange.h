@@ -11,6 +11,10 @@
 #ifndef UR6_LAGRANGE_H
 #define UR6_LAGRANGE_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "ur6_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -61,5 +65,9 @@ int ur6_lagrange_step(const ur6_lagrange_gains *gains,
 #define UR6_LAGRANGE_BATCH_OUT 56
 int ur6_lagrange_step_batch(const ur6_lagrange_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* UR6_LAGRANGE_H */

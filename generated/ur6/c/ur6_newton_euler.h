@@ -11,6 +11,10 @@
 #ifndef UR6_NEWTON_EULER_H
 #define UR6_NEWTON_EULER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "ur6_common.h"
 
 /* Run-time gains. Gamma_inv holds the inverse of the adaptation gain, block-diagonal with
@@ -60,5 +64,9 @@ int ur6_newton_euler_step(const ur6_newton_euler_gains *gains,
 #define UR6_NEWTON_EULER_BATCH_OUT 66
 int ur6_newton_euler_step_batch(const ur6_newton_euler_gains *gains,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* UR6_NEWTON_EULER_H */

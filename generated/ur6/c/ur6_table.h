@@ -19,6 +19,10 @@
 
 #include "ur6_common.h"
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #define UR6_TABLE_FORMAT_VERSION 1
 #define UR6_TABLE_HEADER_SIZE 128
 #define UR6_TABLE_TRAILER_SIZE 8
@@ -52,5 +56,9 @@ int ur6_table_load(const char *path, double *buffer, size_t buffer_bytes, ur6_ta
 
 /* *row = the row of tick k, 0 <= k < n_ticks (UR6_ERR_TICK_RANGE otherwise, *row = NULL). */
 int ur6_table_row(const ur6_table *table, long k, const double **row);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* UR6_TABLE_H */

@@ -11,6 +11,10 @@
 #ifndef UR6_TABLE_CONTROLLER_H
 #define UR6_TABLE_CONTROLLER_H
 
+#ifdef __cplusplus  /* C linkage for C++ consumers (README, "C and C++ projects") */
+extern "C" {
+#endif
+
 #include "ur6_common.h"
 #include "ur6_table.h"
 
@@ -62,5 +66,9 @@ int ur6_table_controller_step(const ur6_table_controller_gains *gains,
 #define UR6_TABLE_CONTROLLER_BATCH_OUT 56
 int ur6_table_controller_step_batch(const ur6_table_controller_gains *gains, const ur6_table *table, const long *k,
                           long count, const double *in, double *out, long *failed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* UR6_TABLE_CONTROLLER_H */
