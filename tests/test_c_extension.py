@@ -87,7 +87,7 @@ def outcome(fn, *args, **kwargs):
         return Raised((type(exc), str(exc)))
 
 
-#: ur6's and the Panda's C take a minute each to compile (a fresh cache per module): slow
+#: ur6's and the Panda's packages (two force laws each) take long to build and compile: slow
 KEYS = ["planar3", "planar3_integral",
         *(pytest.param(k, marks=pytest.mark.slow) for k in ("ur6", "panda", "ur6_integral", "panda_integral"))]
 
