@@ -11,8 +11,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ahcgen.description.schema import FORCE_LAWS
 from ahcgen import cache
+from ahcgen.description.schema import FORCE_LAWS
 from ahcgen.errors import InputError
 
 CONTROLLERS = tuple(c.cli_name for c in REGISTRY)
