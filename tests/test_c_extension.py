@@ -23,12 +23,11 @@ CONTROLLERS = ("LagrangeController", "TableController", "NewtonEulerController",
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory, monkeypatch_module):
-    """A fresh $AHCGEN_CACHE for this module: the extension is built here, not found."""
-    root = tmp_path_factory.mktemp("ext_cache")
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(root))
+def cache(session_cache, monkeypatch_module):
+    """The session's $AHCGEN_CACHE (conftest.py; keyed by content, so the extension found
+    there is the one of these sources), the extension enabled."""
     monkeypatch_module.delenv("AHCGEN_C_EXTENSION", raising=False)
-    return root
+    return session_cache
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +87,7 @@ def outcome(fn, *args, **kwargs):
         return Raised((type(exc), str(exc)))
 
 
-#: ur6's and the Panda's C take a minute each to compile (a fresh cache per module): slow
+#: ur6's and the Panda's packages (two force laws each) take long to build and compile: slow
 KEYS = ["planar3", "planar3_integral",
         *(pytest.param(k, marks=pytest.mark.slow) for k in ("ur6", "panda", "ur6_integral", "panda_integral"))]
 
