@@ -1,6 +1,6 @@
 """The on-disk cache: compiled C libraries of generated packages and simulate's builds.
 
-Where it lives (docs/testing.md, "The cache"):
+Where it lives (README.md, "The cache"):
 
 - compiled libraries (a generated package's ``_cbackend.py``): ``$AHCGEN_CACHE`` or
   ``~/.cache/ahcgen``, one folder ``<sha256 of the C sources, compiler and flags>/`` each;
