@@ -55,8 +55,8 @@ def test_computed_torque_in_simulate_and_flops(tmp_path):
     assert res.exit_code == 0, res.output
     import json
 
-    s = json.loads(res.output)
+    s = json.loads(res.stdout)
     assert s["controller"] == "computed-torque"
     assert s["param_err"]["initial"] == s["param_err"]["final"] > 0  # nothing is learnt
     res = CliRunner().invoke(main, ["flops", str(EXAMPLES["planar3"]), "--json"])
-    assert json.loads(res.output)["formulations"]["computed_torque"]["gamma"]["total"] == 0
+    assert json.loads(res.stdout)["formulations"]["computed_torque"]["gamma"]["total"] == 0
