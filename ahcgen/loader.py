@@ -11,14 +11,19 @@ from types import ModuleType
 def load(path: str | Path) -> ModuleType:
     """Import the generated package at ``path`` (a directory holding ``__init__.py``).
 
-    It is registered under a name unique to its resolved path, so two builds of the same
-    robot in different directories can be loaded side by side; re-loading the same path
-    returns the module already imported."""
+    It is registered under a name unique to its resolved path and its content (the bytes of
+    its ``manifest.json``, which lists the sha256 of every generated file), so two builds of
+    the same robot in different directories load side by side, and a package rebuilt in
+    place (another force law, say) is imported afresh instead of handing back the module
+    of the files it replaced; re-loading an unchanged package returns the module already
+    imported."""
     root = Path(path).resolve()
     init = root / "__init__.py"
     if not init.is_file():
         raise FileNotFoundError(f"{root} is not a generated ahcgen package (no __init__.py)")
-    key = hashlib.sha256(str(root).encode()).hexdigest()[:10]
+    manifest = root / "manifest.json"
+    content = manifest.read_bytes() if manifest.is_file() else init.read_bytes()
+    key = hashlib.sha256(str(root).encode() + b"\0" + content).hexdigest()[:10]
     name = f"_ahcgen_{root.name}_{key}"
     if name in sys.modules:
         return sys.modules[name]

@@ -368,3 +368,28 @@ def test_sanitizers_on_random_ticks(cbuilt, name, tmp_path):
     assert r.returncode == 0, (r.stdout + r.stderr)[-5000:]
     assert "runtime error" not in r.stderr and "Sanitizer" not in r.stderr, r.stderr[-5000:]
     assert r.stdout.count(" ok, ") == len(b.controllers), r.stdout
+
+
+def test_a_package_rebuilt_in_place_is_imported_afresh(built, tmp_path):
+    """A package directory rewritten by another build (here the integral force law over the
+    paper law's files) loads as a new module, and the module imported before refuses to
+    compile the new C sources behind its old Python code (both used to happen: the old
+    module came back from ahcgen.load and compiled the integral law's extension)."""
+    from ahcgen import load
+    from ahcgen.build import build
+    from ahcgen.codegen.render import write_atomically
+    from ahcgen.description.load import with_force_law
+
+    b, _ = built("planar3_wall")
+    out = tmp_path / "planar3_wall"
+    write_atomically(b.files, out)
+    paper = load(out)
+    assert load(out) is paper  # unchanged: the module already imported
+    write_atomically(build(with_force_law(b.spec, "integral"), lambda _m: None).files, out)
+    integral = load(out)
+    assert integral is not paper
+    assert "z" in inspect.signature(integral.LagrangeController.step).parameters
+    assert "z" not in inspect.signature(paper.LagrangeController.step).parameters
+    integral.LagrangeController(backend="c")  # the new sources compile
+    with pytest.raises(RuntimeError, match="changed after this package was imported"):
+        paper.LagrangeController(backend="c")

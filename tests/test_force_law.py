@@ -36,10 +36,9 @@ def _variant(tmp_path, source, edit, name):
 
 
 @pytest.fixture(scope="module")
-def integral(tmp_path_factory, monkeypatch_module):
+def integral(tmp_path_factory):
     """name -> (Build, package) of an example built with force_law: integral."""
     out = tmp_path_factory.mktemp("integral")
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("integralcache")))  # this module's own cache: its packages must not meet other modules' builds of the same robot (docs/testing.md)
     cache = {}
 
     def get(name):

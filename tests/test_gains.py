@@ -337,10 +337,9 @@ def test_no_auto_no_change():
 
 
 @pytest.fixture(scope="module")
-def panda_auto(tmp_path_factory, monkeypatch_module):
+def panda_auto(tmp_path_factory):
     from ahcgen.simulate.setup import prepare
 
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("gainscache")))  # this module's own cache: its packages must not meet other modules' builds of the same robot (docs/testing.md)
 
     return prepare(PANDA, backend="c")
 

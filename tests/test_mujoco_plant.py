@@ -34,8 +34,7 @@ from ahcgen.simulate.setup import prepare  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("mjcache")))  # this module's own cache: its packages must not meet other modules' builds of the same robot (docs/testing.md)
+def packages(tmp_path_factory):
     cache = {}
 
     def get(name):

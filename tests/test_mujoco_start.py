@@ -45,8 +45,7 @@ START_SECONDS = 0.1
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("startcache")))
+def packages(tmp_path_factory):
     cache = {}
 
     def get(name):

@@ -33,8 +33,7 @@ def scaled_gamma(pkg, floor=1e-3):
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("simcache")))  # this module's own cache: its packages must not meet other modules' builds of the same robot (docs/testing.md)
+def packages(tmp_path_factory):
     cache = {}
 
     def get(name):

@@ -56,6 +56,33 @@ EXT_SOURCE = "pyext/%s_pyext.c" % NAME
 EXT_MODULE = "_%s_ext" % NAME
 
 
+def _manifest_sources():
+    """{relative path: sha256} of the C and extension sources, from manifest.json as it was
+    when this package was imported (None without one)."""
+    try:
+        import json
+
+        files = json.loads((_HERE / "manifest.json").read_text()).get("files", {})
+    except (OSError, ValueError, AttributeError):
+        return None
+    return {rel: digest for rel, digest in files.items() if rel.startswith(("c/", "pyext/"))}
+
+
+#: the sources this package's Python code was generated with: a package rebuilt in place
+#: after this import (another robot.yaml, another force law) is refused, not compiled
+#: behind Python code of the old one
+_PINNED = _manifest_sources()
+
+
+def _source_bytes(rel):
+    """The bytes of source REL (e.g. ``c/x.c``), checked against the pinned manifest."""
+    data = (_HERE / rel).read_bytes()
+    if _PINNED is not None and _PINNED.get(rel) not in (None, hashlib.sha256(data).hexdigest()):
+        raise RuntimeError("%s: %s changed after this package was imported (rebuilt in place?); "
+                           "import the package again (ahcgen.load) to use the new build" % (_HERE, rel))
+    return data
+
+
 def compiler():
     """The compiler command from $CC (default gcc), split like a shell would."""
     cc = shlex.split(os.environ.get("CC", "") or "gcc")
@@ -89,7 +116,7 @@ def _digest(cc, cflags):
     for path in sorted((_HERE / "c").glob("*.[ch]")):
         if path.name == "main.c":
             continue
-        data = path.read_bytes()
+        data = _source_bytes("c/" + path.name)
         h.update(b"file\0%s\0%d\0" % (path.name.encode(), len(data)))
         h.update(data)
     h.update(b"cc\0" + "\0".join(cc).encode() + b"\0" + _compiler_identity(cc).encode())
@@ -216,7 +243,7 @@ def _extension_target(target_dir):
     import numpy
 
     h = hashlib.sha256()
-    data = (_HERE / EXT_SOURCE).read_bytes()
+    data = _source_bytes(EXT_SOURCE)
     h.update(b"ext\0%d\0" % len(data) + data)
     for part in (sysconfig.get_config_var("EXT_SUFFIX") or ".so", sysconfig.get_config_var("SOABI") or "",
                  python_include(), numpy.__version__, _numpy_include()):

@@ -3,6 +3,7 @@
 
     from ur6 import model, LagrangeController, TableController, NewtonEulerController, ComputedTorqueController
 """
+from . import _cbackend  # noqa: F401  (pins the C sources of this build: a rebuild in place is refused, not compiled)
 from . import model
 from .computed_torque import ComputedTorqueController
 from .lagrange import LagrangeController
