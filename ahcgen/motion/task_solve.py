@@ -38,6 +38,7 @@ from ..description.schema import RobotSpec
 from ..errors import InputError
 from ..symbolic.constraint import Evaluator, frame_pose
 from ..symbolic.spatial import const_matrix, const_vector
+from .rotations import rotation_angle, rpy_matrices, rpy_matrix, vee
 from .target import TargetSamples
 
 #: weight of the joints the posture does not name (their target: the first solve's start)
@@ -51,28 +52,6 @@ FIRST_MAX_ITER = 200
 RANK_TOL = 1e-8
 #: the realised task must match the request within this (m, rad), else exit 2
 ACCEPT = 1e-9
-
-
-def rpy_matrix(rpy: ca.SX) -> ca.SX:
-    """R = Rz(y) Ry(p) Rx(r)."""
-    r, p, y = rpy[0], rpy[1], rpy[2]
-    cr, sr, cp, sp, cy, sy = ca.cos(r), ca.sin(r), ca.cos(p), ca.sin(p), ca.cos(y), ca.sin(y)
-    return ca.vertcat(ca.horzcat(cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
-                      ca.horzcat(sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
-                      ca.horzcat(-sp, cp * sr, cp * cr))
-
-
-def rpy_matrices(rpy: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) Rz(y) Ry(p) Rx(r) of (N, 3) angles."""
-    r, p, y = rpy[:, 0], rpy[:, 1], rpy[:, 2]
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.stack([np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
-                     np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
-                     np.stack([-sp, cp * sr, cp * cr], -1)], 1)
-
-
-def _vee(S: ca.SX) -> ca.SX:
-    return ca.vertcat(S[2, 1], S[0, 2], S[1, 0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,7 +89,7 @@ def _residual(kin: Kinematics, oriented: bool):
     r = kin.point - P[0:3]
     if oriented:
         Rd = rpy_matrix(P[3:6])
-        r = ca.vertcat(r, 0.5 * _vee(ca.mtimes(Rd.T, kin.R) - ca.mtimes(kin.R.T, Rd)))
+        r = ca.vertcat(r, 0.5 * vee(ca.mtimes(Rd.T, kin.R) - ca.mtimes(kin.R.T, Rd)))
     return P, r
 
 
@@ -141,106 +120,149 @@ def seed(spec: RobotSpec) -> np.ndarray:
 def solve_task(spec: RobotSpec, target: TargetSamples, kin: Kinematics | None = None) -> TaskSolution:
     """q, dq, ddq at the ticks of ``target``; InputError (key trajectory.task) naming the
     time where the pose is out of reach or singular."""
-    key = "trajectory.task"
-    task = spec.trajectory.task
     kin = kin or Kinematics(spec)
-    n = spec.n
     oriented = target.rpy is not None
     P_sym, r_all = _residual(kin, oriented)
     P, dP, ddP = _params(target, oriented)
-    N = len(target.t)
+    q0 = seed(spec)
+    q, J = _first_pose(spec, kin, P_sym, r_all, oriented, q0, P[0])
+    sys_ = _optimality_system(spec, kin, P_sym, r_all, J, q, q0, P[0])
+    Z = _continuation(spec, sys_, _start_point(spec, sys_, q, q0, P[0]), P, target.t)
+    dZ, ddZ = _derivatives(spec, sys_, Z, P, dP, ddP, target.t)
+    n = spec.n
+    qs = np.ascontiguousarray(Z[:, :n])
+    pos_err, ori_err = _accepted(spec, kin, qs, target)
+    return TaskSolution(target.t, qs, np.ascontiguousarray(dZ[:, :n]), np.ascontiguousarray(ddZ[:, :n]),
+                        target, float(pos_err.max()), float(ori_err.max()), sys_.rows)
+
+
+def _fail(spec: RobotSpec, message: str) -> InputError:
+    return InputError(spec.source, "trajectory.task", message)
+
+
+def _first_pose(spec, kin, P_sym, r_all, oriented, q0, P0):
+    """Step 1, the first pose: minimum-norm Gauss-Newton steps from the seed q0 on the
+    task's rows (the orientation as R itself, since vee(R_d' R - R' R_d) vanishes at a half
+    turn too); (q, dr/dq of all rows at q)."""
     f_all = ca.Function("r_all", [kin.q, P_sym], [r_all, ca.jacobian(r_all, kin.q)])
-    # the first solve matches R itself (vee(R_d' R - R' R_d) vanishes at a half turn too)
     r_first = r_all if not oriented else ca.vertcat(r_all[0:3], ca.vec(kin.R - rpy_matrix(P_sym[3:6])))
     f_first = ca.Function("r_first", [kin.q, P_sym], [r_first, ca.jacobian(r_first, kin.q)])
-    q0 = seed(spec)
-    # 1. the first pose: minimum-norm Gauss-Newton steps from the seed
     q = q0.copy()
     for _ in range(FIRST_MAX_ITER):
-        r, J = (np.asarray(x.full()) for x in f_first(q, P[0]))
+        r, J = (np.asarray(x.full()) for x in f_first(q, P0))
         r = r.ravel()
         if np.abs(r).max() <= TASK_TOL:
-            r, J = (np.asarray(x.full()) for x in f_all(q, P[0]))
-            r = r.ravel()
-            break
+            return q, np.asarray(f_all(q, P0)[1].full())
         step = np.linalg.lstsq(J, -r, rcond=None)[0]
         norm = np.linalg.norm(step)
         q += step * min(1.0, 0.3 / norm) if norm > 0 else 0.0
-    else:
-        raise InputError(spec.source, key, f"the pose at t = 0 is out of reach (task residual "
-                                           f"{np.abs(r).max():.3g} after {FIRST_MAX_ITER} steps from the posture)")
-    # 2. the independent task rows there
+    raise _fail(spec, f"the pose at t = 0 is out of reach (task residual {np.abs(r).max():.3g} after "
+                      f"{FIRST_MAX_ITER} steps from the posture)")
+
+
+@dataclass(frozen=True, eq=False)
+class _System:
+    """The optimality conditions G(z, P) = 0 of the nearest-posture problem (module doc)."""
+
+    z: ca.SX  # [q; mu]
+    G: ca.SX
+    Gz: ca.SX
+    GP: ca.SX
+    P: ca.SX
+    rows: tuple[int, ...]  # the independent task rows kept
+    held: tuple[int, ...]  # posture joints held at their values (a square system)
+    weights: np.ndarray | None  # W's diagonal where the posture is a least-distance term
+    Jr: ca.Function  # dr/dq of the rows kept, (q, P)
+    newton: Evaluator  # (G, G_z, G_P) at (z, P)
+    residual: Evaluator  # G at (z, P)
+
+
+def _optimality_system(spec, kin, P_sym, r_all, J, q, q0, P0) -> _System:
+    """Step 2: the independent task rows at the first pose and G(z, P) of the nearest
+    posture: the rows alone when they are square; the rows and the posture's joints held
+    when those complete them (the nearest solution, at distance 0, without second
+    derivatives); else the rows and W (q - q_ref) + dr/dq' mu."""
     sv = np.linalg.svd(J, compute_uv=False)
     rows = _independent_rows(J, RANK_TOL * max(sv.max(), 1e-300))
     if not rows:
-        raise InputError(spec.source, key, "the task does not move with the joints at t = 0")
+        raise _fail(spec, "the task does not move with the joints at t = 0")
+    task, n = spec.trajectory.task, spec.n
     r_sel = r_all[list(rows)]
-    Jr = ca.jacobian(r_sel, kin.q)
-    held = _held_joints(task, np.asarray(ca.Function("J", [kin.q, P_sym], [Jr])(q, P[0]).full()))
+    Jr_expr = ca.jacobian(r_sel, kin.q)
+    Jr = ca.Function("J", [kin.q, P_sym], [Jr_expr])
+    held = () if len(rows) == n else _held_joints(task, np.asarray(Jr(q, P0).full()))
+    w = None
     if len(rows) == n:
-        held = ()  # a square task: no freedom left, the posture only seeds the first solve
-        mu = ca.SX.sym("mu", 0)
-        G = r_sel
+        mu, G = ca.SX.sym("mu", 0), r_sel
     elif held:
-        # the posture names exactly the joints the task leaves free: they are held there
-        # (the nearest solution, at distance 0), a square system without second derivatives
-        mu = ca.SX.sym("mu", 0)
         values = dict(task.posture)
-        G = ca.vertcat(r_sel, ca.vertcat(*[kin.q[j] - values[j] for j in held]))
+        mu, G = ca.SX.sym("mu", 0), ca.vertcat(r_sel, ca.vertcat(*[kin.q[j] - values[j] for j in held]))
     else:
         mu = ca.SX.sym("mu", len(rows))
         w = np.full(n, POSTURE_WEAK)
         for j, _ in task.posture:
             w[j] = 1.0
-        W = ca.diag(ca.DM(w))
-        G = ca.vertcat(r_sel, ca.mtimes(W, kin.q - ca.DM(q0)) + ca.mtimes(Jr.T, mu))
+        G = ca.vertcat(r_sel, ca.mtimes(ca.diag(ca.DM(w)), kin.q - ca.DM(q0)) + ca.mtimes(Jr_expr.T, mu))
     z = ca.vertcat(kin.q, mu)
     Gz, GP = ca.jacobian(G, z), ca.jacobian(G, P_sym)
     newton = Evaluator(ca.Function("kkt", [z, P_sym], [ca.densify(G), ca.densify(Gz), ca.densify(GP)]))
     residual = Evaluator(ca.Function("kkt_residual", [z, P_sym], [ca.densify(G)]))
-    nr = len(rows)
-    # 3. the nearest-posture point at t = 0: damped Newton on G from the first pose
-    if held or len(rows) == n:
-        zk = q
-    else:
-        mu0 = np.linalg.lstsq(np.asarray(ca.Function("J", [kin.q, P_sym], [Jr])(q, P[0]).full()).T,
-                              -(w * (q - q0)), rcond=None)[0]
+    return _System(z, G, Gz, GP, P_sym, rows, held, w, Jr, newton, residual)
+
+
+def _start_point(spec, sys_: _System, q, q0, P0) -> np.ndarray:
+    """Step 3, the nearest-posture point at t = 0: damped Newton on G from the first pose
+    (mu started at the least-squares multipliers)."""
+    n, nr = spec.n, len(sys_.rows)
+    zk = q
+    if sys_.weights is not None:
+        mu0 = np.linalg.lstsq(np.asarray(sys_.Jr(q, P0).full()).T, -(sys_.weights * (q - q0)), rcond=None)[0]
         zk = np.r_[q, mu0]
-    zk = _newton(newton, zk, P[0], n, nr, damped=True)
+    zk = _newton(sys_.newton, zk, P0, n, nr, damped=True)
     if zk is None:
-        raise InputError(spec.source, key, "no pose nearest the posture at t = 0 (Newton on the optimality "
-                                           "conditions fails): the posture is out of reach or singular")
-    # 4. continuation along the ticks: a polynomial predictor through the last solutions,
-    # then chord Newton with G_z factorised at an earlier tick (refreshed when it slows)
-    nz = z.numel()
-    Z = np.empty((N, nz))
-    Z[0] = zk
-    lu = _factor(newton(zk, P[0])[1])
+        raise _fail(spec, "no pose nearest the posture at t = 0 (Newton on the optimality conditions fails): "
+                          "the posture is out of reach or singular")
+    return zk
+
+
+def _continuation(spec, sys_: _System, z0, P, t) -> np.ndarray:
+    """Step 4, along the ticks: a polynomial predictor through the last solutions, then
+    chord Newton with G_z factorised at an earlier tick (refreshed when it slows); (N, nz)."""
+    n, nr, nz = spec.n, len(sys_.rows), sys_.z.numel()
+    Z = np.empty((len(t), nz))
+    Z[0] = z0
+    lu = _factor(sys_.newton(z0, P[0])[1])
     scale = np.r_[np.full(nr, 1.0 / TASK_TOL), np.full(nz - nr, 1.0 / OPT_TOL)]
-    for k in range(1, N):
+    for k in range(1, len(t)):
         guess = (Z[k - 1].copy() if k == 1 else 2 * Z[k - 1] - Z[k - 2] if k == 2
                  else 3 * Z[k - 1] - 3 * Z[k - 2] + Z[k - 3])
-        zk, lu = _chord(residual, newton, lu, guess, P[k], scale)
+        zk, lu = _chord(sys_.residual, sys_.newton, lu, guess, P[k], scale)
         if zk is None:
-            zk = _newton(newton, Z[k - 1], P[k], n, nr, damped=True)
-            lu = None if zk is None else _factor(newton(zk, P[k])[1])
+            zk = _newton(sys_.newton, Z[k - 1], P[k], n, nr, damped=True)
+            lu = None if zk is None else _factor(sys_.newton(zk, P[k])[1])
         if zk is None or lu is None:
-            raise InputError(spec.source, key, f"the pose at t = {target.t[k]:.6g} s is out of reach or "
-                                               "singular (Newton continuation fails there)")
+            raise _fail(spec, f"the pose at t = {t[k]:.6g} s is out of reach or singular (Newton "
+                              "continuation fails there)")
         Z[k] = zk
-    # 5. velocities and accelerations, every tick at once
+    return Z
+
+
+def _derivatives(spec, sys_: _System, Z, P, dP, ddP, t):
+    """Step 5, every tick at once: G_z dz = -G_P dP and G_z ddz = -(d/dt (G_z dz + G_P dP)
+    at fixed dz, dP) - G_P ddP (module doc); (dZ, ddZ)."""
+    z, P_sym, G = sys_.z, sys_.P, sys_.G
+    N, nz = len(t), z.numel()
     dz_sym, dP_sym, ddP_sym = ca.SX.sym("dz", nz), ca.SX.sym("dP", P_sym.numel()), ca.SX.sym("ddP", P_sym.numel())
     zP, dzP = ca.vertcat(z, P_sym), ca.vertcat(dz_sym, dP_sym)
     h = ca.jtimes(G, zP, dzP)  # G_z dz + G_P dP, forward mode
     second = ca.jtimes(h, zP, dzP) + ca.jtimes(G, P_sym, ddP_sym)  # (forward over forward)
-    f1 = ca.Function("first", [z, P_sym, dP_sym], [ca.densify(Gz), ca.mtimes(GP, dP_sym)]).map(N)
+    f1 = ca.Function("first", [z, P_sym, dP_sym], [ca.densify(sys_.Gz), ca.mtimes(sys_.GP, dP_sym)]).map(N)
     A, b = f1(Z.T, P.T, dP.T)
     A = np.asarray(A.full()).reshape(nz, N, nz).transpose(1, 0, 2)
     b = np.asarray(b.full()).T
     bad = ~np.isfinite(A).all(axis=(1, 2))
     if bad.any():
-        k = int(np.argmax(bad))
-        raise InputError(spec.source, key, f"the pose at t = {target.t[k]:.6g} s is singular")
+        raise _fail(spec, f"the pose at t = {t[int(np.argmax(bad))]:.6g} s is singular")
     try:
         dZ = -np.linalg.solve(A, b[..., None])[..., 0]
         f2 = ca.Function("second", [z, P_sym, dz_sym, dP_sym, ddP_sym], [second]).map(N)
@@ -252,19 +274,19 @@ def solve_task(spec: RobotSpec, target: TargetSamples, kin: Kinematics | None = 
         dZ[k] = np.nan
     bad = ~(np.isfinite(dZ).all(axis=1) & np.isfinite(ddZ).all(axis=1))
     if bad.any():
-        k = int(np.argmax(bad))
-        raise InputError(spec.source, key, f"the pose at t = {target.t[k]:.6g} s is singular (the task's "
-                                           "Jacobian loses rank there)")
-    qs = np.ascontiguousarray(Z[:, :n])
+        raise _fail(spec, f"the pose at t = {t[int(np.argmax(bad))]:.6g} s is singular (the task's Jacobian "
+                          "loses rank there)")
+    return dZ, ddZ
+
+
+def _accepted(spec, kin, qs, target):
+    """The realised task's errors, checked against ACCEPT at every tick (exit 2 beyond)."""
     pos_err, ori_err = task_errors(kin, qs, target)
-    worst = max(pos_err.max(), ori_err.max())
-    if worst > ACCEPT:
+    if max(pos_err.max(), ori_err.max()) > ACCEPT:
         k = int(np.argmax(np.maximum(pos_err, ori_err)))
-        raise InputError(spec.source, key, f"the task is not reached at t = {target.t[k]:.6g} s "
-                                           f"(error {pos_err[k]:.3g} m, {ori_err[k]:.3g} rad): out of the "
-                                           "robot's reach there")
-    return TaskSolution(target.t, qs, np.ascontiguousarray(dZ[:, :n]), np.ascontiguousarray(ddZ[:, :n]),
-                        target, float(pos_err.max()), float(ori_err.max()), rows)
+        raise _fail(spec, f"the task is not reached at t = {target.t[k]:.6g} s (error {pos_err[k]:.3g} m, "
+                          f"{ori_err[k]:.3g} rad): out of the robot's reach there")
+    return pos_err, ori_err
 
 
 def _held_joints(task, J: np.ndarray) -> tuple[int, ...]:
@@ -359,14 +381,6 @@ def task_errors(kin: Kinematics, q: np.ndarray, target: TargetSamples) -> tuple[
     if target.rpy is None:
         return pos, np.zeros(N)
     return pos, rotation_angle(np.einsum("nji,njk->nik", rpy_matrices(target.rpy), R))
-
-
-def rotation_angle(R: np.ndarray) -> np.ndarray:
-    """(N,) the angle of rotations (N, 3, 3), accurate near 0 (atan2 of the sine and cosine)."""
-    s = 0.5 * np.linalg.norm(np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0],
-                                       R[:, 1, 0] - R[:, 0, 1]], axis=1), axis=1)
-    c = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)
-    return np.arctan2(s, c)
 
 
 __all__ = ["TaskSolution", "Kinematics", "solve_task", "task_errors", "rotation_angle", "rpy_matrix",
