@@ -19,28 +19,11 @@ on the surface and then pressed in until the contact spring carries f_d(0), dq =
 with X in robot order (the generated ``X(q)`` stacks its rows as [q1; q2]; MuJoCo's qvel,
 like M(q), is in robot order: ``ordering.robot_order_X``).
 
-The loop, per control tick k (period h = the trajectory's dt, or the table's):
-
-1. the state q, dq is read from MuJoCo as it is (q is *not* projected on the surface: the
-   soft contact lets the point sink in, and |phi(q)| is recorded);
-2. the contact force is sensed at the tick: ``mj_forward`` under the torque still held from
-   tick k-1, the normal forces of the tool's contacts with the surface geoms, turned into
-   f (the multiplier of phi, newtons for a unit gradient) by ``f = (N'N)^-1 N' F``,
-   N = grad phi at the contact point, F the normal contact force on the tool; 0 when not
-   touching.  Optional Gaussian noise (``--force-noise`` sigma, seeded by ``--seed``);
-   ``--force-feedback delayed`` gives the controller the measurement of tick k-1;
-3. the controller's torque is held over ``substeps`` MuJoCo steps of h / substeps
-   (``implicitfast``), the estimate integrated with the held rate as on the rigid plant.
-
-The recorded force ``lam`` is the true (noise-free) contact force at the tick; the force
-error of the summary is that against f_d, in newtons.  V is evaluated with MuJoCo's M(q) at
-the measured q; the paper's theorems are for the rigid plant, so V is reported, not claimed
-monotone.
+The closed loop on this plant is ahcgen/simulate/mujoco_run.py.
 """
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
@@ -231,144 +214,5 @@ def press(md, q, f, stiffness: float, tol: float = 1e-12, max_iter: int = 20):
                      f"(|phi - target| = {np.abs(r).max():.3g} after {max_iter} Newton steps)")
 
 
-def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None, identifiable: bool = True):
-    """The closed loop on the MuJoCo plant; a Result, or SimulationFailure with the partial
-    Result (the same contract as ``run.simulate``)."""
-    from .adapter import ControllerAdapter
-    from .failures import Diagnosis, SimulationFailure, check_limits
-    from .identifiable import identifiable_basis
-    from .recorder import Recorder, Result, Row, series_names
-    from .run import _progress_bar
-    from .setup import tick_count
-    from .summary import summarize
-
-    opts.validate(spec.source)
-    surfaces_of(spec)
-    md = pkg.model
-    setup0 = time.perf_counter()
-    ctrl = ControllerAdapter(pkg, opts)  # the C backend compiles here on its first use
-    setup = time.perf_counter() - setup0
-    wall0 = time.perf_counter()
-    dt = ctrl.dt
-    K = tick_count(spec, opts, dt, ctrl.table)
-    names = series_names(md, opts.controller, ctrl.true)
-    basis = identifiable_basis(pkg, spec, opts.controller) if identifiable else None
-    diag = Diagnosis(spec, names["independent"], dt)
-    des = ctrl.desired(0)
-    try:
-        q0, dq0 = start_state(md, des, opts.initial_error, spec.contact.stiffness)
-    except (ValueError, ArithmeticError) as exc:
-        raise InputError(spec.source, "--initial-error",
-                         f"the start configuration cannot be projected on the surface: {exc}") from None
-    plant = MujocoPlant(spec, md, dt, opts.substeps, q0)
-    plant.reset(q0, dq0)
-    rec = Recorder(names, basis, ctrl.Gamma, ctrl.true, dt, csv_path)
-    touching, fed = [], []
-    ind = list(md.INDEPENDENT)
-
-    def result(complete: bool) -> Result:
-        arrays = rec.arrays()
-        summary = summarize(arrays, opts, spec, ctrl.Kf, dt, basis, time.perf_counter() - wall0, complete,
-                            setup=setup)
-        summary |= _mujoco_summary(arrays, np.array(touching, dtype=bool), plant, opts, spec, dt)
-        if "V" in summary:
-            summary["V"]["claimed_non_increasing"] = False  # the theorems are for the rigid plant
-        arrays["touching"] = np.array(touching, dtype=bool)
-        arrays["lam_fed"] = np.array(fed)
-        return Result(summary, arrays, names)
-
-    rng = np.random.default_rng(opts.seed)
-    delayed = opts.force_feedback == "delayed"
-    lam_scale = 1.0 + float(np.abs(des[3]).max(initial=0.0))
-    true_scale = 1.0 + float(np.abs(ctrl.true).max(initial=0.0))
-    est = ctrl.initial.copy()
-    z = ctrl.initial_force_state()
-    tau = np.zeros(md.N_JOINTS)  # nothing applied before t = 0
-    prev_meas = None
-    bar = _progress_bar(K, f"{spec.name} {opts.controller} mujoco", progress)
-    err_state = np.seterr(invalid="ignore", divide="ignore", over="ignore")
-    plant.capture_warnings(True)
-    try:
-        for k in range(K + 1):
-            des = ctrl.desired(k)
-            q, dq = plant.state()
-            f, touch, M = plant.sense(tau)
-            meas = f + opts.force_noise * rng.standard_normal(f.shape) if opts.force_noise > 0 else f.copy()
-            lam = prev_meas if (delayed and prev_meas is not None) else meas
-            prev_meas = meas
-            try:
-                tau, dest, dz = ctrl.step(k, q, dq, lam, des, est, z)
-                X = robot_order_X(md, q)  # robot order, like M and qvel
-                phi = float(np.abs(md.phi(q)).max())
-            except (ValueError, ArithmeticError) as exc:
-                raise diag.at(k, f"{opts.controller} controller", f"{type(exc).__name__}: {exc}", q[ind])
-            q2d, dq2d, _, lam_d = des
-            q2t, dq2t = q[ind] - q2d, dq[ind] - dq2d
-            perr = est - ctrl.true
-            row = Row(k=k, t=k * dt, q2t=q2t, dq2t=dq2t, lam=f, lam_d=np.array(lam_d, dtype=float), tau=tau,
-                      est=est.copy(), V=ctrl.V(X.T @ M @ X, q2t, dq2t, est), perr_vec=perr,
-                      perr=float(np.linalg.norm(perr)),
-                      perr_id=float(np.linalg.norm(basis.T @ perr)) if basis is not None else np.nan,
-                      residual=np.nan, loop=float(np.abs(lam - f).max()), sX=X @ (dq2t + ctrl.kr * q2t),
-                      dest=dest, q=q, phi=phi, dq=dq)
-            rec.record(row)
-            touching.append(touch)
-            fed.append(np.array(lam, dtype=float))
-            check_limits(k, diag, q[ind], q2t, dq[ind], f - row.lam_d, tau, perr, row.V, names, lam_scale, true_scale)
-            if k == K:
-                break
-            why = plant.advance(tau)
-            if why is not None:
-                raise diag.failure(k + 1, "MuJoCo", why)
-            est = est + dt * dest
-            z = z + dt * dz  # docs/theory.md section 9.3
-            if bar is not None:
-                bar.update(1)
-    except SimulationFailure as exc:
-        exc.result = result(complete=False)
-        raise
-    finally:
-        plant.capture_warnings(False)
-        np.seterr(**err_state)
-        if bar is not None:
-            bar.close()
-        rec.close()
-    return result(complete=True)
-
-
-def _mujoco_summary(a, touching, plant, opts, spec, dt) -> dict:
-    """What only the soft contact has: the contact's parameters, the penetration against
-    f/k, the ticks without contact (lift-off), the force error's steady bias."""
-    c = spec.contact
-    out = {"plant": "mujoco",
-           "force_feedback": "delayed" if opts.force_feedback == "delayed" else "sampled"}
-    info = {"stiffness": float(c.stiffness), "damping_ratio": float(c.damping_ratio),
-            "friction": float(c.friction), "substeps": plant.substeps, "timestep": plant.timestep,
-            "tool_radius": TOOL_RADIUS, "force_noise": float(opts.force_noise), "seed": int(opts.seed)}
-    t = a["t"]
-    N = len(t)
-    if N == 0:
-        return out | {"mujoco": info}
-    f = a["lam"].reshape(N, -1)
-    fd = a["lam_d"].reshape(N, -1)
-    tail = t >= 0.8 * t[-1]
-    lost = ~touching[:N]
-    pen = np.asarray([float(-np.min(plant.md.phi(q))) for q in a["q"][tail]])
-    info |= {
-        "liftoff_ticks": int(lost.sum()),
-        "liftoff_ticks_after_0.2s": int((lost & (t > 0.2)).sum()),
-        "contact_lost_s": float(lost.sum() * dt),
-        "liftoff_first_t": float(t[lost][0]) if lost.any() else None,
-        "liftoff_last_t": float(t[lost][-1]) if lost.any() else None,
-        "force_steady_mean_error": (f[tail] - fd[tail]).mean(axis=0).tolist(),
-        "penetration_steady_mean": float(pen.mean()),
-        "penetration_f_over_k": float(np.abs(f[tail]).mean() / c.stiffness),
-        "penetration_fd_over_k": float(np.abs(fd[tail]).mean() / c.stiffness),
-        "force_measurement_error_max": float(a["loop"].max()),
-    }
-    out["contact_lost_s"] = info["contact_lost_s"]
-    return out | {"mujoco": info}
-
-
-__all__ = ["MujocoPlant", "simulate_mujoco", "surfaces_of", "check_supported", "require_mujoco", "start_state",
+__all__ = ["MujocoPlant", "surfaces_of", "check_supported", "require_mujoco", "start_state",
            "TOOL_RADIUS", "INSTALL_HINT"]

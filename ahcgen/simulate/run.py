@@ -42,7 +42,7 @@ def simulate(spec, pkg, opts: Options, csv_path=None, progress: bool | None = No
     opts.validate(spec.source)
     try:
         if opts.plant == "mujoco":
-            from .mujoco_plant import simulate_mujoco
+            from .mujoco_run import simulate_mujoco
 
             result = simulate_mujoco(spec, pkg, opts, csv_path, progress, identifiable)
         else:
