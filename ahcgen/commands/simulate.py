@@ -66,8 +66,8 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
     import json
     import sys
 
-    from ahcgen.commands.checks import (check_c_compiler, check_gain, check_output_file,
-                                        check_simulation_bounds, figure_formats)
+    from ahcgen.errors import InputError
+    from ahcgen.simulate.recorder import CsvWriteError
     from ahcgen.simulate.run import Options, SimulationFailure, format_summary, prepare, simulate
 
     opts = Options(controller=controller, backend=backend, duration=duration, initial_error=initial_error,
@@ -75,33 +75,10 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
                    gains=dict(_parse_gain(g) for g in gains), plant=plant, force_noise=force_noise, seed=seed,
                    substeps=substeps, force_law=force_law, settle=settle)
     opts.validate(robot)
-    # everything that can be checked before the run starts (nothing is written yet)
-    check_simulation_bounds(robot, initial_error, param_scale, kf)
-    if opts.gains:
-        from ahcgen.description.load import load_robot
-
-        law = force_law or load_robot(robot).force_law.law
-        for name, value in opts.gains.items():
-            check_gain(robot, controller, name, value, law)
-    if csv_path:
-        check_output_file(robot, "--csv", csv_path)
-    if plot:
-        check_output_file(robot, "--plot", plot, figure_formats())
-    if backend == "c":
-        check_c_compiler(robot)
-    check_run_length(robot, duration)
-    check_table_duration(robot, controller, duration)
-    if plant == "mujoco":  # before any build: mujoco installed, a plane or sphere surface
-        from ahcgen.description.load import load_robot
-        from ahcgen.simulate.mujoco_plant import check_supported
-
-        check_supported(load_robot(robot))
+    _check_before_run(robot, opts, csv_path, plot)
     numbers = parse_plant_numbers(robot, plant_numbers, plant)
     spec, pkg, _ = prepare(robot, backend=backend, progress=lambda m: click.echo(f"ahcgen: {m}", err=True),
                            force_law=force_law)
-    from ahcgen.errors import InputError
-    from ahcgen.simulate.recorder import CsvWriteError
-
     if numbers:  # the plant changes; the controller stays the one built from robot.yaml
         from ahcgen.simulate import overrides
 
@@ -111,25 +88,57 @@ def simulate_cmd(robot, controller, backend, duration, initial_error, param_scal
     except CsvWriteError as exc:  # a full disk, /dev/full, /proc/...: the option's target, one line
         raise InputError(robot, "--csv", exc.problem) from None
     except SimulationFailure as exc:
-        click.echo(f"ahcgen: {robot}: {exc}", err=True)
-        if csv_path:
-            click.echo(f"ahcgen: the time series up to the failure is in {csv_path} "
-                       f"({exc.result.summary.get('ticks', 0)} rows)", err=True)
-        if plot and exc.result.summary.get("ticks", 0) > 1:
-            _plot(robot, exc.result, plot)
-        if as_json:
-            click.echo(json.dumps(exc.summary(), indent=2))
+        _report_failure(robot, exc, csv_path, plot, as_json)
         sys.exit(1)
     if plot:
         _plot(robot, result, plot)
-    if as_json:
-        click.echo(json.dumps(result.summary, indent=2))
-    else:
-        click.echo(format_summary(result.summary))
+    click.echo(json.dumps(result.summary, indent=2) if as_json else format_summary(result.summary))
     verdict = result.summary["strict"]
     if strict and not verdict["passed"]:
         click.echo(f"ahcgen: {robot}: --strict: {verdict['reason']}", err=True)
         sys.exit(1)
+
+
+def _check_before_run(robot: str, opts, csv_path, plot) -> None:
+    """Everything that can be checked before the run starts (nothing is written yet): the
+    bounds of the numbers, the gains, the output files, the compiler, the run's length, a
+    plane or sphere surface with mujoco installed for the MuJoCo plant (before any build)."""
+    from ahcgen.commands.checks import (check_c_compiler, check_gain, check_output_file,
+                                        check_simulation_bounds, figure_formats)
+    from ahcgen.description.load import load_robot
+
+    check_simulation_bounds(robot, opts.initial_error, opts.param_scale, opts.kf)
+    if opts.gains:
+        law = opts.force_law or load_robot(robot).force_law.law
+        for name, value in opts.gains.items():
+            check_gain(robot, opts.controller, name, value, law)
+    if csv_path:
+        check_output_file(robot, "--csv", csv_path)
+    if plot:
+        check_output_file(robot, "--plot", plot, figure_formats())
+    if opts.backend == "c":
+        check_c_compiler(robot)
+    check_run_length(robot, opts.duration)
+    check_table_duration(robot, opts.controller, opts.duration)
+    if opts.plant == "mujoco":
+        from ahcgen.simulate.mujoco_plant import check_supported
+
+        check_supported(load_robot(robot))
+
+
+def _report_failure(robot: str, exc, csv_path, plot, as_json) -> None:
+    """A run that stopped: its reason on stderr, where the partial time series went, the
+    figure and the JSON summary up to the failure."""
+    import json
+
+    click.echo(f"ahcgen: {robot}: {exc}", err=True)
+    if csv_path:
+        click.echo(f"ahcgen: the time series up to the failure is in {csv_path} "
+                   f"({exc.result.summary.get('ticks', 0)} rows)", err=True)
+    if plot and exc.result.summary.get("ticks", 0) > 1:
+        _plot(robot, exc.result, plot)
+    if as_json:
+        click.echo(json.dumps(exc.summary(), indent=2))
 
 
 def _plot(robot: str, result, path: str) -> None:
