@@ -109,18 +109,44 @@ def _lyapunov(V, hold, controller: str) -> dict:
 
 def format_summary(s: dict) -> str:
     """The human-readable summary printed by ``ahcgen simulate``."""
-    lines = [f"{s['robot']}: {s['controller']} controller ({s['backend']} backend), "
-             f"{s['force_feedback']} force feedback, {s.get('force_law', 'paper')} force law, Kf = {s['Kf']}"
-             + (f", {s['plant']} plant" if s.get("plant", "rigid") != "rigid" else ""),
-             f"  {s['ticks'] - 1} ticks of {s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_seconds']:.2f} s"
-             + (f" (+ {s['compile_seconds']:.2f} s compiling or loading the C backend)"
-                if s.get("backend") == "c" and s.get("compile_seconds", 0.0) >= 0.5 else "") + ";"
-             f" initial error {s['initial_error']:g} per joint, estimate = parameters of {s['param_scale']:g} x nominal"]
+    lines = _header_lines(s)
     if "q2_err" not in s:
         return "\n".join(lines)
+    lines += _tracking_lines(s)
+    if "residual_2_3" in s:
+        r = s["residual_2_3"]
+        lines.append(f"  residual of (2.3) M ddq + C dq + G - tau - A' lambda: max {r['max']:.3g} "
+                     f"({r['relative']:.3g} relative to max |tau|)")
+    if "path_err" in s:
+        from .task_space import format_task
+
+        lines += format_task(s)
+    if "limits" in s:
+        lines += format_limits(s["limits"], s.get("limits_given", True))
+    if "surface" in s:
+        lines += _surface_lines(s)
+    if "strict" in s:
+        v = s["strict"]
+        lines.append("  --strict: passes" if v["passed"] else f"  --strict would fail: {v['reason']}")
+    return "\n".join(lines)
+
+
+def _header_lines(s: dict) -> list[str]:
+    """What ran: robot, controller, backend, feedback, force law, plant, ticks and times."""
+    return [f"{s['robot']}: {s['controller']} controller ({s['backend']} backend), "
+            f"{s['force_feedback']} force feedback, {s.get('force_law', 'paper')} force law, Kf = {s['Kf']}"
+            + (f", {s['plant']} plant" if s.get("plant", "rigid") != "rigid" else ""),
+            f"  {s['ticks'] - 1} ticks of {s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_seconds']:.2f} s"
+            + (f" (+ {s['compile_seconds']:.2f} s compiling or loading the C backend)"
+               if s.get("backend") == "c" and s.get("compile_seconds", 0.0) >= 0.5 else "") + ";"
+            f" initial error {s['initial_error']:g} per joint, estimate = parameters of {s['param_scale']:g} x nominal"]
+
+
+def _tracking_lines(s: dict) -> list[str]:
+    """The errors of motion, force and estimate, and V against its tolerance."""
     q, d, lm, p, V = s["q2_err"], s["dq2_err"], s["lambda_err"], s["param_err"], s["V"]
     ratio = q["final_over_initial"]
-    lines += [
+    lines = [
         f"  |q2~|     initial {q['initial']:.4g}  max {q['max']:.4g}  final {q['final']:.4g}"
         + (f"  ({100 * ratio:.3g}% of initial)" if ratio is not None else ""),
         f"  |dq2~|    max {d['max']:.4g}  final {d['final']:.4g}",
@@ -133,43 +159,32 @@ def format_summary(s: dict) -> str:
                      f"initial {p['identifiable_initial']:.4g}  final {p['identifiable_final']:.4g}")
     claim = "" if V["claimed_non_increasing"] else (" (not claimed monotone on the soft-contact plant)" if "mujoco" in s
                                                     else " (not claimed monotone for this controller)")
-    lines += [
-        f"  V         initial {V['initial']:.6g}  final {V['final']:.6g}; rose on {V['ticks_rising']} ticks, "
-        f"largest rise {V['max_rise_per_tick']:.3g}; beyond the sample-and-hold tolerance: "
-        + ("ON %d TICKS" % V["ticks_rising_beyond_tolerance"] if V["rose"] else "never") + claim,
-    ]
-    if "residual_2_3" in s:
-        r = s["residual_2_3"]
-        lines.append(f"  residual of (2.3) M ddq + C dq + G - tau - A' lambda: max {r['max']:.3g} "
-                     f"({r['relative']:.3g} relative to max |tau|)")
-    if "path_err" in s:
-        from .task_space import format_task
+    lines.append(f"  V         initial {V['initial']:.6g}  final {V['final']:.6g}; rose on {V['ticks_rising']} ticks, "
+                 f"largest rise {V['max_rise_per_tick']:.3g}; beyond the sample-and-hold tolerance: "
+                 + ("ON %d TICKS" % V["ticks_rising_beyond_tolerance"] if V["rose"] else "never") + claim)
+    return lines
 
-        lines += format_task(s)
-    if "limits" in s:
-        lines += format_limits(s["limits"], s.get("limits_given", True))
-    if "surface" in s:
-        su = s["surface"]
-        lines.append(f"  contact force f in [{su['force_min']:.4g}, {su['force_max']:.4g}] N; "
-                     f"max |phi| {su['max_abs_phi']:.3g}")
-        if "mujoco" in s:
-            mj = s["mujoco"]
-            lines.append(f"  MuJoCo contact k = {mj['stiffness']:g} N/m, zeta = {mj['damping_ratio']:g}, "
-                         f"mu = {mj['friction']:g}; {mj['substeps']} steps of {mj['timestep']:g} s per tick; "
-                         f"force noise {mj['force_noise']:g} N")
-            lines.append(f"  steady force error (mean, signed) {', '.join(f'{x:.4g}' for x in mj['force_steady_mean_error'])} N; "
-                         f"penetration steady {mj['penetration_steady_mean']:.3g} m (f/k = {mj['penetration_f_over_k']:.3g} m)")
-            lines.append(f"  contact lost on {mj['liftoff_ticks']} ticks ({mj['contact_lost_s']:g} s"
-                         + (f", t = {mj['liftoff_first_t']:g} .. {mj['liftoff_last_t']:g} s)" if mj["liftoff_ticks"] else ")")
-                         + f"; {mj['liftoff_ticks_after_0.2s']} after t = 0.2 s")
-        elif su["pulling_ticks"]:
-            lines.append(f"  warning: f < 0 on {su['pulling_ticks']} ticks (t = {su['pulling_first_t']:g} .. "
-                         f"{su['pulling_last_t']:g} s): the rigid plant pulls the robot onto the surface there; "
-                         f"a real contact would lift off")
-    if "strict" in s:
-        v = s["strict"]
-        lines.append("  --strict: passes" if v["passed"] else f"  --strict would fail: {v['reason']}")
-    return "\n".join(lines)
+
+def _surface_lines(s: dict) -> list[str]:
+    """The contact force on a surface, and the soft contact's numbers on the MuJoCo plant."""
+    su = s["surface"]
+    lines = [f"  contact force f in [{su['force_min']:.4g}, {su['force_max']:.4g}] N; "
+             f"max |phi| {su['max_abs_phi']:.3g}"]
+    if "mujoco" in s:
+        mj = s["mujoco"]
+        lines.append(f"  MuJoCo contact k = {mj['stiffness']:g} N/m, zeta = {mj['damping_ratio']:g}, "
+                     f"mu = {mj['friction']:g}; {mj['substeps']} steps of {mj['timestep']:g} s per tick; "
+                     f"force noise {mj['force_noise']:g} N")
+        lines.append(f"  steady force error (mean, signed) {', '.join(f'{x:.4g}' for x in mj['force_steady_mean_error'])} N; "
+                     f"penetration steady {mj['penetration_steady_mean']:.3g} m (f/k = {mj['penetration_f_over_k']:.3g} m)")
+        lines.append(f"  contact lost on {mj['liftoff_ticks']} ticks ({mj['contact_lost_s']:g} s"
+                     + (f", t = {mj['liftoff_first_t']:g} .. {mj['liftoff_last_t']:g} s)" if mj["liftoff_ticks"] else ")")
+                     + f"; {mj['liftoff_ticks_after_0.2s']} after t = 0.2 s")
+    elif su["pulling_ticks"]:
+        lines.append(f"  warning: f < 0 on {su['pulling_ticks']} ticks (t = {su['pulling_first_t']:g} .. "
+                     f"{su['pulling_last_t']:g} s): the rigid plant pulls the robot onto the surface there; "
+                     f"a real contact would lift off")
+    return lines
 
 
 __all__ = ["summarize", "format_summary", "V_TOL_FACTOR", "V_TOL_REL"]
