@@ -181,6 +181,11 @@ class Gains:
         return dict(self.resolved).get(name, self)
 
 
+#: the gains robot.yaml can give, in the order of :class:`Gains`' value fields (docs/gains.md):
+#: the one list the loader, the resolver and the controllers' signatures read
+GAIN_NAMES = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
+
+
 @dataclass(frozen=True)
 class AutoGains:
     """robot.yaml ``gains.auto``: the closed-loop bandwidth in rad/s (None: the default of
@@ -314,5 +319,5 @@ def freeze_mat(a) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(x) for x in row) for row in np.asarray(a, dtype=float))
 
 
-__all__ = ["Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "AutoGains", "Contact", "ForceLaw", "FORCE_LAWS", "PAPER", "INTEGRAL", "Friction", "FRICTION_KINDS", "RobotSpec", "GainValue",
+__all__ = ["GAIN_NAMES", "Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "AutoGains", "Contact", "ForceLaw", "FORCE_LAWS", "PAPER", "INTEGRAL", "Friction", "FRICTION_KINDS", "RobotSpec", "GainValue",
            "gain_matrix", "freeze_vec", "freeze_mat", "REVOLUTE", "PRISMATIC", "JOINT_KINDS", "T"]

@@ -9,11 +9,11 @@ from dataclasses import fields, replace
 import numpy as np
 
 from ..controllers import CONTROLLERS, BY_NAME
-from ..description.schema import Gains, RobotSpec
+from ..description.schema import GAIN_NAMES, Gains, RobotSpec
 from ..errors import InputError
 
 #: the value fields of Gains (not the bookkeeping ones)
-VALUE_FIELDS = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
+VALUE_FIELDS = GAIN_NAMES  # the value fields of Gains (description/schema.py)
 
 
 def check_sections(spec: RobotSpec) -> None:
