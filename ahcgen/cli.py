@@ -29,7 +29,8 @@ class _Group(click.Group):
             param = getattr(exc, "param", None)
             key = (param.opts[0] if getattr(param, "opts", None) else getattr(param, "name", None)) or "usage"
             command = exc.ctx.command_path if exc.ctx is not None else "ahcgen"
-            click.echo(f"ahcgen: error: {InputError(command, key, exc.format_message())}", err=True)
+            message = " ".join(exc.format_message().split())  # click lays choices out on lines of their own
+            click.echo(f"ahcgen: error: {InputError(command, key, message)}", err=True)
             ctx.exit(2)
         except RecursionError:  # a last line of defence: the limits should prevent it
             click.echo("ahcgen: error: input nested too deeply to process", err=True)
