@@ -17,7 +17,7 @@ from pathlib import Path
 import jinja2
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ALL_EXAMPLES, EXAMPLES, ROOT, SHIPPED, SHIPPED_SURFACES
+from helpers import ALL_EXAMPLES, EXAMPLES, ROOT, SHIPPED, SHIPPED_SURFACES
 
 
 def ahcgen(*args, cwd=None):

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from conftest import EXAMPLES, ROOT
+from helpers import EXAMPLES, ROOT
 
 from ahcgen.codegen import outdir
 from ahcgen.codegen.render import write_atomically

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import SHIPPED, rel_err
+from helpers import SHIPPED, rel_err
 
 CONTROLLERS = ("LagrangeController", "TableController", "NewtonEulerController", "ComputedTorqueController")
 STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror"]
@@ -21,7 +21,7 @@ pytestmark = pytest.mark.skipif(not HAVE_GCC, reason="gcc not installed")
 
 
 def examples(slow=("ur6",), full=()):
-    """The shipped examples (and a gains.structure: full build, conftest.FULL_GAINS); the big
+    """The shipped examples (and a gains.structure: full build, helpers.FULL_GAINS); the big
     one's compile-heavy checks are marked slow."""
     return [pytest.param(n, marks=pytest.mark.slow) if n in slow else n for n in SHIPPED + tuple(full)]
 

@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES, package_builder, rel_err
+from helpers import ALL_EXAMPLES, package_builder, rel_err
 
 from ahcgen.codegen.c_files import initial_state
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES, ROOT, native_has_avx2_fma, package_builder, rel_err
+from helpers import ALL_EXAMPLES, ROOT, native_has_avx2_fma, package_builder, rel_err
 
 from ahcgen.codegen.c_files import initial_state
 from ahcgen.controllers import base as controllers_base

@@ -19,7 +19,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import ROOT, native_has_avx2_fma
+from helpers import ROOT, native_has_avx2_fma
 
 GOLDEN = ROOT / "generated" / "ur6" / "c"
 DRIVER = r"""

@@ -21,7 +21,7 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from conftest import SURFACES  # noqa: E402
+from helpers import SURFACES  # noqa: E402
 
 from ahcgen.simulate import Options, simulate  # noqa: E402
 from ahcgen.simulate.failures import SimulationFailure  # noqa: E402

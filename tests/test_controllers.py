@@ -6,10 +6,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import SHIPPED, rel_err
+from helpers import SHIPPED, rel_err
 from test_model import christoffel_regressor, pin_dynamics, truth_model
 
-CASES = list(SHIPPED) + ["chain7", "planar3_full"]  # planar3_full: full-matrix gains (conftest.FULL_GAINS)
+CASES = list(SHIPPED) + ["chain7", "planar3_full"]  # planar3_full: full-matrix gains (helpers.FULL_GAINS)
 
 
 def spd(rng, k, scale=1.0):

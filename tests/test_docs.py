@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 
 SUFFIXES = {".py", ".jinja", ".md", ".c", ".h"}
 #: not the project's files: environments, caches, build output

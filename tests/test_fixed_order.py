@@ -16,7 +16,7 @@ from hypothesis import given, settings, strategies as st
 
 from ahcgen.fixed_order import dot, matmul, norm
 from ahcgen.symbolic.base_parameters import reduce_columns
-from conftest import ALL_EXAMPLES, ROOT
+from helpers import ALL_EXAMPLES, ROOT
 
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
 

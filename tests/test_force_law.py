@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from conftest import EXAMPLES, SURFACES
+from helpers import EXAMPLES, SURFACES
 
 from ahcgen import load
 from ahcgen.build import build

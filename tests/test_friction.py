@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import ROOT, rel_err
+from helpers import ROOT, rel_err
 
 EXAMPLE = ROOT / "examples" / "planar3_friction.yaml"
 WALL = ROOT / "examples" / "planar3_wall.yaml"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import ALL_EXAMPLES, rel_err
+from helpers import ALL_EXAMPLES, rel_err
 from test_controllers import Setup
 
 from ahcgen.description.load import load_robot

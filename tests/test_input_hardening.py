@@ -25,7 +25,7 @@ from ahcgen.description.load import MAX_JOINTS, load_robot
 from ahcgen.description.urdf_tree import TreeError, check_tree
 from ahcgen.errors import InputError
 
-from conftest import ROOT
+from helpers import ROOT
 
 DATA = ROOT / "tests" / "data"
 BRANCH3 = (DATA / "branch3.urdf").read_text()

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import EXAMPLES, rel_err, valid_states
+from helpers import EXAMPLES, rel_err, valid_states
 
 ALL = list(EXAMPLES)
 

@@ -24,7 +24,7 @@ import yaml
 
 mujoco = pytest.importorskip("mujoco")
 
-from conftest import EXAMPLES, SURFACES  # noqa: E402
+from helpers import EXAMPLES, SURFACES  # noqa: E402
 
 from ahcgen.description.load import load_robot  # noqa: E402
 from ahcgen.simulate import Options, simulate  # noqa: E402

@@ -25,7 +25,7 @@ import pinocchio as pin
 import pytest
 import sympy
 
-from conftest import SURFACES
+from helpers import SURFACES
 
 from ahcgen.description.pinocchio_model import to_pinocchio
 from ahcgen.description.schema import X as SX, Y as SY, Z as SZ

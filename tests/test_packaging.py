@@ -10,7 +10,7 @@ import subprocess
 import sys
 import tomllib
 
-from conftest import EXAMPLES, ROOT
+from helpers import EXAMPLES, ROOT
 
 
 def ahcgen(*args, cwd=None):

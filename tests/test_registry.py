@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from conftest import rel_err, valid_states
+from helpers import rel_err, valid_states
 
 from ahcgen.cli import main
 from ahcgen.controllers import CONTROLLERS
@@ -48,7 +48,7 @@ def test_computed_torque_is_lagrange_without_adaptation(built, backend):
 
 
 def test_computed_torque_in_simulate_and_flops(tmp_path):
-    from conftest import EXAMPLES
+    from helpers import EXAMPLES
 
     res = CliRunner().invoke(main, ["simulate", str(EXAMPLES["planar3"]), "--controller", "computed-torque",
                                     "--duration", "0.2", "--json"])

@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES, ROOT
+from helpers import ALL_EXAMPLES, ROOT
 
 from ahcgen.codegen.c_files import initial_state
 

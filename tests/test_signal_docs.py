@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from conftest import ROOT, SHIPPED, SHIPPED_SURFACES
+from helpers import ROOT, SHIPPED, SHIPPED_SURFACES
 
 PY_ARG = re.compile(r"^\s+(\w+) \(([^)]*)\): (.*)$")
 C_ARG = re.compile(r"const double \*(\w+),?\s*/\* \(([^)]*)\) (.*) \*/")

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from conftest import EXAMPLES, SHIPPED
+from helpers import EXAMPLES, SHIPPED
 
 from ahcgen.cli import main
 from ahcgen.simulate import Options, SimulationFailure, simulate

@@ -18,7 +18,7 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
-from conftest import SURFACES
+from helpers import SURFACES
 
 from ahcgen.cli import main
 from ahcgen.simulate.setup import prepare

@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from conftest import EXAMPLES, SURFACES, rel_err
+from helpers import EXAMPLES, SURFACES, rel_err
 
 NAMES = list(SURFACES)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import SURFACES
+from helpers import SURFACES
 
 from ahcgen.simulate import Options, simulate
 from ahcgen.simulate.setup import prepare

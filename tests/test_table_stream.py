@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES
+from helpers import ALL_EXAMPLES
 
 from ahcgen import tables
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import EXAMPLES
+from helpers import EXAMPLES
 
 from ahcgen import tables
 from ahcgen.codegen.render import render, write_atomically

@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from conftest import ROOT
+from helpers import ROOT
 
 PLANAR_TASK = {
     "name": "planar3_task",
