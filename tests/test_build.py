@@ -8,18 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from helpers import ALL_EXAMPLES, EXAMPLES, ROOT, SHIPPED, SHIPPED_SURFACES
-
-
-def ahcgen(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True)
+from helpers import EXAMPLES, ROOT, SHIPPED, SHIPPED_SURFACES, compare_or_update_goldens, run_cli
 
 
 @pytest.mark.parametrize("name", SHIPPED + SHIPPED_SURFACES)
-def test_checked_in_output_is_up_to_date(name):
-    r = ahcgen("build", ALL_EXAMPLES[name], "-o", ROOT / "generated", "--check")
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr
+def test_checked_in_output_is_up_to_date(name, update_goldens):
+    """generated/<name>/ is what a fresh build writes (``pytest --update-goldens`` rewrites it)."""
+    compare_or_update_goldens(name, update=update_goldens)
 
 
 def test_check_fails_with_a_diff_after_a_one_character_change(tmp_path):
@@ -28,7 +23,7 @@ def test_check_fails_with_a_diff_after_a_one_character_change(tmp_path):
     assert "lambda_d: {q3: \"5 + sin(t)\"}" in text
     changed = tmp_path / "planar3.yaml"
     changed.write_text(text.replace("5 + sin(t)", "6 + sin(t)"))
-    r = ahcgen("build", changed, "-o", ROOT / "generated", "--check")
+    r = run_cli("build", changed, "-o", ROOT / "generated", "--check", in_process=False)
     assert r.returncode == 1
     assert "+++" in r.stdout and "---" in r.stdout  # a unified diff
     assert "stale" in r.stderr
@@ -36,7 +31,7 @@ def test_check_fails_with_a_diff_after_a_one_character_change(tmp_path):
 
 def test_same_input_gives_byte_identical_files_across_processes(tmp_path):
     for out in ("a", "b"):
-        r = ahcgen("build", "-q", EXAMPLES["scara4"], "-o", tmp_path / out)
+        r = run_cli("build", "-q", EXAMPLES["scara4"], "-o", tmp_path / out, in_process=False)
         assert r.returncode == 0, r.stderr
     a = {p.relative_to(tmp_path / "a"): p.read_bytes() for p in (tmp_path / "a").rglob("*") if p.is_file()}
     b = {p.relative_to(tmp_path / "b"): p.read_bytes() for p in (tmp_path / "b").rglob("*") if p.is_file()}
