@@ -6,15 +6,11 @@ independent Pinocchio computation of the effective mass, and the rigid closed lo
 The MuJoCo closed loops (paper law against integral law) are in test_contact.py."""
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
-from helpers import EXAMPLES, SURFACES
+from helpers import EXAMPLES, SURFACES, one_line_error, run_cli, write_variant
 
 from ahcgen import load
 from ahcgen.build import build
@@ -24,15 +20,6 @@ from ahcgen.description.load import load_robot, with_force_law
 from ahcgen.description.pinocchio_model import to_pinocchio
 from ahcgen.errors import InputError
 from ahcgen.simulate import Options, simulate
-
-
-def _variant(tmp_path, source, edit, name):
-    doc = yaml.safe_load(source.read_text())
-    doc["name"] = name
-    edit(doc)
-    path = source.parent / f".{name}.test.yaml"  # beside the source: a URDF path stays valid
-    path.write_text(yaml.safe_dump(doc))
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -104,12 +91,9 @@ CONTROLLERS = ("LagrangeController", "NewtonEulerController", "ComputedTorqueCon
 
 def test_force_law_keys_parse(tmp_path):
     src = SURFACES["planar3_wall"]
-    p = _variant(tmp_path, src, lambda d: d.update(force_law={"law": "integral", "Ki": 40, "f_max": [9.0],
-                                                              "lift_off": 0.5, "Kf": 1.5}), "fl_parse")
-    try:
-        law = load_robot(p).force_law
-    finally:
-        p.unlink()
+    p = write_variant(tmp_path, src, {"force_law": {"law": "integral", "Ki": 40, "f_max": [9.0],
+                                                   "lift_off": 0.5, "Kf": 1.5}}, name="fl_parse")
+    law = load_robot(p).force_law
     assert (law.law, law.Ki, law.f_max, law.lift_off, law.Kf) == ("integral", (40.0,), (9.0,), 0.5, 1.5)
     assert load_robot(src).force_law.law == "paper"
     s = with_force_law(load_robot(src), "integral")
@@ -127,28 +111,19 @@ def test_force_law_keys_parse(tmp_path):
     ({"law": "integral", "lift_off": "x"}, "force_law.lift_off"),
 ])
 def test_bad_force_law_is_one_line_exit_2(tmp_path, value, key):
-    p = _variant(tmp_path, SURFACES["planar3_wall"], lambda d: d.update(force_law=value), "fl_bad")
-    try:
-        proc = subprocess.run([sys.executable, "-m", "ahcgen.cli", "build", str(p), "-o", str(tmp_path / "out")],
-                              capture_output=True, text=True, timeout=300)
-    finally:
-        p.unlink()
-    lines = proc.stderr.strip().splitlines()
-    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
-    assert key in lines[0] and "fl_bad" in lines[0], lines[0]
+    p = write_variant(tmp_path, SURFACES["planar3_wall"], {"force_law": value}, name="fl_bad")
+    proc = run_cli("build", p, "-o", tmp_path / "out", in_process=False)
+    one_line_error(proc, key, "fl_bad")
     assert not (tmp_path / "out").exists()
 
 
 def test_simulate_refuses_a_bad_force_law_and_force_gain():
-    proc = subprocess.run([sys.executable, "-m", "ahcgen.cli", "simulate", str(SURFACES["planar3_wall"]),
-                           "--controller", "lagrange", "--force-law", "pid"], capture_output=True, text=True,
-                          timeout=300)
+    proc = run_cli("simulate", SURFACES["planar3_wall"], "--controller", "lagrange", "--force-law", "pid",
+                   in_process=False)
     assert proc.returncode == 2 and "--force-law" in proc.stderr
-    proc = subprocess.run([sys.executable, "-m", "ahcgen.cli", "simulate", str(SURFACES["planar3_wall"]),
-                           "--controller", "lagrange", "--gain", "Ki=5"], capture_output=True, text=True,
-                          timeout=300)
-    lines = proc.stderr.strip().splitlines()
-    assert proc.returncode == 2 and len(lines) == 1 and "Ki is not a gain" in lines[0], proc.stderr
+    proc = run_cli("simulate", SURFACES["planar3_wall"], "--controller", "lagrange", "--gain", "Ki=5",
+                   in_process=False)
+    one_line_error(proc, "Ki is not a gain")
 
 
 # ---- the generated bracket ---------------------------------------------------------------
