@@ -5,8 +5,6 @@ generated Python; the surface and the explicit form of the same wall; bad input.
 from __future__ import annotations
 
 import ctypes
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +12,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from helpers import EXAMPLES, SURFACES, rel_err
+from helpers import EXAMPLES, SURFACES, rel_err, run_cli, write_variant
 
 NAMES = list(SURFACES)
 
@@ -288,20 +286,6 @@ def test_surface_and_omega_forms_of_the_same_wall_agree(built):
 
 # ---- bad input ---------------------------------------------------------------------------
 
-def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
-
-
-def _variant(tmp_path, edit, source="planar3_wall"):
-    path = SURFACES[source]
-    doc = yaml.safe_load(path.read_text())
-    edit(doc)
-    out = path.parent / f".test_{tmp_path.name}.yaml"  # beside the original: URDF paths resolve
-    out.write_text(yaml.safe_dump(doc))
-    return out
-
-
 BAD = {
     "unknown frame": (lambda d: d["constraint"]["surface"].update(frame="q9"), "planar3_wall",
                       r"constraint\.surface\.frame: unknown frame 'q9'"),
@@ -332,11 +316,8 @@ BAD = {
 @pytest.mark.parametrize("case", list(BAD))
 def test_bad_surface_input_is_one_line_and_exit_2(tmp_path, case):
     edit, source, pattern = BAD[case]
-    path = _variant(tmp_path, edit, source)
-    try:
-        r = _cli("build", "-q", path, "-o", tmp_path / "out")
-    finally:
-        path.unlink()
+    path = write_variant(tmp_path, SURFACES[source], edit)
+    r = run_cli("build", "-q", path, "-o", tmp_path / "out", in_process=False)
     assert r.returncode == 2, r.stderr[-2000:]
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ahcgen: error: "), r.stderr[-2000:]
@@ -366,12 +347,10 @@ def test_standard_dh_link_frame_and_the_scara_plane_as_a_surface(tmp_path):
     from ahcgen.codegen.render import write_atomically
     from ahcgen.description.load import load_robot
 
-    doc = yaml.safe_load(EXAMPLES["scara4"].read_text())
-    doc["name"] = "scara4_plane"
-    doc["constraint"] = {"dependent": ["q3"], "surface": {
-        "frame": "q4", "phi": ["(z - 0.1*x - 0.1)/1.004987562112089"], "guess": {"q3": 0.15}}}
-    path = tmp_path / "scara4_plane.yaml"
-    path.write_text(yaml.safe_dump(doc))
+    path = write_variant(tmp_path, EXAMPLES["scara4"], {"constraint": {"dependent": ["q3"], "surface": {
+        "frame": "q4", "phi": ["(z - 0.1*x - 0.1)/1.004987562112089"], "guess": {"q3": 0.15}}}},
+        name="scara4_plane")
+    doc = yaml.safe_load(path.read_text())
     b = build(load_robot(path))
     write_atomically(b.files, tmp_path / "out" / "scara4_plane")
     B = load(tmp_path / "out" / "scara4_plane").model
