@@ -4,19 +4,17 @@ Newton-Euler identities with the per-joint terms, C against Python, the closed l
 friction in the plant, robot.yaml / URDF input, and no trace when the values are zero."""
 from __future__ import annotations
 
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 
-from helpers import ROOT, rel_err
+from helpers import EXAMPLES, ROOT, rel_err, run_cli, write_variant
 
 EXAMPLE = ROOT / "examples" / "planar3_friction.yaml"
 WALL = ROOT / "examples" / "planar3_wall.yaml"
 PANDA = ROOT / "examples" / "panda" / "panda.yaml"
+PLANAR3 = EXAMPLES["planar3"]
 #: the wall robot (a surface constraint) with friction on every joint and the exact sign
 WALL_FRICTION = """
 joints:
@@ -24,19 +22,6 @@ joints:
   q2: {viscous: 0.4, coulomb: 0.9}
   q3: {coulomb: 0.6, armature: 0.02}
 """
-
-
-def variant(tmp_path: Path, source: Path, name: str, extra: str = "", edit=None) -> Path:
-    """A copy of ``source`` next to it in tmp_path, renamed, with ``extra`` appended."""
-    text = source.read_text()
-    text = "\n".join(f"name: {name}" if line.startswith("name:") else line for line in text.splitlines())
-    if edit is not None:
-        text = edit(text)
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(text + "\n" + extra)
-    for f in source.parent.glob("*.urdf"):
-        (tmp_path / f.name).write_bytes(f.read_bytes())
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +36,7 @@ def robots(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("friction")
     mp = pytest.MonkeyPatch()
     sources = {"planar3_friction": EXAMPLE,
-               "wall_friction": variant(tmp, WALL, "wall_friction", WALL_FRICTION),
+               "wall_friction": write_variant(tmp, WALL, yaml.safe_load(WALL_FRICTION), name="wall_friction"),
                "ur6_friction": ROOT / "examples" / "ur6" / "ur6_friction.yaml"}
     cache = {}
 
@@ -415,17 +400,15 @@ def test_urdf_dynamics_are_the_nominal_friction(tmp_path):
     robot.yaml joints: overrides per key; friction.from_urdf: false ignores them."""
     from ahcgen.description.load import load_robot
 
-    def keep_urdf(text):  # the shipped panda.yaml opts out; read the URDF's values here
-        return text.replace("friction: {from_urdf: false}", "")
-
-    spec = load_robot(variant(tmp_path, PANDA, "panda_urdf", edit=keep_urdf))
+    keep_urdf = {"friction": None}  # the shipped panda.yaml opts out; read the URDF's values here
+    spec = load_robot(write_variant(tmp_path, PANDA, keep_urdf, name="panda_urdf"))
     pm = pin.buildModelFromUrdf(str(PANDA.parent / "panda.urdf"))
     idx = [pm.joints[pm.getJointId(nm)].idx_v for nm in spec.joint_names]
     f = spec.friction_nominal()
     assert np.array_equal(f[:, 0], pm.damping[idx]) and np.array_equal(f[:, 1], pm.friction[idx])
     assert np.all(f[:, 2] == 0) and np.any(f[:, :2] > 0)
-    over = variant(tmp_path, PANDA, "panda_over", "joints:\n  panda_joint2: {coulomb: 3, armature: 0.2}\n",
-                   edit=keep_urdf)
+    over = write_variant(tmp_path, PANDA, {**keep_urdf, "joints": {"panda_joint2": {"coulomb": 3, "armature": 0.2}}},
+                         name="panda_over")
     g = load_robot(over).friction_nominal()
     assert g[1].tolist() == [f[1, 0], 3.0, 0.2] and np.array_equal(np.delete(g, 1, 0), np.delete(f, 1, 0))
     assert not load_robot(PANDA).friction_nominal().any()  # friction: {from_urdf: false}
@@ -451,7 +434,7 @@ def test_bad_friction_input_names_file_and_key(tmp_path, case):
     from ahcgen.errors import InputError
 
     extra, key = BAD[case]
-    path = variant(tmp_path, ROOT / "examples" / "planar3.yaml", "bad", extra)
+    path = write_variant(tmp_path, PLANAR3, yaml.safe_load(extra), name="bad")
     with pytest.raises(InputError) as exc:
         load_robot(path)
     assert exc.value.file == str(path) and exc.value.key == key, str(exc.value)
@@ -459,10 +442,9 @@ def test_bad_friction_input_names_file_and_key(tmp_path, case):
 
 def test_bad_friction_input_on_the_cli_is_one_line_exit_2(tmp_path):
     extra, key = BAD["negative viscous"]
-    path = variant(tmp_path, ROOT / "examples" / "planar3.yaml", "bad", extra)
+    path = write_variant(tmp_path, PLANAR3, yaml.safe_load(extra), name="bad")
     out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "ahcgen.cli", "build", str(path), "-o", str(out)],
-                       capture_output=True, text=True, cwd=ROOT)
+    r = run_cli("build", path, "-o", out, cwd=ROOT, in_process=False)
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and key in lines[0], lines
@@ -473,7 +455,7 @@ def test_negative_urdf_damping_is_refused(tmp_path):
     from ahcgen.description.load import load_robot
     from ahcgen.errors import InputError
 
-    path = variant(tmp_path, PANDA, "panda_bad")
+    path = write_variant(tmp_path, PANDA, name="panda_bad")
     urdf = tmp_path / "panda.urdf"
     urdf.write_text(urdf.read_text().replace('damping="0.5" friction="0.8"', 'damping="-0.5" friction="0.8"', 1))
     with pytest.raises(InputError) as exc:
@@ -487,8 +469,8 @@ def test_zero_friction_derives_the_rigid_model_byte_for_byte(tmp_path):
     from ahcgen.build import build
     from ahcgen.description.load import load_robot
 
-    src = ROOT / "examples" / "planar3.yaml"
-    zero = variant(tmp_path, src, "planar3", "joints:\n  q1: {viscous: 0, coulomb: 0.0, armature: 0}\n")
+    src = PLANAR3
+    zero = write_variant(tmp_path, src, {"joints": {"q1": {"viscous": 0, "coulomb": 0.0, "armature": 0}}}, name="planar3")
     a, b = load_robot(src), load_robot(zero)
     assert b.friction_columns() == ()
     fa, fb = build(a).files, build(b).files
@@ -503,7 +485,7 @@ def test_all_columns_adapt_from_zero(tmp_path):
     """friction.columns: all gives every joint all three columns, even at nominal 0."""
     from ahcgen.description.load import load_robot
 
-    spec = load_robot(variant(tmp_path, ROOT / "examples" / "planar3.yaml", "p3all", "friction: {columns: all}\n"))
+    spec = load_robot(write_variant(tmp_path, PLANAR3, {"friction": {"columns": "all"}}, name="p3all"))
     assert spec.friction_columns() == tuple((j, k) for j in range(3) for k in range(3))
 
 
