@@ -7,43 +7,27 @@ inside it does not)."""
 from __future__ import annotations
 
 import copy
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
+
+from helpers import EXAMPLES, SURFACES, run_cli, write_variant
 
 from ahcgen.description.load import load_robot
 from ahcgen.errors import InputError
 
-REPO = Path(__file__).resolve().parents[1]
-PANDA = REPO / "examples" / "panda" / "panda.yaml"
-PLANAR3 = REPO / "examples" / "planar3.yaml"
+PANDA = SURFACES["panda"]
+PLANAR3 = EXAMPLES["planar3"]
 
 
-def _write(tmp_path, base: Path, gains, name=None, **top) -> Path:
-    """A copy of ``base`` next to its files (the URDF is referenced relatively) with ``gains``."""
-    doc = yaml.safe_load(base.read_text())
-    doc["gains"] = gains
-    if name:
-        doc["name"] = name
-    doc.update(top)
-    if "urdf" in doc["kinematics"]:
-        doc["kinematics"]["urdf"]["file"] = str(base.parent / doc["kinematics"]["urdf"]["file"])
-    path = tmp_path / f"{doc['name']}.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
+def _write(tmp_path, base: Path, gains, name=None) -> Path:
+    """A copy of ``base`` in tmp_path with ``gains`` (and the name ``name``)."""
+    return write_variant(tmp_path, base, {"gains": gains}, name=name)
 
 
-def _cli(*args, cwd=None):
-    env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin", "OPENBLAS_NUM_THREADS": "1"}
-    import os
-
-    env = os.environ | env
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", *args], capture_output=True, text=True,
-                          cwd=cwd, env=env, timeout=600)
+def _cli(*args):
+    return run_cli(*args, env={"PATH": "/usr/bin:/bin", "OPENBLAS_NUM_THREADS": "1"}, in_process=False)
 
 
 def _derive(path):
