@@ -14,33 +14,23 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
 
-from helpers import EXAMPLES, ROOT
+from helpers import EXAMPLES, cli_env, run_cli, write_variant
 
 from ahcgen.codegen import outdir
 from ahcgen.codegen.render import write_atomically
 
-ENV = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+ENV = cli_env()
 
 
 def short_planar3(directory: Path) -> Path:
     """planar3 with a 0.5 s trajectory (a short table: the build is mostly derivation)."""
-    doc = yaml.safe_load(EXAMPLES["planar3"].read_text())
-    doc["trajectory"]["duration"] = 0.5
-    path = directory / "planar3.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
+    return write_variant(directory, EXAMPLES["planar3"], {"trajectory.duration": 0.5})
 
 
 def ahcgen_build(robot, out, crash=None, umask=None):
-    env = dict(ENV)
-    env.pop(outdir.CRASH_ENV, None)
-    if crash is not None:
-        env[outdir.CRASH_ENV] = crash
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", "build", str(robot), "-o", str(out), "-q"],
-                          capture_output=True, text=True, env=env, timeout=600,
-                          preexec_fn=(lambda: os.umask(umask)) if umask is not None else None)
+    return run_cli("build", robot, "-o", out, "-q", env={outdir.CRASH_ENV: crash}, in_process=False,
+                   preexec_fn=(lambda: os.umask(umask)) if umask is not None else None)
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -171,8 +161,7 @@ def test_two_concurrent_ahcgen_builds_both_succeed(tmp_path):
     errors = [p.communicate(timeout=600)[1] for p in procs]
     assert [p.returncode for p in procs] == [0, 0], errors
     assert sorted(p.name for p in out.iterdir()) == ["planar3"]
-    res = subprocess.run([sys.executable, "-m", "ahcgen.cli", "build", str(robot), "-o", str(out), "--check"],
-                         capture_output=True, text=True, env=ENV)
+    res = run_cli("build", robot, "-o", out, "--check", in_process=False)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
 
 
@@ -214,8 +203,7 @@ def test_a_built_package_is_readable_by_others_with_umask_022(tmp_path):
 # ---- -o '' ----------------------------------------------------------------------------------
 @pytest.mark.parametrize("extra", [[], ["--check"]])
 def test_an_empty_output_folder_is_refused(tmp_path, extra):
-    res = subprocess.run([sys.executable, "-m", "ahcgen.cli", "build", str(EXAMPLES["planar3"]), "-o", "", *extra],
-                         capture_output=True, text=True, env=ENV, cwd=tmp_path, timeout=120)
+    res = run_cli("build", EXAMPLES["planar3"], "-o", "", *extra, cwd=tmp_path, timeout=120, in_process=False)
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ahcgen: error: ") and ": -o: " in lines[0], lines
