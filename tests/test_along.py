@@ -1,5 +1,5 @@
-"""The desired configurations are computed once per build and shared (docs/performance.md,
-"Build time and memory"): the joint-limit check, ``gains: auto``, the sampled-loop check,
+"""ahcgen/gains/along.py's shared desired path: the desired configurations are computed
+once per build and shared (docs/performance.md, "Build time and memory"): the joint-limit check, ``gains: auto``, the sampled-loop check,
 the integral force law's design (docs/theory.md 9.4) and the table all read the one
 ``gains.along.desired_path``, and what they read is what each computed on its own before."""
 from __future__ import annotations
@@ -9,27 +9,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
+
+from helpers import SURFACES, write_variant
 
 from ahcgen.description.load import load_robot
-
-REPO = Path(__file__).resolve().parents[1]
-WALL = REPO / "examples" / "planar3_wall.yaml"
 
 
 @pytest.fixture(scope="module")
 def wall_yaml(tmp_path_factory) -> Path:
     """planar3_wall (a surface: Newton continuation per tick) with every consumer of the
     path switched on: joint limits, ``gains: auto`` and the integral force law; 2 s."""
-    doc = yaml.safe_load(WALL.read_text())
-    doc["name"] = "wall_once"
-    doc["trajectory"]["duration"] = 2.0
-    doc["gains"] = {"auto": {"bandwidth": 20}, "Kf": 2, "sigma": 1}
-    doc["force_law"] = {"law": "integral"}
-    doc["joints"] = {"q1": {"lower": -3.0, "upper": 3.0, "velocity": 10.0}}
-    path = tmp_path_factory.mktemp("once") / "wall_once.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
+    return write_variant(tmp_path_factory.mktemp("once"), SURFACES["planar3_wall"], {
+        "trajectory.duration": 2.0, "gains": {"auto": {"bandwidth": 20}, "Kf": 2, "sigma": 1},
+        "force_law": {"law": "integral"}, "joints": {"q1": {"lower": -3.0, "upper": 3.0, "velocity": 10.0}}},
+        name="wall_once")
 
 
 def test_the_path_is_continued_once_per_build(wall_yaml, tmp_path, monkeypatch):
