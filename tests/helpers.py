@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"  # URDFs and references of the tests
 GOLDENS = ROOT / "generated"
 EXAMPLES = {
     "planar3": ROOT / "examples" / "planar3.yaml",

@@ -6,32 +6,21 @@ from __future__ import annotations
 import json
 import re
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from click.testing import CliRunner
 
-from ahcgen.cli import main
+from helpers import DATA, EXAMPLES, ROOT, SURFACES, run_cli, write_variant
+
 from ahcgen.commands.limits import desired_states, trajectory_crossings
 from ahcgen.description.limits import JointLimits, crossings
 from ahcgen.description.load import load_robot
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).resolve().parent / "data"
-PLANAR3 = ROOT / "examples" / "planar3.yaml"
-SHIPPED_YAMLS = [ROOT / "examples" / "planar3.yaml", ROOT / "examples" / "scara4.yaml",
-                 ROOT / "examples" / "planar3_wall.yaml", ROOT / "examples" / "ur6" / "ur6.yaml",
-                 ROOT / "examples" / "ur6" / "ur6_plane.yaml", ROOT / "examples" / "ur6" / "ur6_groove.yaml",
-                 ROOT / "examples" / "panda" / "panda.yaml", ROOT / "benchmarks" / "chain7.yaml",
+PLANAR3 = EXAMPLES["planar3"]
+SHIPPED_YAMLS = [EXAMPLES["planar3"], EXAMPLES["scara4"], SURFACES["planar3_wall"], EXAMPLES["ur6"],
+                 SURFACES["ur6_plane"], SURFACES["ur6_groove"], SURFACES["panda"], EXAMPLES["chain7"],
                  ROOT / "benchmarks" / "chain12.yaml"]
-
-
-def _write(tmp_path, doc, name="robot.yaml") -> Path:
-    path = tmp_path / name
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
 
 
 def planar3_doc(joints=None) -> dict:
@@ -54,7 +43,7 @@ def test_urdf_limits_and_yaml_overrides(tmp_path):
            "trajectory": {"q2d": {"j1": "0.5*sin(t)", "j3": "0.05*cos(t)"}, "lambda_d": {"j2": "2"},
                           "duration": 2.0, "dt": 0.01},
            "joints": {"j1": {"upper": 2.5}, "j2": {"effort": 4}}}
-    spec = load_robot(_write(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc))
     j1, j2, j3 = spec.limits
     assert (j1.lower, j1.upper, j1.velocity, j1.effort) == (-3.0, 2.5, 5.0, 10.0)  # branch3.urdf's, upper from yaml
     assert j1.source("upper") == "robot.yaml" and j1.source("lower") == "URDF"
@@ -64,7 +53,7 @@ def test_urdf_limits_and_yaml_overrides(tmp_path):
 
 
 def test_dh_limits_only_from_yaml(tmp_path):
-    spec = load_robot(_write(tmp_path, planar3_doc({"q2": {"lower": "-pi/2", "velocity": 3}})))
+    spec = load_robot(write_variant(tmp_path, planar3_doc({"q2": {"lower": "-pi/2", "velocity": 3}})))
     assert spec.limits[0] == JointLimits()
     assert spec.limits[1].lower == pytest.approx(-np.pi / 2) and spec.limits[1].velocity == 3.0
     assert spec.limits[1].upper is None and spec.limits[1].effort is None
@@ -130,10 +119,10 @@ def test_shipped_examples_cross_no_limit():
 
 # ---- ahcgen build: exit 2 naming joint, time, value and limit; --allow-limits -------------------------
 def test_build_refuses_a_trajectory_beyond_a_position_limit(tmp_path):
-    path = _write(tmp_path, planar3_doc({"q1": {"upper": 0.7}}))
+    path = write_variant(tmp_path, planar3_doc({"q1": {"upper": 0.7}}))
     out = tmp_path / "out"
-    r = CliRunner().invoke(main, ["build", str(path), "-o", str(out)])
-    assert r.exit_code == 2, r.output
+    r = run_cli("build", path, "-o", out)
+    assert r.returncode == 2, r.output
     lines = [line for line in r.output.splitlines() if line.strip()]
     assert len(lines) == 1, r.output
     line = lines[0]
@@ -153,26 +142,26 @@ def test_build_refuses_a_trajectory_beyond_a_position_limit(tmp_path):
 def test_build_refuses_an_effort_limit_and_names_the_joint(tmp_path):
     spec = load_robot(PLANAR3)
     tau_max = np.abs(desired_states(spec).tau).max(axis=0)
-    path = _write(tmp_path, planar3_doc({"q3": {"effort": float(0.9 * tau_max[2])}}))
-    r = CliRunner().invoke(main, ["build", str(path), "-o", str(tmp_path / "out")])
-    assert r.exit_code == 2 and r.output.count("\n") == 1, r.output
+    path = write_variant(tmp_path, planar3_doc({"q3": {"effort": float(0.9 * tau_max[2])}}))
+    r = run_cli("build", path, "-o", tmp_path / "out")
+    assert r.returncode == 2 and r.output.count("\n") == 1, r.output
     assert "q3 reaches torque" in r.output and "beyond its effort limit" in r.output and "N m" in r.output
     assert not (tmp_path / "out" / "planar3").exists()
 
 
 def test_build_refuses_a_velocity_limit(tmp_path):
-    path = _write(tmp_path, planar3_doc({"q2": {"velocity": 0.2}}))
-    r = CliRunner().invoke(main, ["build", str(path), "-o", str(tmp_path / "out")])
-    assert r.exit_code == 2 and r.output.count("\n") == 1, r.output
+    path = write_variant(tmp_path, planar3_doc({"q2": {"velocity": 0.2}}))
+    r = run_cli("build", path, "-o", tmp_path / "out")
+    assert r.returncode == 2 and r.output.count("\n") == 1, r.output
     assert "q2 reaches velocity" in r.output and "rad/s" in r.output
 
 
 @pytest.mark.slow
 def test_allow_limits_builds_with_a_warning(tmp_path):
-    path = _write(tmp_path, planar3_doc({"q1": {"upper": 0.7}}))
+    path = write_variant(tmp_path, planar3_doc({"q1": {"upper": 0.7}}))
     out = tmp_path / "out"
-    r = CliRunner().invoke(main, ["build", str(path), "-o", str(out), "-q", "--allow-limits"])
-    assert r.exit_code == 0, r.output
+    r = run_cli("build", path, "-o", out, "-q", "--allow-limits")
+    assert r.returncode == 0, r.output
     assert "warning" in r.output and "q1 reaches" in r.output and "--allow-limits" in r.output
     from ahcgen import load
 
@@ -191,9 +180,9 @@ def test_allow_limits_builds_with_a_warning(tmp_path):
     (["q1"], ["joints:", "mapping"]),
 ])
 def test_bad_joint_limits(tmp_path, joints, needles):
-    path = _write(tmp_path, planar3_doc(joints))
-    r = CliRunner().invoke(main, ["build", str(path), "-o", str(tmp_path / "out")])
-    assert r.exit_code == 2, r.output
+    path = write_variant(tmp_path, planar3_doc(joints))
+    r = run_cli("build", path, "-o", tmp_path / "out")
+    assert r.returncode == 2, r.output
     assert r.output.count("\n") == 1, r.output
     for needle in needles:
         assert needle in r.output, r.output
@@ -201,13 +190,13 @@ def test_bad_joint_limits(tmp_path, joints, needles):
 
 
 def test_limits_of_a_locked_joint_are_refused(tmp_path):
-    doc = yaml.safe_load((ROOT / "examples" / "scara4.yaml").read_text())
+    doc = yaml.safe_load(EXAMPLES["scara4"].read_text())
     doc["lock"] = {"q4": 0.2}
     doc["trajectory"]["q2d"].pop("q4")
     doc["gains"] |= {"Kv": 5, "Kp": 25}
     doc["joints"] = {"q4": {"upper": 1}}
-    r = CliRunner().invoke(main, ["build", str(_write(tmp_path, doc)), "-o", str(tmp_path / "out")])
-    assert r.exit_code == 2 and "joints.q4" in r.output and "locked" in r.output, r.output
+    r = run_cli("build", write_variant(tmp_path, doc), "-o", tmp_path / "out")
+    assert r.returncode == 2 and "joints.q4" in r.output and "locked" in r.output, r.output
 
 
 def test_bad_urdf_limit_attribute(tmp_path):
@@ -217,8 +206,8 @@ def test_bad_urdf_limit_attribute(tmp_path):
            "constraint": {"dependent": ["j2"], "omega": {"j2": "0.3*j1 + 0.1*j3"}},
            "trajectory": {"q2d": {"j1": "0.5*sin(t)", "j3": "0.05*cos(t)"}, "lambda_d": {"j2": "2"},
                           "duration": 2.0, "dt": 0.01}}
-    r = CliRunner().invoke(main, ["build", str(_write(tmp_path, doc)), "-o", str(tmp_path / "out")])
-    assert r.exit_code == 2 and r.output.count("\n") == 1, r.output
+    r = run_cli("build", write_variant(tmp_path, doc), "-o", tmp_path / "out")
+    assert r.returncode == 2 and r.output.count("\n") == 1, r.output
     assert "kinematics.urdf.file" in r.output and "j3" in r.output and "velocity" in r.output
 
 
@@ -230,7 +219,7 @@ def test_simulate_reports_a_closed_loop_crossing(tmp_path, monkeypatch):
     from ahcgen.simulate.run import Options, format_summary, prepare, simulate
 
     monkeypatch.setenv("AHCGEN_CACHE", str(tmp_path / "cache"))
-    path = _write(tmp_path, planar3_doc({"q1": {"velocity": 0.2}, "q2": {"effort": 1e3}}))
+    path = write_variant(tmp_path, planar3_doc({"q1": {"velocity": 0.2}, "q2": {"effort": 1e3}}))
     spec = load_robot(path)
     assert trajectory_crossings(spec) == []
     spec, pkg, _ = prepare(path)
