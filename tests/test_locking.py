@@ -4,20 +4,17 @@ chain: the locked model's dynamics against Pinocchio's own reduced model
 from __future__ import annotations
 
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from click.testing import CliRunner
 
-from ahcgen.cli import main
+from helpers import DATA, EXAMPLES, ROOT, SURFACES, run_cli, write_variant
+
 from ahcgen.description.load import load_robot
 from ahcgen.description.pinocchio_model import to_pinocchio
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).resolve().parent / "data"
 UR6 = ROOT / "examples" / "ur6"
 
 
@@ -25,16 +22,10 @@ def _sym(m):
     return np.triu(m) + np.triu(m, 1).T
 
 
-def _write(tmp_path, doc, name="robot.yaml") -> Path:
-    path = tmp_path / name
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
-
-
 def scara_doc(lock=None) -> dict:
     """scara4.yaml (4-joint DH, q3 dependent) with ``lock``; Omega then uses only the first
     joint that still moves, and the locked joints leave the trajectory."""
-    doc = yaml.safe_load((ROOT / "examples" / "scara4.yaml").read_text())
+    doc = yaml.safe_load(EXAMPLES["scara4"].read_text())
     if lock is not None:
         doc["lock"] = lock
         # one per independent joint otherwise; Kv = 1 keeps the light tool roll q4's sampled
@@ -95,8 +86,8 @@ def assert_same_dynamics(ours: pin.Model, reference: pin.Model, seed=3, count=6)
 def test_dh_lock_matches_pinocchio_reduced_model(tmp_path, locked):
     """scara4 (standard DH) with joints locked: the folded chain == buildReducedModel of the
     unlocked one."""
-    spec = load_robot(_write(tmp_path, scara_doc(locked)))
-    full = to_pinocchio(load_robot(ROOT / "examples" / "scara4.yaml"))
+    spec = load_robot(write_variant(tmp_path, scara_doc(locked)))
+    full = to_pinocchio(load_robot(EXAMPLES["scara4"]))
     assert spec.joint_names == tuple(n for n in full.names[1:] if n not in locked)
     assert dict(spec.locked) == pytest.approx(locked)
     assert_same_dynamics(to_pinocchio(spec), reduced_reference(full, locked))
@@ -105,14 +96,14 @@ def test_dh_lock_matches_pinocchio_reduced_model(tmp_path, locked):
 def test_dh_lock_frames_ride_on_the_previous_joint(tmp_path):
     """A surface frame on a locked DH joint's link: the contact point of the locked model is
     the full model's at the lock value (forward kinematics of both in Pinocchio)."""
-    doc = yaml.safe_load((ROOT / "examples" / "planar3_wall.yaml").read_text())
+    doc = yaml.safe_load(SURFACES["planar3_wall"].read_text())
     doc["constraint"]["surface"]["frame"] = "q2"  # the link of q2, which is locked below
-    spec_full = load_robot(_write(tmp_path, doc, "full.yaml"))
+    spec_full = load_robot(write_variant(tmp_path, doc, filename="full.yaml"))
     name = "q2"
     doc["lock"] = {name: 0.3}
     doc["trajectory"]["q2d"].pop(name)
     doc.pop("gains", None)
-    spec = load_robot(_write(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc))
     from ahcgen.symbolic.constraint import constraint_form
     import casadi as ca
 
@@ -130,7 +121,7 @@ def test_dh_lock_frames_ride_on_the_previous_joint(tmp_path):
 # ---- URDF: pin.buildReducedModel with the lock values ------------------------------------------
 def test_urdf_lock_on_the_chain_matches_pinocchio(tmp_path):
     locked = {"wrist_3": 0.4, "shoulder_pan": -0.2}
-    spec = load_robot(_write(tmp_path, ur6_doc(tmp_path, locked)))
+    spec = load_robot(write_variant(tmp_path, ur6_doc(tmp_path, locked)))
     assert spec.joint_names == ("shoulder_lift", "elbow", "wrist_1", "wrist_2")
     full = pin.buildModelFromUrdf(str(UR6 / "ur6.urdf"))
     full.gravity.linear = np.array([0, 0, -9.81])
@@ -144,7 +135,7 @@ def test_urdf_lock_of_a_surface_frame_joint(tmp_path):
 
     from ahcgen.symbolic.constraint import constraint_form
 
-    spec = load_robot(_write(tmp_path, ur6_doc(tmp_path, {"wrist_3": 0.4}, plane=True)))
+    spec = load_robot(write_variant(tmp_path, ur6_doc(tmp_path, {"wrist_3": 0.4}, plane=True)))
     full = pin.buildModelFromUrdf(str(UR6 / "ur6.urdf"))
     data = full.createData()
     form = constraint_form(spec)
@@ -178,7 +169,7 @@ def test_urdf_lock_off_the_chain_and_continuous(tmp_path, locked):
     if "j2" in locked:
         doc["constraint"] = {"dependent": ["j3"], "omega": {"j3": "0.05*sin(j1)"}}
         doc["trajectory"] = {"q2d": {"j1": "0.5*sin(t)"}, "lambda_d": {"j3": "2"}, "duration": 1.0, "dt": 0.01}
-    spec = load_robot(_write(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc))
     assert spec.joint_names == tuple(n for n in ("j1", "j2", "j3") if n not in locked)
     full = pin.buildModelFromUrdf(str(DATA / "branch3.urdf"))
     ours = to_pinocchio(spec)
@@ -226,7 +217,7 @@ def test_urdf_root_in_the_middle_of_the_chain(tmp_path):
     R = fdata.oMf[full.getFrameId("link1b", pin.BODY)].rotation
     g_base = np.array([0.0, 0.0, -9.81])
     doc["gravity"] = [float(x) for x in R.T @ g_base]
-    spec = load_robot(_write(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc))
     assert spec.joint_names == ("j2", "j3")
     ours = to_pinocchio(spec)
     d1 = ours.createData()
@@ -254,13 +245,13 @@ def test_build_of_a_locked_dh_robot(tmp_path):
     from ahcgen import load
 
     doc = scara_doc({"q2": 0.9})
-    path = _write(tmp_path, doc)
-    r = CliRunner().invoke(main, ["build", str(path), "-o", str(tmp_path / "out"), "-q"])
-    assert r.exit_code == 0, r.output
+    path = write_variant(tmp_path, doc)
+    r = run_cli("build", path, "-o", tmp_path / "out", "-q")
+    assert r.returncode == 0, r.output
     pkg = load(tmp_path / "out" / doc["name"])
     md = pkg.model
     assert md.LOCKED == {"q2": 0.9} and "q2" not in md.JOINT_NAMES and md.N_JOINTS == 3
-    full = to_pinocchio(load_robot(ROOT / "examples" / "scara4.yaml"))
+    full = to_pinocchio(load_robot(EXAMPLES["scara4"]))
     ref = reduced_reference(full, {"q2": 0.9})
     data = ref.createData()
     rng = np.random.default_rng(4)
@@ -277,10 +268,10 @@ def test_build_of_a_locked_dh_robot(tmp_path):
 
 # ---- bad locks: exit 2, one line naming the key, nothing written ---------------------------------
 def _refused(tmp_path, doc, *needles):
-    path = _write(tmp_path, doc)
+    path = write_variant(tmp_path, doc)
     out = tmp_path / "out"
-    r = CliRunner().invoke(main, ["build", str(path), "-o", str(out)])
-    assert r.exit_code == 2, r.output
+    r = run_cli("build", path, "-o", out)
+    assert r.returncode == 2, r.output
     lines = [line for line in r.output.splitlines() if line.strip()]
     assert len(lines) == 1, r.output
     for needle in needles:
@@ -301,7 +292,7 @@ def test_lock_dependent_joint(tmp_path):
 
 
 def test_lock_every_joint_dh(tmp_path):
-    spec = load_robot(ROOT / "examples" / "scara4.yaml")
+    spec = load_robot(EXAMPLES["scara4"])
     _refused(tmp_path, scara_doc({n: 0.0 for n in spec.joint_names}), "lock:", "every joint")
 
 
