@@ -58,7 +58,8 @@ Edit = Callable[[dict], "dict | None"] | Mapping[str, object] | None
 def edited(doc: dict, edit: Edit) -> dict:
     """A deep copy of ``doc`` with ``edit`` applied: a function of the document (it may change
     it in place or return a new one), or a mapping of dotted keys to values
-    (``{"trajectory.duration": 0.5}``; the value None removes the key)."""
+    (``{"trajectory.duration": 0.5}``; the value None removes the key; the keys above the
+    last must exist)."""
     doc = copy.deepcopy(doc)
     if edit is None:
         return doc
@@ -69,9 +70,9 @@ def edited(doc: dict, edit: Edit) -> dict:
         *parents, last = key.split(".")
         node = doc
         for part in parents:
-            node = node.setdefault(part, {})
+            node = node[part]  # a KeyError: the edit names a key the document does not have
         if value is None:
-            node.pop(last, None)
+            node.pop(last)
         else:
             node[last] = value
     return doc

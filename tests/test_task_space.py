@@ -3,9 +3,8 @@ Pinocchio's own forward kinematics, its derivatives against finite differences, 
 generated package's samples, the refusals, dependent: auto, and the closed loop."""
 from __future__ import annotations
 
+import functools
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +12,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from helpers import ROOT
+from helpers import ROOT, SURFACES, edited, run_cli, write_variant
 
 PLANAR_TASK = {
     "name": "planar3_task",
@@ -37,31 +36,8 @@ PLANAR_TASK = {
 }
 
 
-def write(tmp_path: Path, doc: dict, name: str = "robot.yaml") -> Path:
-    p = tmp_path / name
-    p.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return p
-
-
-def changed(**paths) -> dict:
-    """PLANAR_TASK with keys replaced: changed(**{"trajectory.task.position.y": "..."})."""
-    import copy
-
-    doc = copy.deepcopy(PLANAR_TASK)
-    for key, value in paths.items():
-        parts = key.split(".")
-        d = doc
-        for p in parts[:-1]:
-            d = d[p]
-        if value is None:
-            d.pop(parts[-1])
-        else:
-            d[parts[-1]] = value
-    return doc
-
-
-def ahcgen(*args):
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", *map(str, args)], capture_output=True, text=True)
+#: ``ahcgen ARGS`` in a subprocess
+ahcgen = functools.partial(run_cli, in_process=False)
 
 
 # ---- the independent reference ---------------------------------------------------------
@@ -100,7 +76,7 @@ def planar(tmp_path_factory):
     from ahcgen.description.load import load_robot
 
     out = tmp_path_factory.mktemp("task")
-    spec = load_robot(write(out, PLANAR_TASK))
+    spec = load_robot(write_variant(out, PLANAR_TASK))
     b = build(spec, table_dir=out)
     write_atomically(b.files, out / spec.name)
     return b, load(out / spec.name)
@@ -201,7 +177,7 @@ def test_generated_package_reads_the_solution(planar):
 
 
 def test_build_reports_the_task(planar, tmp_path):
-    r = ahcgen("build", write(tmp_path, PLANAR_TASK), "-o", tmp_path / "out")
+    r = ahcgen("build", write_variant(tmp_path, PLANAR_TASK), "-o", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     assert "largest error of the solved path" in r.stderr
     assert "closest approach to a joint limit" in r.stderr or "J1 = dphi/dq1" in r.stderr
@@ -213,9 +189,9 @@ def test_waypoints_time_law(tmp_path):
     from ahcgen.description.load import load_robot
 
     pts = [[0.95, 0.40, 0.0], [0.95, 0.46, 0.0], [0.95, 0.38, 0.0]]
-    doc = changed(**{"trajectory.task.position": None, "trajectory.duration": None})
+    doc = edited(PLANAR_TASK, {"trajectory.task.position": None, "trajectory.duration": None})
     doc["trajectory"]["task"] |= {"waypoints": pts, "speed": 0.05, "accel": 0.3}
-    spec = load_robot(write(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc))
     tg = spec.motion.solution.target
     dt = spec.trajectory.dt
     assert np.allclose(tg.p[0], pts[0], atol=0, rtol=0) and np.abs(tg.p[-1] - pts[-1]).max() < 1e-12
@@ -234,9 +210,9 @@ def test_csv_file(tmp_path):
     t = np.arange(0, 2.01, 0.02)
     rows = ["t,x,y,z"] + [f"{x:.2f},0.95,{0.42 + 0.03 * np.sin(x):.12f},0" for x in t]
     (tmp_path / "path.csv").write_text("\n".join(rows) + "\n")
-    doc = changed(**{"trajectory.task.position": None, "trajectory.duration": None})
+    doc = edited(PLANAR_TASK, {"trajectory.task.position": None, "trajectory.duration": None})
     doc["trajectory"]["task"]["file"] = "path.csv"
-    spec = load_robot(write(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc))
     sol = spec.motion.solution
     assert spec.trajectory.duration == pytest.approx(2.0)
     assert np.abs(sol.target.p[::20, 1] - (0.42 + 0.03 * np.sin(sol.t[::20]))).max() < 1e-9
@@ -259,7 +235,7 @@ def test_csv_file(tmp_path):
     ({"trajectory.q2d": {"q1": "0", "q2": "0"}}, "trajectory", ""),
 ])
 def test_refusals_are_one_line_exit_2(tmp_path, edit, key, word):
-    r = ahcgen("build", "-q", write(tmp_path, changed(**edit)), "-o", tmp_path / "out")
+    r = ahcgen("build", "-q", write_variant(tmp_path, PLANAR_TASK, edit), "-o", tmp_path / "out")
     assert r.returncode == 2, r.stderr[-2000:]
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ahcgen: error: "), r.stderr[-2000:]
@@ -269,8 +245,8 @@ def test_refusals_are_one_line_exit_2(tmp_path, edit, key, word):
 
 
 def test_off_surface_names_time_and_distance(tmp_path):
-    r = ahcgen("build", "-q", write(tmp_path, changed(**{"trajectory.task.position.x": "0.95 + 0.001*t"})),
-               "-o", tmp_path / "out")
+    path = write_variant(tmp_path, PLANAR_TASK, {"trajectory.task.position.x": "0.95 + 0.001*t"})
+    r = ahcgen("build", "-q", path, "-o", tmp_path / "out")
     line = r.stderr.strip()
     assert "t = 0.001 s" in line and "1e-06 m off the surface" in line, line
 
@@ -311,8 +287,8 @@ def test_conditioning_threshold_on_the_explicit_form(tmp_path, threshold, ok):
 def test_dependent_auto_picks_the_best_conditioned_joint(tmp_path):
     from ahcgen.description.load import load_robot
 
-    doc = changed(**{"constraint.dependent": "auto"})
-    spec = load_robot(write(tmp_path, doc))
+    doc = edited(PLANAR_TASK, {"constraint.dependent": "auto"})
+    spec = load_robot(write_variant(tmp_path, doc))
     sol = spec.motion.solution
     # independently: |dx/dq_j| of the contact point along the path (phi = 0.95 - x)
     model = planar_pinocchio(spec)
@@ -408,9 +384,9 @@ def test_redundancy_nearest_the_posture(tmp_path):
     from ahcgen.description.load import load_robot
     from ahcgen.motion.task_solve import POSTURE_WEAK
 
-    doc = changed(**{"trajectory.task.orientation": None,
-                     "trajectory.task.posture": {"q1": 0.6, "q2": -0.9}})
-    spec = load_robot(write(tmp_path, doc))
+    doc = edited(PLANAR_TASK, {"trajectory.task.orientation": None,
+                               "trajectory.task.posture": {"q1": 0.6, "q2": -0.9}})
+    spec = load_robot(write_variant(tmp_path, doc))
     sol = spec.motion.solution
     model = planar_pinocchio(spec)
     data = model.createData()
@@ -434,7 +410,7 @@ def test_same_task_gives_the_same_files(planar, tmp_path):
     from ahcgen.description.load import load_robot
 
     b0, _ = planar
-    b1 = build(load_robot(write(tmp_path, PLANAR_TASK)), table_dir=tmp_path)
+    b1 = build(load_robot(write_variant(tmp_path, PLANAR_TASK)), table_dir=tmp_path)
     assert b1.files.sha256() == b0.files.sha256()
     assert "motion.npy" in b1.files.sha256() and "table.bin" in b1.files.sha256()
 
@@ -476,12 +452,12 @@ def test_lambda_d_as_a_list_on_a_joint_space_surface(tmp_path):
     """lambda_d per surface equation (a list) with q2d too: the same as the mapping."""
     from ahcgen.description.load import load_robot
 
-    src = ROOT / "examples" / "planar3_wall.yaml"
+    src = SURFACES["planar3_wall"]
     doc = yaml.safe_load(src.read_text())
     doc["trajectory"]["lambda_d"] = ["5 + sin(t)"]
     a = load_robot(src)
-    b = load_robot(write(tmp_path, doc))
+    b = load_robot(write_variant(tmp_path, doc))
     assert a.trajectory.lambda_d == b.trajectory.lambda_d
     doc["trajectory"]["lambda_d"] = ["5", "6"]
-    r = ahcgen("build", "-q", write(tmp_path, doc), "-o", tmp_path / "out")
+    r = ahcgen("build", "-q", write_variant(tmp_path, doc), "-o", tmp_path / "out")
     assert r.returncode == 2 and "trajectory.lambda_d" in r.stderr and len(r.stderr.strip().splitlines()) == 1
