@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
 
-from helpers import ALL_EXAMPLES, rel_err
+from helpers import ALL_EXAMPLES, rel_err, write_variant
 from test_controllers import Setup
 
 from ahcgen.description.load import load_robot
@@ -18,11 +17,7 @@ MATRIX_GAINS = ("Kv", "Kp", "Kf")
 
 
 def _planar3(tmp_path, **gains):
-    doc = yaml.safe_load(ALL_EXAMPLES["planar3"].read_text())
-    doc["gains"].update(gains)
-    path = tmp_path / "robot.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return path
+    return write_variant(tmp_path, ALL_EXAMPLES["planar3"], lambda doc: doc["gains"].update(gains))
 
 
 def test_structure_key(tmp_path):
