@@ -20,11 +20,10 @@ import sys
 
 import numpy as np
 import pytest
-import yaml
 
 mujoco = pytest.importorskip("mujoco")
 
-from helpers import EXAMPLES, SURFACES  # noqa: E402
+from helpers import EXAMPLES, SURFACES, CliResult, cli_env, one_line_error, run_cli, write_variant  # noqa: E402
 
 from ahcgen.description.load import load_robot  # noqa: E402
 from ahcgen.simulate import Options, simulate  # noqa: E402
@@ -128,12 +127,9 @@ def test_static_press_measures_the_commanded_force(packages, name, f_d):
 
 
 def sphere_robot(tmp_path, phi: str, stiffness=5e4):
-    doc = yaml.safe_load(SURFACES["planar3_wall"].read_text())
-    doc["constraint"]["surface"]["phi"] = [phi]
-    doc["contact"] = {"stiffness": stiffness, "damping_ratio": 1.0}
-    path = tmp_path / "planar3_ball.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return load_robot(path)
+    return load_robot(write_variant(tmp_path, SURFACES["planar3_wall"], {
+        "constraint.surface.phi": [phi], "contact": {"stiffness": stiffness, "damping_ratio": 1.0}},
+        filename="planar3_ball.yaml"))
 
 
 @pytest.mark.parametrize("form,grad", [("sqrt((x - 1.25)**2 + (y - Y0)**2 + z**2) - 0.3", 1.0),
@@ -217,26 +213,21 @@ def test_force_noise_is_seeded_and_delay_runs(packages):
 
 # ---- bad input ---------------------------------------------------------------------------
 
-def _cli(*args, pre=""):
-    code = f"{pre}import sys; from ahcgen.cli import main; sys.argv = ['ahcgen', *sys.argv[1:]]; main()"
-    return subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True,
-                          timeout=120)
+def _cli(*args):
+    return run_cli(*args, in_process=False, timeout=120)
+
+
+def _cli_without_mujoco(*args):
+    """``ahcgen ARGS`` in a subprocess that cannot import mujoco."""
+    code = ("import sys; sys.modules['mujoco'] = None; from ahcgen.cli import main; "
+            "sys.argv = ['ahcgen', *sys.argv[1:]]; main()")
+    r = subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True,
+                       env=cli_env(), timeout=120)
+    return CliResult(r.returncode, r.stdout, r.stderr, r.stdout + r.stderr)
 
 
 def _variant(tmp_path, edit, name="variant"):
-    doc = yaml.safe_load(SURFACES["planar3_wall"].read_text())
-    edit(doc)
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
-
-
-def _one_line_exit_2(proc, *needles):
-    lines = proc.stderr.strip().splitlines()
-    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
-    for needle in needles:
-        assert needle in lines[0], lines[0]
-    return lines[0]
+    return write_variant(tmp_path, SURFACES["planar3_wall"], edit, filename=f"{name}.yaml")
 
 
 def test_cli_refuses_other_surfaces_and_omega(tmp_path):
@@ -244,8 +235,8 @@ def test_cli_refuses_other_surfaces_and_omega(tmp_path):
     procs = {
         "cylinder": _cli("simulate", cylinder, "--controller", "lagrange", "--plant", "mujoco"),
         "omega": _cli("simulate", EXAMPLES["planar3"], "--controller", "lagrange", "--plant", "mujoco"),
-        "missing": _cli("simulate", SURFACES["planar3_wall"], "--controller", "lagrange", "--plant", "mujoco",
-                        pre="import sys; sys.modules['mujoco'] = None; "),
+        "missing": _cli_without_mujoco("simulate", SURFACES["planar3_wall"], "--controller", "lagrange",
+                                       "--plant", "mujoco"),
         "noise on rigid": _cli("simulate", SURFACES["planar3_wall"], "--controller", "lagrange",
                                "--force-noise", "0.5"),
         "negative seed": _cli("simulate", SURFACES["planar3_wall"], "--controller", "lagrange", "--plant", "mujoco",
@@ -253,12 +244,12 @@ def test_cli_refuses_other_surfaces_and_omega(tmp_path):
         "contact key": _cli("simulate", _variant(tmp_path, lambda d: d.update(contact={"stifness": 1e5}), "typo"),
                             "--controller", "lagrange", "--plant", "mujoco"),
     }
-    _one_line_exit_2(procs["cylinder"], "constraint.surface.phi[0]", "plane", "sphere")
-    _one_line_exit_2(procs["omega"], "constraint.omega", "--plant mujoco")
-    _one_line_exit_2(procs["missing"], "pip install 'ahcgen[mujoco]'")
-    _one_line_exit_2(procs["noise on rigid"], "--force-noise", "--plant mujoco")
-    _one_line_exit_2(procs["contact key"], "contact.stifness", "unknown key")
-    _one_line_exit_2(procs["negative seed"], "--seed")
+    one_line_error(procs["cylinder"], "constraint.surface.phi[0]", "plane", "sphere")
+    one_line_error(procs["omega"], "constraint.omega", "--plant mujoco")
+    one_line_error(procs["missing"], "pip install 'ahcgen[mujoco]'")
+    one_line_error(procs["noise on rigid"], "--force-noise", "--plant mujoco")
+    one_line_error(procs["contact key"], "contact.stifness", "unknown key")
+    one_line_error(procs["negative seed"], "--seed")
 
 
 @pytest.mark.parametrize("contact,key", [({"stiffness": 0}, "contact.stiffness"),
