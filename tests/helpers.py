@@ -96,14 +96,15 @@ def _copy_referenced_files(doc: dict, source_dir: Path, directory: Path) -> None
 
 
 def write_variant(directory: Path, source: Path | Mapping, edit: Edit = None, name: str | None = None,
-                  *, filename: str | None = None) -> Path:
+                  *, filename: str | None = None, base: Path | None = None) -> Path:
     """Write a variant of ``source`` (a robot.yaml path, or a document) into ``directory``.
 
     ``edit`` is applied to a copy of the document (see ``edited``); ``name`` sets its ``name``.
     The file is ``directory / filename`` (default: ``<name>.yaml``, the document's name).  The
-    files that the source robot.yaml names by a relative path (``kinematics.urdf.file``,
-    ``trajectory.task.file``) are copied from its folder into ``directory``, so the variant's
-    relative paths resolve as the original's do.  Returns the path of the variant."""
+    files that the document names by a relative path (``kinematics.urdf.file``,
+    ``trajectory.task.file``) are copied into ``directory`` from the source robot.yaml's
+    folder (or from ``base``, for a document), so the variant's relative paths resolve as the
+    original's do; the edit's own file names are left as they are.  Returns the path."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     if isinstance(source, Mapping):
@@ -111,7 +112,9 @@ def write_variant(directory: Path, source: Path | Mapping, edit: Edit = None, na
     else:
         source = Path(source)
         doc = yaml.safe_load(source.read_text())
-        _copy_referenced_files(doc, source.parent, directory)
+        base = source.parent if base is None else base
+    if base is not None:
+        _copy_referenced_files(doc, Path(base), directory)
     doc = edited(doc, edit)
     if name is not None:
         doc["name"] = name

@@ -3,8 +3,6 @@ textbook DH products written here in numpy, and Pinocchio's own URDF parser."""
 from __future__ import annotations
 
 import hashlib
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -12,13 +10,14 @@ import pytest
 import sympy
 import yaml
 
+from helpers import DATA, write_variant
+
 from ahcgen.description.expressions import parse_expression
 from ahcgen.description.load import load_robot
 from ahcgen.description.pinocchio_model import to_pinocchio
 from ahcgen.description.schema import PRISMATIC, REVOLUTE, T
 from ahcgen.errors import ExpressionError
 
-DATA = Path(__file__).parent / "data"
 q2, q3 = sympy.symbols("q2 q3", real=True)
 SYMBOLS = {"q2": q2, "q3": q3}
 
@@ -144,9 +143,7 @@ def write_dh_yaml(tmp_path, convention, rows, links, name="robot"):
            "constraint": {"dependent": [names[0]], "omega": {names[0]: "0"}},
            "trajectory": {"q2d": {n: "0.1*sin(t)" for n in names[1:]},
                           "lambda_d": {names[0]: "1"}, "duration": 1.0, "dt": 0.01}}
-    path = tmp_path / f"{name}_{convention}.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
+    return write_variant(tmp_path, doc, filename=f"{name}_{convention}.yaml")
 
 
 @pytest.mark.parametrize("convention", ["modified", "standard"])
@@ -204,7 +201,7 @@ def test_order_follows_robot_joint_order(tmp_path):
     doc["constraint"] = {"dependent": ["d4", "b2"], "omega": {"b2": "c3", "d4": "2*a1"}}
     doc["trajectory"]["q2d"] = {"c3": "t", "a1": "2*t"}
     doc["trajectory"]["lambda_d"] = {"d4": "4", "b2": "2"}
-    path.write_text(yaml.safe_dump(doc))
+    write_variant(tmp_path, doc, filename=path.name)
     spec = load_robot(path)
     sym = dict(zip(spec.joint_names, spec.constraint.joint_symbols))
     assert spec.constraint.dependent == (1, 3) and spec.constraint.independent == (0, 2)
@@ -220,7 +217,7 @@ def test_gains_forms(tmp_path):
     doc = yaml.safe_load(path.read_text())
     doc["gains"] = {"kr": 2, "Kv": [1, 2, 3], "Kp": [[2, 1, 0], [1, 2, 0], [0, 0, 1]],
                     "Kf": 3, "Gamma": [1, 2], "sigma": "1e-3", "rho": 4.5}
-    path.write_text(yaml.safe_dump(doc))
+    write_variant(tmp_path, doc, filename=path.name)
     g = load_robot(path).gains
     assert g.kr == 2.0 and g.Kv == (1.0, 2.0, 3.0) and g.Kf == 3.0 and g.Gamma == (1.0, 2.0)
     assert g.Kp == ((2.0, 1.0, 0.0), (1.0, 2.0, 0.0), (0.0, 0.0, 1.0))
@@ -229,15 +226,12 @@ def test_gains_forms(tmp_path):
 
 # ---- URDF ----------------------------------------------------------------------------------
 def write_urdf_yaml(tmp_path, root="base_link", tip="tool0"):
-    shutil.copy(DATA / "branch3.urdf", tmp_path / "branch3.urdf")
     doc = {"name": "branch3", "kinematics": {"urdf": {"file": "branch3.urdf", "root": root,
                                                       "tip": tip}},
            "constraint": {"dependent": ["j2"], "omega": {"j2": "0.3*j1 + 0.1*j3"}},
            "trajectory": {"q2d": {"j1": "0.5*sin(t)", "j3": "0.05*cos(t)"},
                           "lambda_d": {"j2": "2"}, "duration": 2.0, "dt": 0.01}}
-    path = tmp_path / "branch3.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
+    return write_variant(tmp_path, doc, filename="branch3.yaml", base=DATA)
 
 
 def test_urdf_chain(tmp_path):
@@ -286,7 +280,7 @@ def test_urdf_shorter_chain(tmp_path):
     doc = yaml.safe_load(path.read_text())
     doc["constraint"]["omega"] = {"j2": "0.3*j1"}
     doc["trajectory"]["q2d"] = {"j1": "t"}
-    path.write_text(yaml.safe_dump(doc))
+    write_variant(tmp_path, doc, filename=path.name)
     spec = load_robot(path)
     assert spec.joint_names == ("j1", "j2")
     assert spec.joints[1].inertia.mass == pytest.approx(1.2 + 0.6)  # locked j3 folds in

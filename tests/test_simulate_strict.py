@@ -16,11 +16,9 @@ import json
 import numpy as np
 import pytest
 import yaml
-from click.testing import CliRunner
 
-from helpers import SURFACES
+from helpers import SURFACES, run_cli, write_variant
 
-from ahcgen.cli import main
 from ahcgen.simulate.setup import prepare
 
 #: the desired force 5 N until t = 0.2 s, a pull from t = 0.25 s on
@@ -42,15 +40,13 @@ def robots(tmp_path_factory, monkeypatch_module):
             "slow": {**base, "name": "wall_slow", "joints": {"q1": {"velocity": 0.18}}}}
     paths = {}
     for name, doc in docs.items():
-        paths[name] = root / f"{name}.yaml"
-        paths[name].write_text(yaml.safe_dump(doc, sort_keys=False))
+        paths[name] = write_variant(root, doc, filename=f"{name}.yaml")
         prepare(paths[name])
     return paths
 
 
 def cli(path, *args):
-    return CliRunner().invoke(main, ["simulate", str(path), "--controller", "lagrange", *map(str, args)],
-                              catch_exceptions=False)
+    return run_cli("simulate", path, "--controller", "lagrange", *args)
 
 
 def one_line(res) -> str:
@@ -61,7 +57,7 @@ def one_line(res) -> str:
 
 def test_a_clean_run_passes(robots):
     res = cli(robots["wall"], "--duration", 0.3, "--strict", "--json")
-    assert res.exit_code == 0, res.output
+    assert res.returncode == 0, res.output
     v = json.loads(res.stdout)["strict"]
     assert v == {"passed": True, "reason": None, "settle_s": 0.2, "contact_lost_after_settle_s": 0.0,
                  "contact_lost_after_settle_first_t": None, "limits_crossed": 0, "stopped": False}
@@ -71,7 +67,7 @@ def test_a_clean_run_passes(robots):
 def test_contact_lost_after_the_settling_window(robots, tmp_path):
     out = tmp_path / "run.csv"
     plain = cli(robots["pull"], "--duration", 0.4, "--json", "--csv", out)
-    assert plain.exit_code == 0, plain.output  # the default stays 0
+    assert plain.returncode == 0, plain.output  # the default stays 0
     rows = list(csv.DictReader(out.open()))
     t = np.array([float(r["t"]) for r in rows])
     f = np.array([float(r["lambda_q3"]) for r in rows])
@@ -83,19 +79,19 @@ def test_contact_lost_after_the_settling_window(robots, tmp_path):
     assert v["contact_lost_after_settle_s"] == pytest.approx(pulling.sum() * 0.001)
 
     res = cli(robots["pull"], "--duration", 0.4, "--strict")
-    assert res.exit_code == 1
+    assert res.returncode == 1
     line = one_line(res)
     assert line.startswith(f"ahcgen: {robots['pull']}: --strict: ") and "f < 0" in line
     assert "settling window of 0.2 s" in line and f"first at t = {t[pulling][0]:.6g} s" in line
     # a settling window past the pull forgives it
     late = cli(robots["pull"], "--duration", 0.4, "--strict", "--settle", 0.4, "--json")
-    assert late.exit_code == 0 and json.loads(late.stdout)["strict"]["passed"]
+    assert late.returncode == 0 and json.loads(late.stdout)["strict"]["passed"]
 
 
 def test_contact_lost_on_mujoco(robots):
     pytest.importorskip("mujoco")
     res = cli(robots["pull"], "--duration", 0.35, "--plant", "mujoco", "--strict", "--json")
-    assert res.exit_code == 1, res.output
+    assert res.returncode == 1, res.output
     s = json.loads(res.stdout)
     assert "the contact was lost" in one_line(res)
     v = s["strict"]
@@ -106,19 +102,19 @@ def test_contact_lost_on_mujoco(robots):
 def test_a_crossed_limit(robots, tmp_path):
     out = tmp_path / "run.csv"
     res = cli(robots["slow"], "--duration", 0.3, "--strict", "--json", "--csv", out)
-    assert res.exit_code == 1, res.output
+    assert res.returncode == 1, res.output
     line = one_line(res)
     assert "joint q1 crossed its velocity limit 0.18 rad/s at t = " in line
     s = json.loads(res.stdout)
     assert s["strict"]["limits_crossed"] == 1 and not s["strict"]["passed"]
     assert s["strict"]["contact_lost_after_settle_s"] == 0.0
-    assert cli(robots["slow"], "--duration", 0.3).exit_code == 0  # without --strict: 0
+    assert cli(robots["slow"], "--duration", 0.3).returncode == 0  # without --strict: 0
 
 
 def test_a_run_that_stops(robots):
     for strict in ((), ("--strict",)):
         res = cli(robots["wall"], "--duration", 0.3, "--force-feedback", "delayed", "--kf", 4, "--json", *strict)
-        assert res.exit_code == 1, res.output  # a stopped run exits 1 with or without --strict
+        assert res.returncode == 1, res.output  # a stopped run exits 1 with or without --strict
         line = one_line(res)
         assert "simulation stopped" in line and "diverged" in line
         v = json.loads(res.stdout)["strict"]
@@ -129,4 +125,4 @@ def test_a_run_that_stops(robots):
 @pytest.mark.parametrize("value", ["-1", "nan", "inf"])
 def test_a_bad_settling_window_is_refused(robots, value):
     res = cli(robots["wall"], "--duration", 0.01, "--settle", value)
-    assert res.exit_code == 2 and "--settle" in one_line(res)
+    assert res.returncode == 2 and "--settle" in one_line(res)
