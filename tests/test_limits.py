@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 
 import numpy as np
 import pytest
@@ -37,13 +36,12 @@ def q1_desired(t):
 
 # ---- reading the limits ---------------------------------------------------------------------
 def test_urdf_limits_and_yaml_overrides(tmp_path):
-    shutil.copy(DATA / "branch3.urdf", tmp_path)
     doc = {"name": "branch3", "kinematics": {"urdf": {"file": "branch3.urdf", "root": "base_link", "tip": "tool0"}},
            "constraint": {"dependent": ["j2"], "omega": {"j2": "0.3*j1 + 0.1*j3"}},
            "trajectory": {"q2d": {"j1": "0.5*sin(t)", "j3": "0.05*cos(t)"}, "lambda_d": {"j2": "2"},
                           "duration": 2.0, "dt": 0.01},
            "joints": {"j1": {"upper": 2.5}, "j2": {"effort": 4}}}
-    spec = load_robot(write_variant(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc, base=DATA))
     j1, j2, j3 = spec.limits
     assert (j1.lower, j1.upper, j1.velocity, j1.effort) == (-3.0, 2.5, 5.0, 10.0)  # branch3.urdf's, upper from yaml
     assert j1.source("upper") == "robot.yaml" and j1.source("lower") == "URDF"

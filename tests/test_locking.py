@@ -164,12 +164,11 @@ def test_urdf_lock_off_the_chain_and_continuous(tmp_path, locked):
     """branch3.urdf with the branch joint off the chain held at a value instead of 0, and/or
     the continuous j2 on the chain locked: dynamics of the full URDF model at those values
     (a continuous joint as (cos, sin)), restricted to the joints that move."""
-    shutil.copy(DATA / "branch3.urdf", tmp_path)
     doc = branch3_doc(lock=locked)
     if "j2" in locked:
         doc["constraint"] = {"dependent": ["j3"], "omega": {"j3": "0.05*sin(j1)"}}
         doc["trajectory"] = {"q2d": {"j1": "0.5*sin(t)"}, "lambda_d": {"j3": "2"}, "duration": 1.0, "dt": 0.01}
-    spec = load_robot(write_variant(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc, base=DATA))
     assert spec.joint_names == tuple(n for n in ("j1", "j2", "j3") if n not in locked)
     full = pin.buildModelFromUrdf(str(DATA / "branch3.urdf"))
     ours = to_pinocchio(spec)
@@ -205,7 +204,6 @@ def test_urdf_root_in_the_middle_of_the_chain(tmp_path):
     """root = link2 (below j1, j2): the chain is j3 alone, expressed in link2's frame, with j1
     and j2 held at 0; compared with the full model's j3 column at j1 = j2 = 0, gravity
     rotated into link2's frame."""
-    shutil.copy(DATA / "branch3.urdf", tmp_path)
     doc = {"name": "branch3", "gravity": [0, 0, 0],
            "kinematics": {"urdf": {"file": "branch3.urdf", "root": "link1b", "tip": "tool0"}},
            "constraint": {"dependent": ["j3"], "omega": {"j3": "0.1*sin(j2)"}},
@@ -217,7 +215,7 @@ def test_urdf_root_in_the_middle_of_the_chain(tmp_path):
     R = fdata.oMf[full.getFrameId("link1b", pin.BODY)].rotation
     g_base = np.array([0.0, 0.0, -9.81])
     doc["gravity"] = [float(x) for x in R.T @ g_base]
-    spec = load_robot(write_variant(tmp_path, doc))
+    spec = load_robot(write_variant(tmp_path, doc, base=DATA))
     assert spec.joint_names == ("j2", "j3")
     ours = to_pinocchio(spec)
     d1 = ours.createData()
@@ -268,7 +266,7 @@ def test_build_of_a_locked_dh_robot(tmp_path):
 
 # ---- bad locks: exit 2, one line naming the key, nothing written ---------------------------------
 def _refused(tmp_path, doc, *needles):
-    path = write_variant(tmp_path, doc)
+    path = write_variant(tmp_path, doc, base=DATA)
     out = tmp_path / "out"
     r = run_cli("build", path, "-o", out)
     assert r.returncode == 2, r.output
@@ -297,18 +295,15 @@ def test_lock_every_joint_dh(tmp_path):
 
 
 def test_lock_every_joint_urdf(tmp_path):
-    shutil.copy(DATA / "branch3.urdf", tmp_path)
     _refused(tmp_path, branch3_doc(lock={"j1": 0, "j2": 0, "j3": 0}), "lock:", "every joint")
 
 
 def test_lock_value_outside_urdf_limits(tmp_path):
-    shutil.copy(DATA / "branch3.urdf", tmp_path)
     line = _refused(tmp_path, branch3_doc(lock={"branch_joint": 1.5}), "lock.branch_joint", "upper limit 1")
     assert "URDF" in line
 
 
 def test_lock_fixed_urdf_joint(tmp_path):
-    shutil.copy(DATA / "branch3.urdf", tmp_path)
     _refused(tmp_path, branch3_doc(lock={"mid_fixed": 0.0}), "lock.mid_fixed", "fixed joint")
 
 
@@ -334,5 +329,4 @@ def test_locked_joint_left_in_omega(tmp_path):
 
 
 def test_root_not_above_tip(tmp_path):
-    shutil.copy(DATA / "branch3.urdf", tmp_path)
     _refused(tmp_path, branch3_doc(root="branch_link", tip="tool0"), "kinematics.urdf.root", "not above")
