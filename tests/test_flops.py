@@ -5,23 +5,18 @@ import math
 
 import dataclasses
 import json
-import os
 import re
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
+
+from helpers import EXAMPLES, ROOT, run_cli
 
 from ahcgen import flops
-from ahcgen.cli import main
 from ahcgen.description.load import load_robot
 from ahcgen.flops.opcounts import plus
 
-ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = {"planar3": ROOT / "examples/planar3.yaml", "scara4": ROOT / "examples/scara4.yaml",
-            "ur6": ROOT / "examples/ur6/ur6.yaml"}
+#: the examples whose counts are checked (and written in docs/flops.md)
+COUNTED = {name: EXAMPLES[name] for name in ("planar3", "scara4", "ur6")}
 KEYS = ("add", "mul", "div", "fun", "total")
 
 # a 2R planar arm with the linear constraint q2 = 0.5 q1: E = 0.5 is a constant
@@ -51,7 +46,7 @@ gains: {kr: 5, Kv: 20, Kp: 100, Kf: 2, Gamma: 10, sigma: 1, rho: 5}
 
 @pytest.fixture(scope="module")
 def example_counts():
-    return {name: flops.count_spec(load_robot(path), c_check=True) for name, path in EXAMPLES.items()}
+    return {name: flops.count_spec(load_robot(path), c_check=True) for name, path in COUNTED.items()}
 
 
 @pytest.fixture(scope="module")
@@ -62,8 +57,8 @@ def two_link(tmp_path_factory):
 
 
 def _run_json(*args) -> dict:
-    res = CliRunner().invoke(main, ["flops", *args, "--json"])
-    assert res.exit_code == 0, res.output
+    res = run_cli("flops", *args, "--json")
+    assert res.returncode == 0, res.output
     return json.loads(res.output)
 
 
@@ -84,8 +79,8 @@ def test_json_format(two_link):
 
 def test_readable_table(two_link):
     """The table printed for the 2R arm (p = 8; table: 18 + 4p, see the hand count)."""
-    res = CliRunner().invoke(main, ["flops", str(two_link)])
-    assert res.exit_code == 0, res.output
+    res = run_cli("flops", two_link)
+    assert res.returncode == 0, res.output
     lines = [line.rstrip() for line in res.output.splitlines()]
     assert lines[0] == "twolink: n = 2, m = 1, p = 8 base parameters; operations per control tick"
     assert lines[2:7] == [
@@ -115,8 +110,8 @@ def test_readable_table(two_link):
     (["--plot", "x.png"], "--plot needs --sweep"),
 ])
 def test_bad_input_exits_2_with_one_line(args, text):
-    res = CliRunner().invoke(main, ["flops", *args])
-    assert res.exit_code == 2
+    res = run_cli("flops", *args)
+    assert res.returncode == 2
     lines = res.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ahcgen: error:") and text in lines[0]
 
@@ -124,8 +119,8 @@ def test_bad_input_exits_2_with_one_line(args, text):
 def test_bad_yaml_exits_2(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(TWO_LINK.replace('"0.5*q1"', '"0.5*q1 + foo"'))
-    res = CliRunner().invoke(main, ["flops", str(bad)])
-    assert res.exit_code == 2
+    res = run_cli("flops", bad)
+    assert res.returncode == 2
     assert len(res.output.strip().splitlines()) == 1 and "constraint.omega" in res.output
 
 
@@ -177,11 +172,11 @@ def test_deterministic_in_process(two_link):
 
 
 def test_deterministic_across_processes():
-    env = dict(os.environ, PYTHONHASHSEED="random")
     outs = []
     for _ in range(2):
-        res = subprocess.run([sys.executable, "-m", "ahcgen.cli", "flops", str(EXAMPLES["planar3"]), "--json"],
-                             capture_output=True, text=True, env=env, cwd=ROOT, check=True)
+        res = run_cli("flops", COUNTED["planar3"], "--json", env={"PYTHONHASHSEED": "random"}, cwd=ROOT,
+                      in_process=False)
+        assert res.returncode == 0, res.stderr
         outs.append(json.loads(res.stdout))
     assert outs[0] == outs[1]
 
@@ -205,7 +200,7 @@ DOCS_EXAMPLES = {
 DOCS_INEXACT = {("scara4", "lagrange"), ("scara4", "table"), ("scara4", "newton_euler"), ("ur6", "lagrange")}
 
 
-@pytest.mark.parametrize("name", sorted(EXAMPLES))
+@pytest.mark.parametrize("name", sorted(COUNTED))
 def test_example_counts_as_documented(example_counts, name):
     c = example_counts[name]
     assert c.p == {"planar3": 12, "scara4": 8, "ur6": 50}[name]
@@ -223,14 +218,14 @@ def test_ur6_newton_euler_stages_as_documented(example_counts):
         "kinematics": (19, 24, 45), "recursion": (535, 433, 976), "adaptation": (379, 270, 649), "force": (2, 4, 6)}
 
 
-@pytest.mark.parametrize("name", sorted(EXAMPLES))
+@pytest.mark.parametrize("name", sorted(COUNTED))
 def test_stages_sum_to_total(example_counts, name):
     for f, e in example_counts[name].formulations.items():
         assert sum(st["total"] for st in e["stages"].values()) == e["total"], f
         assert all(st["total"] >= -5 for st in e["stages"].values()), (f, e["stages"])
 
 
-@pytest.mark.parametrize("name", sorted(EXAMPLES))
+@pytest.mark.parametrize("name", sorted(COUNTED))
 def test_c_text_agrees_with_graph(example_counts, name):
     """The tokenizer over the rendered C (kernel assignments + the Gamma loop, diagonal
     branch) gives exactly the graph's counts plus p (or 10 n) mul."""
@@ -238,12 +233,12 @@ def test_c_text_agrees_with_graph(example_counts, name):
         assert e["c"] == {k: e[k] for k in KEYS}, f
 
 
-@pytest.mark.parametrize("name", sorted(EXAMPLES))
+@pytest.mark.parametrize("name", sorted(COUNTED))
 def test_checked_in_c_agrees_with_manifest(name):
     """The same on the checked-in generated/<name>/c/ files and manifest.json."""
     gen = ROOT / "generated" / name
     manifest = json.loads((gen / "manifest.json").read_text())
-    spec = load_robot(EXAMPLES[name])
+    spec = load_robot(COUNTED[name])
     n, p = spec.n, manifest["dimensions"]["p1"] + manifest["dimensions"]["p2"]
     for f in flops.FORMULATIONS:
         prefix = f"{name}_table_controller" if f == "table" else f"{name}_{f}"
@@ -379,8 +374,8 @@ def test_sweep_plot(small_sweep, tmp_path):
 
 
 def test_sweep_json_carries_the_family():
-    res = CliRunner().invoke(main, ["flops", "--sweep", "3", "--json"])
-    assert res.exit_code == 0, res.output
+    res = run_cli("flops", "--sweep", "3", "--json")
+    assert res.returncode == 0, res.output
     doc = json.loads(res.stdout)  # the progress lines go to stderr
     assert [(r["family"], r["robot"]) for r in doc["sweep"]] == [(f, f"{f}{n}") for f in flops.FAMILIES
                                                                 for n in (2, 3)]
