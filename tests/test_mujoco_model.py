@@ -11,18 +11,16 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 pin = pytest.importorskip("pinocchio")
 
+from helpers import EXAMPLES, ROOT, write_variant  # noqa: E402
+
 from ahcgen.description.load import load_robot  # noqa: E402
 from ahcgen.description.pinocchio_model import to_pinocchio  # noqa: E402
 from ahcgen.simulate.mujoco_model import (Contact, Plane, Sphere, contact_force,  # noqa: E402
                                           full_mass_matrix, mjcf_from_spec, surface_from_phi,
                                           tool_penetration)
 
-ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = {
-    "planar3": ROOT / "examples" / "planar3.yaml",
-    "scara4": ROOT / "examples" / "scara4.yaml",
-    "ur6": ROOT / "examples" / "ur6" / "ur6.yaml",
-}
+#: the joint-space examples whose MJCF is checked
+MJCF_EXAMPLES = {name: EXAMPLES[name] for name in ("planar3", "scara4", "ur6")}
 PANDA_URDF = ROOT / "examples" / "panda" / "panda.urdf"
 PANDA_READY = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
 
@@ -31,23 +29,12 @@ def panda_spec(tmp_path: Path):
     """The Panda URDF through the ordinary loader (an explicit placeholder constraint:
     the MJCF builder reads only the joints and gravity)."""
     joints = [f"panda_joint{i}" for i in range(1, 8)]
-    q2d = "\n".join(f"    {j}: \"0\"" for j in joints if j != "panda_joint4")
-    yaml = tmp_path / "panda_mj.yaml"
-    yaml.write_text(f"""name: panda
-kinematics:
-  urdf: {{file: {PANDA_URDF.as_posix()}, root: panda_link0, tip: tool}}
-constraint:
-  dependent: [panda_joint4]
-  omega: {{panda_joint4: "-2.4 + 0*panda_joint1"}}
-trajectory:
-  q2d:
-{q2d}
-  lambda_d: {{panda_joint4: "1"}}
-  duration: 1.0
-  dt: 0.001
-friction: {{from_urdf: false}}  # the rigid model: no damping/friction loss from <dynamics>
-""")
-    return load_robot(yaml)
+    doc = {"name": "panda", "kinematics": {"urdf": {"file": "panda.urdf", "root": "panda_link0", "tip": "tool"}},
+           "constraint": {"dependent": ["panda_joint4"], "omega": {"panda_joint4": "-2.4 + 0*panda_joint1"}},
+           "trajectory": {"q2d": {j: "0" for j in joints if j != "panda_joint4"},
+                          "lambda_d": {"panda_joint4": "1"}, "duration": 1.0, "dt": 0.001},
+           "friction": {"from_urdf": False}}  # the rigid model: no damping/friction loss from <dynamics>
+    return load_robot(write_variant(tmp_path, doc, filename="panda_mj.yaml", base=PANDA_URDF.parent))
 
 
 def panda_tool_point() -> tuple[int, np.ndarray]:
@@ -59,7 +46,7 @@ def panda_tool_point() -> tuple[int, np.ndarray]:
 
 @pytest.fixture(scope="module")
 def specs(tmp_path_factory):
-    out = {name: load_robot(path) for name, path in EXAMPLES.items()}
+    out = {name: load_robot(path) for name, path in MJCF_EXAMPLES.items()}
     out["panda"] = panda_spec(tmp_path_factory.mktemp("panda"))
     return out
 
