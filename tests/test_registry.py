@@ -5,11 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from helpers import rel_err, valid_states
+from helpers import EXAMPLES, rel_err, run_cli, valid_states
 
-from ahcgen.cli import main
 from ahcgen.controllers import CONTROLLERS
 
 
@@ -48,15 +46,12 @@ def test_computed_torque_is_lagrange_without_adaptation(built, backend):
 
 
 def test_computed_torque_in_simulate_and_flops(tmp_path):
-    from helpers import EXAMPLES
-
-    res = CliRunner().invoke(main, ["simulate", str(EXAMPLES["planar3"]), "--controller", "computed-torque",
-                                    "--duration", "0.2", "--json"])
-    assert res.exit_code == 0, res.output
+    res = run_cli("simulate", EXAMPLES["planar3"], "--controller", "computed-torque", "--duration", "0.2", "--json")
+    assert res.returncode == 0, res.output
     import json
 
     s = json.loads(res.stdout)
     assert s["controller"] == "computed-torque"
     assert s["param_err"]["initial"] == s["param_err"]["final"] > 0  # nothing is learnt
-    res = CliRunner().invoke(main, ["flops", str(EXAMPLES["planar3"]), "--json"])
+    res = run_cli("flops", EXAMPLES["planar3"], "--json")
     assert json.loads(res.stdout)["formulations"]["computed_torque"]["gamma"]["total"] == 0

@@ -12,11 +12,9 @@ import math
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from helpers import EXAMPLES, SHIPPED
+from helpers import EXAMPLES, SHIPPED, run_cli
 
-from ahcgen.cli import main
 from ahcgen.simulate import Options, SimulationFailure, simulate
 from ahcgen.simulate.plant import Plant
 
@@ -227,14 +225,14 @@ def test_plant_residual_and_force_against_pinocchio(built):
 
 def _cli(args, tmp_path, monkeypatch):
     monkeypatch.setenv("AHCGEN_CACHE", str(tmp_path / "cache"))
-    return CliRunner().invoke(main, args, catch_exceptions=False)
+    return run_cli(*args)
 
 
 def test_cli_summary_json_csv_plot(tmp_path, monkeypatch):
     out_csv, out_png = tmp_path / "run.csv", tmp_path / "run.png"
     res = _cli(["simulate", str(EXAMPLES["planar3"]), "--controller", "newton-euler", "--duration", "0.3",
                 "--json", "--csv", str(out_csv), "--plot", str(out_png)], tmp_path, monkeypatch)
-    assert res.exit_code == 0, res.output
+    assert res.returncode == 0, res.output
     s = json.loads(res.stdout)
     assert s["ticks"] == 301 and s["controller"] == "newton-euler"
     rows = list(csv.reader(out_csv.open()))
@@ -242,7 +240,7 @@ def test_cli_summary_json_csv_plot(tmp_path, monkeypatch):
     _assert_figure(out_png, (1045, 1210))  # 11 x 9.5 in at 110 dpi (plots.plot_result)
     res = _cli(["simulate", str(EXAMPLES["planar3"]), "--controller", "lagrange", "--duration", "0.05"],
                tmp_path, monkeypatch)
-    assert res.exit_code == 0 and "|q2~|" in res.stdout and "residual of (2.3)" in res.stdout
+    assert res.returncode == 0 and "|q2~|" in res.stdout and "residual of (2.3)" in res.stdout
 
 
 def _assert_figure(path, shape):
@@ -269,7 +267,7 @@ def test_cli_bad_options_exit_2(tmp_path, monkeypatch, args, key):
     if "--controller" not in args:
         base += ["--controller", "lagrange"]
     res = _cli(base + args, tmp_path, monkeypatch)
-    assert res.exit_code == 2, res.output
+    assert res.returncode == 2, res.output
     assert key in res.stderr and len(res.stderr.strip().splitlines()) == 1
 
 
@@ -277,7 +275,7 @@ def test_cli_bad_yaml_exit_2(tmp_path, monkeypatch):
     bad = tmp_path / "bad.yaml"
     bad.write_text(EXAMPLES["planar3"].read_text().replace("Kv: 20", "Kv: -20"))
     res = _cli(["simulate", str(bad), "--controller", "lagrange"], tmp_path, monkeypatch)
-    assert res.exit_code == 2 and "gains" in res.stderr
+    assert res.returncode == 2 and "gains" in res.stderr
 
 
 def _failing_run(tmp_path, monkeypatch, args, yaml_text=None):
@@ -306,7 +304,7 @@ def test_cli_leaving_the_constraint_region_exits_1(tmp_path, monkeypatch):
 
     monkeypatch.setattr(ControllerAdapter, "desired", runaway)
     res, rows = _failing_run(tmp_path, monkeypatch, ["--controller", "lagrange", "--duration", "3"])
-    assert res.exit_code == 1, res.output
+    assert res.returncode == 1, res.output
     msg = res.stderr
     assert "simulation stopped at t = " in msg and "(tick " in msg
     # near the edge E, hence the force, grow without bound; whichever trips first, the
@@ -319,7 +317,7 @@ def test_cli_leaving_the_constraint_region_exits_1(tmp_path, monkeypatch):
 def test_cli_divergence_exits_1(tmp_path, monkeypatch):
     res, rows = _failing_run(tmp_path, monkeypatch, ["--controller", "lagrange", "--duration", "1", "--kf", "2.5",
                                                      "--force-feedback", "delayed"])
-    assert res.exit_code == 1, res.output
+    assert res.returncode == 1, res.output
     assert "diverged" in res.stderr and "lambda~[q3]" in res.stderr and "tick" in res.stderr
     assert len(rows) > 2
 
@@ -338,7 +336,7 @@ def test_cli_singular_mbar_exits_1(tmp_path, monkeypatch):
 
     monkeypatch.setattr(plant_mod.Plant, "mass_matrix", degenerate)
     res, rows = _failing_run(tmp_path, monkeypatch, ["--controller", "lagrange", "--duration", "1"])
-    assert res.exit_code == 1, res.output
+    assert res.returncode == 1, res.output
     assert "Mbar" in res.stderr and "tick" in res.stderr
     assert len(rows) > 10
 
@@ -358,6 +356,6 @@ def test_cli_nan_exits_1(tmp_path, monkeypatch):
 
     monkeypatch.setattr(plant_mod.Plant, "evaluate", poisoned)
     res, rows = _failing_run(tmp_path, monkeypatch, ["--controller", "table", "--duration", "1"])
-    assert res.exit_code == 1, res.output
+    assert res.returncode == 1, res.output
     assert ("not a number" in res.stderr or "not finite" in res.stderr) and "tick" in res.stderr
     assert len(rows) > 10

@@ -12,21 +12,19 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from ahcgen.cli import main
+from helpers import EXAMPLES, SURFACES, cli_env, run_cli
+
 from ahcgen.errors import InputError
 from ahcgen.sweep.design import Vary, parse_vary, plan
 
 pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
-ROOT = Path(__file__).resolve().parents[1]
-PLANAR3 = str(ROOT / "examples" / "planar3.yaml")
+PLANAR3 = str(EXAMPLES["planar3"])
 PLANT_NAMES = ("contact.stiffness", "joint.q1.viscous")
 
 
@@ -78,7 +76,7 @@ def test_the_plan_does_not_depend_on_the_process_or_the_workers():
     code = ("import json; from ahcgen.sweep.design import Vary, plan; "
             "print(json.dumps(plan([Vary('param-scale', 0.5, 1.5), Vary('contact.stiffness', 1e4, 1e6, 'log')], "
             "'lhs', 9, seed=5)))")
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = cli_env()
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     here = plan([Vary("param-scale", 0.5, 1.5), Vary("contact.stiffness", 1e4, 1e6, "log")], "lhs", 9, seed=5)
     assert json.loads(out.stdout) == json.loads(json.dumps(here))
@@ -99,7 +97,7 @@ def test_parse_vary_refuses(text, problem):
 
 
 def _cli(args):
-    return CliRunner().invoke(main, args, catch_exceptions=False)
+    return run_cli(*args)
 
 
 @pytest.mark.parametrize("vary, key", [
@@ -114,7 +112,7 @@ def _cli(args):
 def test_bad_vary_is_exit_2_with_one_line_and_nothing_written(tmp_path, vary, key):
     out = tmp_path / "campaign"
     res = _cli(["sweep", PLANAR3, "--controller", "lagrange", "--vary", vary, "--samples", "2", "-o", str(out)])
-    assert res.exit_code == 2
+    assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"ahcgen: error: {PLANAR3}: --vary: ") and key in lines[0], lines
     assert not out.exists()
@@ -123,7 +121,7 @@ def test_bad_vary_is_exit_2_with_one_line_and_nothing_written(tmp_path, vary, ke
 def test_force_noise_on_the_rigid_plant_is_refused(tmp_path):
     res = _cli(["sweep", PLANAR3, "--controller", "lagrange", "--vary", "force-noise=0:1", "--samples", "2",
                 "-o", str(tmp_path / "c")])
-    assert res.exit_code == 2 and "--plant mujoco" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert res.returncode == 2 and "--plant mujoco" in res.stderr and len(res.stderr.strip().splitlines()) == 1
 
 
 def test_payload_is_the_parallel_axis_sum_of_pinocchio():
@@ -132,7 +130,7 @@ def test_payload_is_the_parallel_axis_sum_of_pinocchio():
     from ahcgen.description.load import load_robot
     from ahcgen.simulate import overrides
 
-    spec = load_robot(str(ROOT / "examples" / "planar3_wall.yaml"))
+    spec = load_robot(str(SURFACES["planar3_wall"]))
     heavy = overrides.apply(spec, {"payload.mass": 0.7, "contact.stiffness": 3e4, "joint.q1.armature": 0.02})
     j = spec.constraint.surface.joint
     p = spec.constraint.surface.point_in_joint_frame()
@@ -165,7 +163,7 @@ def test_report_quantiles_match_numpy():
 ])
 def test_simulate_set_refuses_bad_plant_numbers_before_any_build(tmp_path, item, problem):
     res = _cli(["simulate", PLANAR3, "--controller", "lagrange", "--set", item, "--csv", str(tmp_path / "r.csv")])
-    assert res.exit_code == 2 and not (tmp_path / "r.csv").exists()
+    assert res.returncode == 2 and not (tmp_path / "r.csv").exists()
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"ahcgen: error: {PLANAR3}: --set: ") and problem in lines[0]
 
@@ -241,7 +239,7 @@ def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
     client, address = cluster
     out = tmp_path / "c"
     res = _sweep(out, address)
-    assert res.exit_code == 0, res.output
+    assert res.returncode == 0, res.output
     rows = _rows(out)
     assert [r["run"] for r in rows] == list(range(8)) and {r["status"] for r in rows} == {"ok"}
     for name, lo, hi in (("param-scale", 0.5, 1.5), ("initial-error", 0.0, 0.1), ("joint.q2.viscous", 0.0, 0.3)):
@@ -251,7 +249,7 @@ def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
         direct = _cli(["simulate", PLANAR3, "--controller", "lagrange", "--duration", DURATION,
                        "--param-scale", repr(r["param-scale"]), "--initial-error", repr(r["initial-error"]),
                        "--set", f"joint.q2.viscous={r['joint.q2.viscous']!r}", "--json"])
-        assert direct.exit_code == 0, direct.output
+        assert direct.returncode == 0, direct.output
         s = json.loads(direct.stdout)
         for key in METRICS:
             assert r[key] == pytest.approx(_dotted(s, key), rel=1e-9, abs=1e-12), (r["run"], key)
@@ -261,7 +259,7 @@ def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
     from ahcgen.sweep.store import read_campaign
 
     again = _cli(shlex.split(reproduce_command(read_campaign(out), rows[3]))[1:])
-    assert again.exit_code == 0, again.output
+    assert again.returncode == 0, again.output
     assert rows[3]["q2_err.final"] == pytest.approx(json.loads(again.stdout)["q2_err"]["final"], rel=1e-9)
     # the viscous friction of the plant did act: the runs differ from the same run without it
     plain = json.loads(_cli(["simulate", PLANAR3, "--controller", "lagrange", "--duration", DURATION,
@@ -270,7 +268,7 @@ def test_campaign_rows_equal_direct_simulate_runs(cluster, tmp_path):
     assert plain["q2_err"]["final"] != pytest.approx(rows[0]["q2_err.final"], rel=1e-6)
     # --report reads the rows back and names the exact command of the worst run
     rep = _cli(["sweep", "--report", str(out), "--plot", str(tmp_path / "c.png")])
-    assert rep.exit_code == 0, rep.output
+    assert rep.returncode == 0, rep.output
     assert "8 of 8 runs finished" in rep.stdout and "ahcgen simulate" in rep.stdout
     assert (tmp_path / "c.png").stat().st_size > 10_000
 
@@ -316,7 +314,7 @@ def test_resume_after_a_kill_runs_only_the_missing_points(cluster, tmp_path):
     out = tmp_path / "c"
     cmd = [sys.executable, "-m", "ahcgen.cli", "sweep", PLANAR3, "--controller", "lagrange", *VARY, "--samples", "8",
            "--seed", "4", "--design", "lhs", "--duration", "1.0", "--scheduler", address, "-q", "-o", str(out)]
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = cli_env()
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
     rows_dir = out / "rows"
     deadline = time.monotonic() + 300
@@ -331,7 +329,7 @@ def test_resume_after_a_kill_runs_only_the_missing_points(cluster, tmp_path):
     assert 0 < len(done) < 8, "the kill should fall mid-campaign"
     res = _cli(["sweep", PLANAR3, "--controller", "lagrange", *VARY, "--samples", "8", "--seed", "4", "--design", "lhs",
                 "--duration", "1.0", "--scheduler", address, "--resume", "-o", str(out)])
-    assert res.exit_code == 0, res.output
+    assert res.returncode == 0, res.output
     assert f"{len(done)} of 8 runs already in {out}; running {8 - len(done)}" in res.stderr
     import pyarrow.parquet as pq
 
@@ -344,7 +342,7 @@ def test_resume_after_a_kill_runs_only_the_missing_points(cluster, tmp_path):
     # a resume of a finished campaign runs nothing; another campaign in the same folder is refused
     again = _cli(["sweep", PLANAR3, "--controller", "lagrange", *VARY, "--samples", "8", "--seed", "4", "--design",
                   "lhs", "--duration", "1.0", "--scheduler", address, "--resume", "-o", str(out)])
-    assert again.exit_code == 0 and "running 0" in again.stderr
+    assert again.returncode == 0 and "running 0" in again.stderr
     other = _cli(["sweep", PLANAR3, "--controller", "lagrange", *VARY, "--samples", "8", "--seed", "5", "--design",
                   "lhs", "--duration", "1.0", "--scheduler", address, "--resume", "-o", str(out)])
-    assert other.exit_code == 2 and "differs in: seed" in other.stderr
+    assert other.returncode == 2 and "differs in: seed" in other.stderr
