@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 
 import pytest
+
+from helpers import run_cli
 
 from ahcgen import cache
 
@@ -28,22 +28,6 @@ def root(tmp_path, monkeypatch):
     monkeypatch.setenv("AHCGEN_CACHE", str(tmp_path))
     monkeypatch.delenv("AHCGEN_CACHE_LIMIT", raising=False)
     return tmp_path
-
-
-def _cli(*args, env=None):
-    """`ahcgen cache ARGS` in a subprocess (stderr apart, the exit code as a user sees it)."""
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", "cache", *args], capture_output=True, text=True,
-                          env=env or os.environ.copy())
-
-
-def _invoke(*args, env=None):
-    """`ahcgen cache ARGS` in this process (click's runner: no interpreter start-up)."""
-    from click.testing import CliRunner
-
-    from ahcgen.cli import main
-
-    r = CliRunner().invoke(main, ["cache", *args], env=env)
-    return subprocess.CompletedProcess(args, r.exit_code, r.output, "")
 
 
 def test_entries_are_listed_by_kind_least_recent_first_and_nothing_else(root):
@@ -79,22 +63,22 @@ def test_limit_parses_sizes(monkeypatch, text, expected):
 def test_cli_lists_prunes_and_clears(root):
     _entry(root, LIB, 5000, 1_000_000)
     _entry(root, SIM, 7000, 2_000_000)
-    r = _invoke("list", "--json")
+    r = run_cli("cache", "list", "--json")
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert doc["total_bytes"] == 12000 and doc["limit_bytes"] == cache.DEFAULT_LIMIT
     assert [e["kind"] for e in doc["entries"]] == ["library", "simulate"]
-    r = _invoke("list")
+    r = run_cli("cache", "list")
     assert r.returncode == 0 and str(root) in r.stdout and "2 entries" in r.stdout, r.stdout
-    r = _invoke("prune", env={"AHCGEN_CACHE_LIMIT": "8000"})
+    r = run_cli("cache", "prune", env={"AHCGEN_CACHE_LIMIT": "8000"})
     assert r.returncode == 0 and "removed 1 entries" in r.stdout, r.stdout + r.stderr
     assert not (root / LIB).exists() and (root / SIM).is_dir()
-    r = _invoke("clear")
+    r = run_cli("cache", "clear")
     assert r.returncode == 0 and "removed 1 entries" in r.stdout and not (root / SIM).exists()
 
 
 def test_a_bad_limit_is_one_line_exit_2(root):
-    r = _cli("prune", env=dict(os.environ, AHCGEN_CACHE_LIMIT="lots"))
+    r = run_cli("cache", "prune", env={"AHCGEN_CACHE_LIMIT": "lots"}, in_process=False)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ahcgen: error: environment: AHCGEN_CACHE_LIMIT: "), lines
