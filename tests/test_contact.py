@@ -14,14 +14,12 @@ and on the planar3 wall written as a surface.
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
 pytest.importorskip("mujoco")
 
-from helpers import SURFACES  # noqa: E402
+from helpers import SURFACES, run_cli  # noqa: E402
 
 from ahcgen.simulate import Options, simulate  # noqa: E402
 from ahcgen.simulate.failures import SimulationFailure  # noqa: E402
@@ -100,10 +98,9 @@ def test_held_out_command_line_json(tmp_path):
     """What a held-out robot is run with: both laws through the CLI, the summary's keys."""
     out = {}
     for law in ("paper", "integral"):
-        proc = subprocess.run([sys.executable, "-m", "ahcgen.cli", "simulate", str(SURFACES["planar3_wall"]),
-                               "--controller", "lagrange", "--backend", "c", "--plant", "mujoco", "--force-law", law,
-                               "--duration", "1.0", "--json"], capture_output=True, text=True, timeout=900,
-                              env={**__import__("os").environ, "AHCGEN_CACHE": str(tmp_path / "cache")})
+        proc = run_cli("simulate", SURFACES["planar3_wall"], "--controller", "lagrange", "--backend", "c",
+                       "--plant", "mujoco", "--force-law", law, "--duration", "1.0", "--json",
+                       env={"AHCGEN_CACHE": str(tmp_path / "cache")}, timeout=900, in_process=False)
         assert proc.returncode == 0, proc.stderr
         out[law] = json.loads(proc.stdout)
     for law, s in out.items():

@@ -4,10 +4,7 @@ and (slow) ur6 and the Panda rebuilt under other OpenBLAS kernels and thread cou
 byte-identical files (the checked-in goldens)."""
 from __future__ import annotations
 
-import os
 import platform
-import subprocess
-import sys
 from fractions import Fraction
 
 import numpy as np
@@ -16,7 +13,7 @@ from hypothesis import given, settings, strategies as st
 
 from ahcgen.fixed_order import dot, matmul, norm
 from ahcgen.symbolic.base_parameters import reduce_columns
-from helpers import ALL_EXAMPLES, ROOT
+from helpers import ALL_EXAMPLES, ROOT, run_cli
 
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
 
@@ -77,7 +74,6 @@ def test_the_same_bytes_under_every_blas_kernel_and_thread_count(name):
     if len(configs) < 2:
         pytest.skip("needs an x86_64 CPU with AVX (two OpenBLAS kernel sets)")
     for env in configs:
-        r = subprocess.run([sys.executable, "-m", "ahcgen.cli", "build", str(ALL_EXAMPLES[name]),
-                            "-o", str(ROOT / "generated"), "--check", "-q"],
-                           env={**os.environ, **env}, capture_output=True, text=True)
+        r = run_cli("build", ALL_EXAMPLES[name], "-o", ROOT / "generated", "--check", "-q", env=env,
+                    in_process=False)
         assert r.returncode == 0, f"{env}: {r.stdout[-2000:]}{r.stderr[-2000:]}"

@@ -9,14 +9,12 @@ gains_check and by ``simulate --gain``."""
 from __future__ import annotations
 
 import ctypes
-import os
-import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from helpers import ALL_EXAMPLES, ROOT
+from helpers import ALL_EXAMPLES, run_cli
 
 from ahcgen.codegen.c_files import initial_state
 
@@ -344,11 +342,9 @@ def test_c_gains_check_refuses_an_infinite_gamma_inverse(packages):
 
 
 def test_simulate_refuses_a_gain_without_a_finite_inverse():
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     for gain in ("Gamma=1e-320", "Kv=1e-320,20"):
-        res = subprocess.run([sys.executable, "-m", "ahcgen.cli", "simulate", str(ALL_EXAMPLES["planar3"]),
-                              "--controller", "lagrange", "--duration", "0.01", "--gain", gain],
-                             capture_output=True, text=True, timeout=300, env=env)
+        res = run_cli("simulate", ALL_EXAMPLES["planar3"], "--controller", "lagrange", "--duration", "0.01",
+                      "--gain", gain, timeout=300, in_process=False)
         assert res.returncode == 2, res.stderr
         lines = res.stderr.strip().splitlines()
         assert len(lines) == 1 and "--gain" in lines[0] and gain.split("=")[0] in lines[0], lines
