@@ -7,15 +7,13 @@ import hashlib
 import json
 import shutil
 import subprocess
-import sys
 import tomllib
 
-from helpers import EXAMPLES, ROOT
+from helpers import EXAMPLES, ROOT, run_cli
 
 
-def ahcgen(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True)
+def ahcgen(*args):
+    return run_cli(*args, in_process=False)
 
 
 def test_every_subpackage_and_the_templates_are_packaged():
