@@ -10,8 +10,6 @@ from __future__ import annotations
 import copy
 import os
 import shutil
-import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -19,12 +17,12 @@ import numpy as np
 import pytest
 import yaml
 
+from helpers import DATA, EXAMPLES, ROOT, CliResult, run_cli
+
 from ahcgen.description.load import load_robot
 from ahcgen.errors import InputError
 
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).parent / "data"
-CLI_EXISTS = (REPO / "ahcgen" / "cli.py").exists()
+CLI_EXISTS = (ROOT / "ahcgen" / "cli.py").exists()
 
 LINK = {"mass": 1.0, "com": [0.5, 0, 0], "inertia": {"xx": 0.01, "yy": 0.08, "zz": 0.08}}
 DH_BASE = {
@@ -229,12 +227,8 @@ def test_valid_bases_load(tmp_path):
 
 
 # ---- the same cases through the CLI --------------------------------------------------------
-def _run_cli(directory: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
-    return subprocess.run(
-        [sys.executable, "-m", "ahcgen.cli", "build", "robot.yaml", "-o", "out"],
-        cwd=directory, env=env, capture_output=True, text=True, timeout=120)
+def _run_cli(directory: Path) -> CliResult:
+    return run_cli("build", "robot.yaml", "-o", "out", cwd=directory, timeout=120, in_process=False)
 
 
 @pytest.fixture(scope="module")
@@ -266,7 +260,7 @@ def test_cli_refuses(cli_results, case_id, document, key, word):
 
 
 # ---- the fuzzing findings (issue 10): examples/planar3.yaml with one line changed ----------
-PLANAR3 = (REPO / "examples" / "planar3.yaml").read_text()
+PLANAR3 = EXAMPLES["planar3"].read_text()
 OMEGA_LINE = 'omega: {q3: "acos((0.95 - 0.5*cos(q1) - 0.4*cos(q1 + q2))/0.3) - q1 - q2"}'
 Q1_LINE = 'q1: "0.6 + 0.2*sin(0.5*t) + 0.05*sin(1.3*t)"'
 LAM_LINE = 'lambda_d: {q3: "5 + sin(t)"}'
@@ -315,14 +309,12 @@ def _fuzz_text(old: str, new: str) -> str:
     return PLANAR3.replace(old, new)
 
 
-def _run_build(directory: Path, *extra: str, env: dict | None = None) -> tuple[subprocess.CompletedProcess, float]:
+def _run_build(directory: Path, *extra: str, env: dict | None = None) -> tuple[CliResult, float]:
     import time
 
-    full = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]), **(env or {}))
     start = time.monotonic()
-    result = subprocess.run([sys.executable, "-m", "ahcgen.cli", "build", "robot.yaml", "-o", "out", *extra],
-                            cwd=directory, env=full, capture_output=True, text=True, timeout=180)  # a hang fails here
+    result = run_cli("build", "robot.yaml", "-o", "out", *extra, cwd=directory, env=env, timeout=180,
+                     in_process=False)  # a hang fails here
     return result, time.monotonic() - start
 
 
@@ -353,7 +345,7 @@ def test_fuzz_finding_is_one_line_exit_2(fuzz_results, case_id, old, new, key, w
 
 
 # ---- URDF numbers (the ur6 example's URDF with one attribute changed) ------------------------
-UR6 = REPO / "examples" / "ur6"
+UR6 = ROOT / "examples" / "ur6"
 URDF_FUZZ = [
     ("urdf_mass_not_a_number", '<mass value="4.0"/>', '<mass value="heavy"/>', "not a number"),
     ("urdf_zero_axis", '<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', "axis is zero"),
@@ -375,14 +367,11 @@ def test_urdf_numbers_are_checked(tmp_path, case_id, old, new, word):
 
 
 # ---- command-line options checked before the run ---------------------------------------------
-def _cli_run(args, cwd: Path, env: dict | None = None) -> subprocess.CompletedProcess:
-    full = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]), **(env or {}))
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", *args], cwd=cwd, env=full,
-                          capture_output=True, text=True, timeout=180)  # a hang fails here
+def _cli_run(args, cwd: Path, env: dict | None = None) -> CliResult:
+    return run_cli(*args, cwd=cwd, env=env, timeout=180, in_process=False)  # a hang fails here
 
 
-PLANAR3_YAML = str(REPO / "examples" / "planar3.yaml")
+PLANAR3_YAML = str(EXAMPLES["planar3"])
 SIM = ["simulate", PLANAR3_YAML, "--controller", "lagrange", "--duration", "0.01"]
 OPTION_CASES = [
     ("csv_missing_folder", SIM + ["--csv", "/nonexistent/dir/run.csv"], None, "--csv", "does not exist"),
