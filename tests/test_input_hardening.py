@@ -8,10 +8,8 @@ trees pass; a cycle, a second parent, a duplicate joint name are refused naming 
 """
 from __future__ import annotations
 
-import copy
 import os
 import re
-import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -25,9 +23,8 @@ from ahcgen.description.load import MAX_JOINTS, load_robot
 from ahcgen.description.urdf_tree import TreeError, check_tree
 from ahcgen.errors import InputError
 
-from helpers import ROOT
+from helpers import DATA, CliResult, edited, run_cli, write_variant
 
-DATA = ROOT / "tests" / "data"
 BRANCH3 = (DATA / "branch3.urdf").read_text()
 END = "</robot>"
 BASE = {
@@ -44,32 +41,24 @@ KINOVA = ROBOTS / "kinova_description" / "robots" / "kinova.urdf"
 
 def doc(**changes) -> dict:
     """BASE with dotted keys replaced: doc(**{"gains": "auto"})."""
-    d = copy.deepcopy(BASE)
-    for path, value in changes.items():
-        *parents, last = path.split(".")
-        node = d
-        for p in parents:
-            node = node[p]
-        node[last] = value
-    return d
+    return edited(BASE, changes)
 
 
 def write(directory: Path, document, urdf: str = BRANCH3) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     (directory / "robot.urdf").write_text(urdf)
+    if not isinstance(document, str):
+        return write_variant(directory, document, filename="robot.yaml")
     path = directory / "robot.yaml"
-    path.write_text(document if isinstance(document, str) else yaml.safe_dump(document))
+    path.write_text(document)
     return path
 
 
-def run_cli(args, cwd: Path, env=None) -> subprocess.CompletedProcess:
-    environment = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]), **(env or {}))
-    return subprocess.run([sys.executable, "-m", "ahcgen.cli", *args], cwd=cwd, env=environment,
-                          capture_output=True, text=True, timeout=300)
+def cli(args, cwd: Path, env=None) -> CliResult:
+    return run_cli(*args, cwd=cwd, env=env, timeout=300, in_process=False)
 
 
-def assert_one_line(result: subprocess.CompletedProcess, key: str, word: str, file: str = "robot.yaml") -> str:
+def assert_one_line(result: CliResult, key: str, word: str, file: str = "robot.yaml") -> str:
     assert result.returncode == 2, result.stderr[-3000:]
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr[-3000:]
@@ -153,7 +142,7 @@ assert len(set(CLI_IDS)) == len(CLI_IDS)
 
 def _run_case(case):
     _, _, _, args, _, _, directory = case
-    return run_cli(["build", "robot.yaml", *(args or ["-o", "out"])], directory)
+    return cli(["build", "robot.yaml", *(args or ["-o", "out"])], directory)
 
 
 @pytest.fixture(scope="module")
@@ -192,7 +181,7 @@ def test_suggested_dt_passes(cli_results, tmp_path):
     dt = float(re.search(r"trajectory\.dt <= ([0-9.e-]+) s", line).group(1))
     assert 0 < dt < 0.3
     path = write(tmp_path, doc(**{"trajectory.dt": dt}))
-    result = run_cli(["build", str(path), "-o", str(tmp_path / "out"), "-q"], tmp_path)
+    result = cli(["build", str(path), "-o", str(tmp_path / "out"), "-q"], tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
 
 
@@ -200,7 +189,7 @@ def test_suggested_kv_factor_passes(cli_results, tmp_path):
     _, results = cli_results
     factor = float(re.search(r"Kv scaled by ([0-9.e-]+)", results["kv_huge"].stderr).group(1))
     path = write(tmp_path, doc(**{"gains": {"Kv": 1e4 * factor}}))
-    result = run_cli(["build", str(path), "-o", str(tmp_path / "out"), "-q"], tmp_path)
+    result = cli(["build", str(path), "-o", str(tmp_path / "out"), "-q"], tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
 
 
@@ -407,8 +396,8 @@ def test_kinova_builds_with_an_omega(tmp_path):
                        "lambda_d": {names[5]: "1 + 0.2*sin(t)"}, "duration": 2.0, "dt": 0.001},
         "gains": "auto",
     }
-    (tmp_path / "kinova.yaml").write_text(yaml.safe_dump(document))
-    result = run_cli(["build", "kinova.yaml", "-o", "out", "-q"], tmp_path)
+    write_variant(tmp_path, document)
+    result = cli(["build", "kinova.yaml", "-o", "out", "-q"], tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
     assert (tmp_path / "out" / "kinova" / "model.py").exists()
 
@@ -428,9 +417,7 @@ def test_kinova_surface_loads(tmp_path):
                        "lambda_d": {names[2]: "5"}, "duration": 2.0, "dt": 0.001},
         "gains": "auto",
     }
-    path = tmp_path / "kinova_plane.yaml"
-    path.write_text(yaml.safe_dump(document))
-    spec = load_robot(path)
+    spec = load_robot(write_variant(tmp_path, document))
     assert spec.n == 6 and spec.constraint.surface is not None
 
 
@@ -545,12 +532,11 @@ def _dh_chain(n: int) -> dict:
 
 
 def test_joint_limit(tmp_path):
-    path = tmp_path / "robot.yaml"
-    path.write_text(yaml.safe_dump(_dh_chain(MAX_JOINTS + 1)))
+    path = write_variant(tmp_path, _dh_chain(MAX_JOINTS + 1), filename="robot.yaml")
     with pytest.raises(InputError) as info:
         load_robot(path)
     assert info.value.key == "kinematics.dh.joints" and str(MAX_JOINTS) in info.value.problem
-    path.write_text(yaml.safe_dump(_dh_chain(MAX_JOINTS)))
+    write_variant(tmp_path, _dh_chain(MAX_JOINTS), filename="robot.yaml")
     assert load_robot(path).n == MAX_JOINTS
 
 
@@ -560,7 +546,7 @@ def test_run_length_and_sweep_limits(tmp_path):
              (["simulate", "robot.yaml", "--controller", "lagrange", "--duration", "6000"], "--duration", "ticks"),
              (["flops", "--sweep", "100000"], "--sweep", "limit")]
     with ThreadPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(lambda c: run_cli(c[0], tmp_path), cases))
+        results = list(pool.map(lambda c: cli(c[0], tmp_path), cases))
     for (args, key, word), result in zip(cases, results):
         file = "flops" if args[0] == "flops" else path.name
         assert_one_line(result, key, word, file=file)
@@ -573,8 +559,7 @@ def test_fifo_inputs_refused_without_blocking(tmp_path):
     with pytest.raises(InputError, match="not a regular file"):
         load_robot(fifo)
     os.mkfifo(tmp_path / "pipe.urdf")
-    path = tmp_path / "r.yaml"
-    path.write_text(yaml.safe_dump(doc(**{"kinematics.urdf.file": "pipe.urdf"})))
+    path = write_variant(tmp_path, doc(**{"kinematics.urdf.file": "pipe.urdf"}), filename="r.yaml")
     with pytest.raises(InputError, match="not a regular file"):
         load_robot(path)
 
@@ -608,7 +593,7 @@ def test_simulate_csv_targets_refused(tmp_path, target, word):
     if not Path(target).exists():
         pytest.skip(f"no {target} here")
     write(tmp_path, doc())
-    result = run_cli(["simulate", "robot.yaml", "--controller", "lagrange", "--csv", target], tmp_path)
+    result = cli(["simulate", "robot.yaml", "--controller", "lagrange", "--csv", target], tmp_path)
     assert_one_line(result, "--csv", word)
 
 
