@@ -27,7 +27,8 @@ from ahcgen.codegen.controllers import c_prefix, controller_files
 from ahcgen.derivation import derive
 from ahcgen.description.load import load_robot
 
-EXAMPLES = {**ALL_EXAMPLES, "planar3_friction": ROOT / "examples" / "planar3_friction.yaml"}
+#: the examples and the friction example (its regressor carries the per-joint columns)
+PRODUCT_EXAMPLES = {**ALL_EXAMPLES, "planar3_friction": ROOT / "examples" / "planar3_friction.yaml"}
 LOOPED = ("lagrange", "table", "computed_torque")
 #: the shipped default, read before any fixture widens it
 DEFAULT_LOOPED = controllers_base.LOOP_PRODUCTS
@@ -40,7 +41,7 @@ def robot(tmp_path_factory, monkeypatch_module):
     """Packages built with the product loops in all three controllers (the shipped default
     loops the table's only: base.LOOP_PRODUCTS, docs/performance.md)."""
     monkeypatch_module.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED))
-    return package_builder(tmp_path_factory.mktemp("products_pkgs"), EXAMPLES)
+    return package_builder(tmp_path_factory.mktemp("products_pkgs"), PRODUCT_EXAMPLES)
 
 
 def _states(b, pkg, ctrl, count, seed):
@@ -99,7 +100,7 @@ def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
     table step is split."""
     assert DEFAULT_LOOPED == frozenset({"table"})
     monkeypatch.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED) if looped else DEFAULT_LOOPED)
-    spec = load_robot(EXAMPLES[name])
+    spec = load_robot(PRODUCT_EXAMPLES[name])
     d = derive(spec)
     files = controller_files(spec, d.regressors, d.controllers, d.force)
     for ctrl in LOOPED:
@@ -136,7 +137,7 @@ def test_cross_check_counts_the_loops(name, monkeypatch):
     from ahcgen.flops import c_cross_check
 
     monkeypatch.setattr(controllers_base, "LOOP_PRODUCTS", frozenset(LOOPED))
-    spec = load_robot(EXAMPLES[name])
+    spec = load_robot(PRODUCT_EXAMPLES[name])
     d = derive(spec)
     check = c_cross_check(controller_files(spec, d.regressors, d.controllers, d.force), spec, d.controllers)
     for ctrl in LOOPED:

@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 import sympy
 
+from helpers import EXAMPLES
+
 from ahcgen.codegen.printers import MATH_NAMES, c_statements, python_result, python_statements
 from ahcgen.description.expressions import FUNCTIONS as WHITELIST
 from ahcgen.functions import BY_SYMPY, DERIVED, FUNCTIONS, TranslationError, to_casadi
@@ -146,7 +148,7 @@ def test_a_robot_using_every_whitelisted_function_builds(tmp_path):
     from ahcgen.build import build
     from ahcgen.description.load import load_robot
 
-    text = (Path(__file__).resolve().parents[1] / "examples" / "planar3.yaml").read_text()
+    text = EXAMPLES["planar3"].read_text()
     lam = ("5 + 0.1*sin(t) + 0.1*cos(t) + 0.01*tan(t/20) + 0.1*asin(t/20) + 0.1*acos(t/20) + 0.1*atan(t)"
            " + 0.1*atan2(t, 2) + 0.01*sinh(t/10) + 0.01*cosh(t/10) + 0.1*tanh(t) + 0.01*exp(-t)"
            " + 0.01*log(t + 1) + 0.01*sqrt((t - 5)**2) + 0.01*abs(t - 3) + 0.001*tan(t/20 + 1 + pi/2)")

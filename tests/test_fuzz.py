@@ -14,12 +14,13 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from helpers import EXAMPLES
+
 from ahcgen.description.expressions import parse_expression
 from ahcgen.description.load import load_robot
 from ahcgen.errors import ExpressionError, InputError
 
-REPO = Path(__file__).resolve().parents[1]
-PLANAR3_TEXT = (REPO / "examples" / "planar3.yaml").read_text()
+PLANAR3_TEXT = EXAMPLES["planar3"].read_text()
 PLANAR3 = yaml.safe_load(PLANAR3_TEXT)
 #: short trajectory: each example loads in milliseconds
 PLANAR3["trajectory"]["duration"] = 1.0

@@ -20,7 +20,7 @@ from ahcgen.codegen.c_files import initial_state
 
 CONTROLLERS = ("LagrangeController", "TableController", "NewtonEulerController", "ComputedTorqueController")
 #: an explicit-Omega example and a surface one (its model functions take the full q)
-EXAMPLES = ("planar3", "planar3_wall")
+VALIDATED = ("planar3", "planar3_wall")  # an explicit-Omega and a surface example
 
 
 class Raised(tuple):
@@ -99,11 +99,11 @@ def bad_values(shape):
 
 @pytest.fixture(scope="module")
 def packages(built):
-    return {name: built(name) for name in EXAMPLES}
+    return {name: built(name) for name in VALIDATED}
 
 
 @pytest.mark.parametrize("cls_name", CONTROLLERS)
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_every_bad_argument_gives_the_same_error_in_both_backends(packages, example, cls_name, monkeypatch):
     b, pkg = packages[example]
     ctrls = backends(pkg, cls_name, monkeypatch)
@@ -137,7 +137,7 @@ def test_every_bad_argument_gives_the_same_error_in_both_backends(packages, exam
     assert checked >= 10 * len(args)
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_accepted_variants_agree(packages, example, monkeypatch):
     """Integers, float32, lists and row vectors are real numbers of the right shape: the same
     result in both backends as the float64 arrays."""
@@ -157,7 +157,7 @@ def test_accepted_variants_agree(packages, example, monkeypatch):
         assert np.allclose(x, y, rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_a_state_outside_the_domain_is_the_same_domain_error(packages, example, monkeypatch):
     """Finite inputs without a finite result: DomainError (an ArithmeticError and a ValueError)
     with the same words in both backends, also for huge inputs."""
@@ -204,7 +204,7 @@ def tick_cases(n_ticks):
     ]
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_table_ticks_are_checked_alike_and_never_wrap(packages, example, monkeypatch):
     b, pkg = packages[example]
     ctrls = backends(pkg, "TableController", monkeypatch)
@@ -227,7 +227,7 @@ def test_table_ticks_are_checked_alike_and_never_wrap(packages, example, monkeyp
             assert issubclass(py[0], TypeError) and "tick must be an integer" in py[1], py
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_step_batch_ticks_and_empty_batches(packages, example, monkeypatch):
     b, pkg = packages[example]
     ctrls = backends(pkg, "TableController", monkeypatch)
@@ -261,7 +261,7 @@ def test_step_batch_ticks_and_empty_batches(packages, example, monkeypatch):
         assert [o.shape for o in out] == [(0,) + w.shape[1:] for w in want], label
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_step_batch_validates_like_step(packages, example, monkeypatch):
     b, pkg = packages[example]
     for cls_name in ("LagrangeController", "NewtonEulerController"):
@@ -294,7 +294,7 @@ def test_step_batch_validates_like_step(packages, example, monkeypatch):
 
 # ---- gains ----------------------------------------------------------------------------------
 @pytest.mark.parametrize("backend", ["python", "c"])
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_gains_without_a_finite_inverse_are_refused(packages, example, backend):
     _, pkg = packages[example]
     p = len(np.concatenate(pkg.model.theta_from_pi(pkg.model.PI_NOMINAL)))
