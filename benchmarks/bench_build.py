@@ -15,7 +15,6 @@ The robots: the examples, the 7-joint chain, a 12-joint chain with a 10 s table
 the table is streamed block by block, so the peak memory of the last two is the same."""
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
@@ -23,14 +22,10 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from harness import EXAMPLES, ROOT, parser
+
 ROBOTS = {
-    "planar3": ROOT / "examples" / "planar3.yaml",
-    "scara4": ROOT / "examples" / "scara4.yaml",
-    "ur6": ROOT / "examples" / "ur6" / "ur6.yaml",
-    "panda": ROOT / "examples" / "panda" / "panda.yaml",
-    "chain7": ROOT / "benchmarks" / "chain7.yaml",
-    "chain12": ROOT / "benchmarks" / "chain12.yaml",
+    **{name: EXAMPLES[name] for name in ("planar3", "scara4", "ur6", "panda", "chain7", "chain12")},
     "chain12_60s": None,  # chain12.yaml with duration 60 s, written at run time
 }
 
@@ -59,7 +54,7 @@ def run_once(robot: Path, out: Path, checkout: Path = ROOT) -> tuple[float, floa
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--robots", nargs="*", default=list(ROBOTS), choices=list(ROBOTS))
     ap.add_argument("--checkout", type=Path, default=ROOT, help="run the ahcgen of this source tree")

@@ -8,14 +8,11 @@ per tick).  Both are CSE'd by the same kernel machinery.  Not a test.
 """
 from __future__ import annotations
 
-from pathlib import Path
 from unittest import mock
 
 import casadi as ca
 
-ROOT = Path(__file__).resolve().parents[1]
-ROBOTS = [ROOT / "examples" / "planar3.yaml", ROOT / "examples" / "scara4.yaml",
-          ROOT / "examples" / "ur6" / "ur6.yaml", ROOT / "benchmarks" / "chain7.yaml"]
+from harness import JOINT_SPACE as ROBOTS
 
 
 def generic_controller(cm):

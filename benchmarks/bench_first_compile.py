@@ -16,7 +16,6 @@ for each; CPU time depends much less than wall time on what else the machine run
 """
 from __future__ import annotations
 
-import argparse
 import os
 import resource
 import shutil
@@ -24,9 +23,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from harness import alternate, checkout_env, load_line, parser
 
 CONSTRUCT = r"""
 import sys, time, resource, ahcgen
@@ -46,10 +46,8 @@ def _children_cpu() -> float:
 
 def first_controller(pkg: Path) -> tuple[float, float]:
     with tempfile.TemporaryDirectory(prefix="ahcgen-bench-cache-") as cache:
-        env = dict(os.environ, AHCGEN_CACHE=cache, PYTHONPATH=os.pathsep.join(
-            [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
-        out = subprocess.run([sys.executable, "-c", CONSTRUCT, str(pkg)], env=env, capture_output=True, text=True,
-                             check=True)
+        out = subprocess.run([sys.executable, "-c", CONSTRUCT, str(pkg)], env=checkout_env(AHCGEN_CACHE=cache),
+                             capture_output=True, text=True, check=True)
         wall, cpu = map(float, out.stdout.split()[-2:])
         return wall, cpu
 
@@ -64,20 +62,24 @@ def make(pkg: Path, jobs: int) -> tuple[float, float]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, first_line=True)
     ap.add_argument("dirs", nargs="+", type=Path)
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--make", action="store_true", help="also time make and make -j2 of DIR/c")
     args = ap.parse_args()
-    for r in range(args.rounds):
-        for d in args.dirs:
-            w, c = first_controller(d)
-            print(f"round {r}  {d}  first controller: {w:7.2f} s wall {c:7.2f} s CPU", flush=True)
-            if args.make:
-                for jobs in (1, 2):
-                    w, c = make(d, jobs)
-                    print(f"round {r}  {d}  make -j{jobs}:         {w:7.2f} s wall {c:7.2f} s CPU", flush=True)
-    print("load average:", " ".join(f"{x:.1f}" for x in os.getloadavg()), "on", os.cpu_count(), "cores")
+
+    def measure(d: Path) -> list[tuple[str, float, float]]:
+        rows = [("first controller:", *first_controller(d))]
+        if args.make:
+            rows += [(f"make -j{jobs}:        ", *make(d, jobs)) for jobs in (1, 2)]
+        return rows
+
+    def report(r: int, d: str, rows) -> None:
+        for label, w, c in rows:
+            print(f"round {r}  {d}  {label} {w:7.2f} s wall {c:7.2f} s CPU", flush=True)
+
+    alternate(args.rounds, {str(d): partial(measure, d) for d in args.dirs}, report)
+    print(load_line())
 
 
 if __name__ == "__main__":

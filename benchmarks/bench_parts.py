@@ -32,7 +32,6 @@ repetition, the median ns/call and its ratio to rnea printed.  docs/performance.
 ticks in parts", has a run, and "What the laws cost" what it says."""
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
@@ -40,9 +39,9 @@ import tempfile
 from pathlib import Path
 
 import casadi as ca
-import jinja2
 
 import bench_vs_rnea as one
+from harness import EXAMPLES, machine, parser, render
 
 DRIVER = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -178,7 +177,7 @@ def all_parts(b) -> dict[str, tuple[list, list]]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--reps", type=int, default=11)
     ap.add_argument("--calls", type=int, default=100_000)
     ap.add_argument("--examples", nargs="*", default=["ur6", "panda"])
@@ -186,13 +185,12 @@ def main() -> None:
     args = ap.parse_args()
 
     from bench_pinocchio_cpp import model_text
-    from bench_ticks import EXAMPLES, write_package
+    from bench_ticks import write_package
 
     from ahcgen.build import build
     from ahcgen.description.load import load_robot
 
     cc, cxx = os.environ.get("CC", "gcc"), os.environ.get("CXX", "g++")
-    env = jinja2.Environment(undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     with tempfile.TemporaryDirectory() as tmp:
         work = args.keep or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
@@ -210,7 +208,7 @@ def main() -> None:
             steps = [{"name": f"{c}_step", "index": cases.index(c)} for c in ("newton_euler", "lagrange")]
             for c in ("newton_euler", "lagrange"):
                 ops[f"{c}_step"] = b.controllers[c].kernel.op_counts()["total"]
-            (work / f"driver_{name}.c").write_text(env.from_string(DRIVER).render(name=name, parts=views, steps=steps))
+            (work / f"driver_{name}.c").write_text(render(DRIVER, name=name, parts=views, steps=steps))
             objects = [str(pin_obj)]
             sources = [work / f"parts_{name}.c", work / f"cases_{name}.c", work / f"driver_{name}.c",
                        *(p for p in sorted((root / "c").glob("*.c")) if p.name != "main.c")]
@@ -234,7 +232,7 @@ def main() -> None:
             for case, med, lo in rows:
                 print(f"| {case} | {float(med):.0f} | {float(lo):.0f} | {float(med) / rnea:.3f} | {ops.get(case, '')} |")
     print()
-    print("machine: " + "; ".join(one.machine()))
+    print("machine: " + "; ".join(machine()))
     print(f"compilers: {one._version(cc)}; {one._version(cxx)}")
 
 

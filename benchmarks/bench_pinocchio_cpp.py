@@ -18,10 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from harness import JOINT_SPACE as ROBOTS, ROOT
+
 SRC = ROOT / "benchmarks" / "pinocchio_cpp" / "bench_pinocchio.cpp"
-ROBOTS = [ROOT / "examples" / "planar3.yaml", ROOT / "examples" / "scara4.yaml",
-          ROOT / "examples" / "ur6" / "ur6.yaml", ROOT / "benchmarks" / "chain7.yaml"]
 DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
            "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DNDEBUG"]
 

@@ -11,25 +11,13 @@ state).  The inputs are numpy float64 arrays of the declared shapes
 (the fast path); ``--lists`` passes Python lists instead (the general path)."""
 from __future__ import annotations
 
-import argparse
 import os
-import statistics
-import sys
 import tempfile
-import timeit
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
-
-
-def median_us(fn, runs: int, budget: float = 0.2) -> float:
-    fn()
-    number = max(1, int(budget / max(timeit.timeit(fn, number=3) / 3, 1e-9)))
-    return statistics.median(timeit.repeat(fn, number=number, repeat=runs)) / number * 1e6
+from harness import EXAMPLES, median_us, parser
 
 
 def arguments(pkg, b, cls_name, lists: bool):
@@ -47,14 +35,14 @@ def arguments(pkg, b, cls_name, lists: bool):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--examples", nargs="*", default=["ur6", "planar3"])
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--batch", type=int, default=1000)
     ap.add_argument("--lists", action="store_true")
     args = ap.parse_args()
 
-    from bench_ticks import CLASSES, EXAMPLES, write_package
+    from bench_ticks import CLASSES, write_package
 
     from ahcgen import load
     from ahcgen.build import build

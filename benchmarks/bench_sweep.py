@@ -15,20 +15,18 @@ not change), and
 """
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import tempfile
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from harness import ROOT, alternate, checkout_env, load_line, parser
+
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, first_line=True)
     ap.add_argument("--robot", default=str(ROOT / "examples" / "planar3.yaml"))
     ap.add_argument("--controller", default="lagrange")
     ap.add_argument("--runs", type=int, default=16)
@@ -76,26 +74,24 @@ def main() -> None:
             cpu = sum(r["cpu_seconds"] for r in rows) + time.process_time() - c1
             return time.perf_counter() - t1, started, cpu
 
-    load = os.getloadavg()[0]
-    print(f"{spec.name}, {args.controller}, {args.runs} runs of {args.duration:g} s; {os.cpu_count()} cores; "
-          f"load average {load:.2f}")
-    results = {"bare": [], 1: [], 2: []}
-    cpus = {"bare": [], 1: [], 2: []}
-    for _ in range(args.rounds):
-        wall, cpu = bare()
-        results["bare"].append(wall)
-        cpus["bare"].append(cpu)
-        print(f"  bare loop        {wall:8.2f} s  ({args.runs / wall:.3f} runs/s; CPU {cpu:.2f} s)")
-        for w in (1, 2):
-            wall, started, cpu = swept(w)
-            results[w].append(wall)
-            cpus[w].append(cpu)
-            print(f"  sweep, {w} worker{'s' if w > 1 else ' '} {wall:8.2f} s  ({args.runs / wall:.3f} runs/s; "
+    print(f"{spec.name}, {args.controller}, {args.runs} runs of {args.duration:g} s; {load_line()}")
+
+    def report(_round: int, name, run) -> None:
+        if name == "bare":
+            wall, cpu = run
+            print(f"  bare loop        {wall:8.2f} s  ({args.runs / wall:.3f} runs/s; CPU {cpu:.2f} s)")
+        else:
+            wall, started, cpu = run
+            print(f"  sweep, {name} worker{'s' if name > 1 else ' '} {wall:8.2f} s  ({args.runs / wall:.3f} runs/s; "
                   f"CPU {cpu:.2f} s; start-up {started:.2f} s)")
+
+    runs = alternate(args.rounds, {"bare": bare, 1: lambda: swept(1), 2: lambda: swept(2)}, report)
+    results = {k: [r[0] for r in v] for k, v in runs.items()}
+    cpus = {k: [r[-1] for r in v] for k, v in runs.items()}
     if args.cli:
         import subprocess
 
-        env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        env = checkout_env()
         t0 = time.perf_counter()
         for p in points[:args.cli]:
             subprocess.run([sys.executable, "-m", "ahcgen.cli", "simulate", args.robot, "--controller", args.controller,

@@ -8,23 +8,20 @@ table (ahcgen.tables.evaluate_table, best of N) and to pack it into table.bin by
 The build (symbolic derivation) is not timed here; see bench_build.py."""
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import time
-from pathlib import Path
+
+from harness import JOINT_SPACE as ROBOTS, parser
 
 from ahcgen import tables
 from ahcgen.build import build
 from ahcgen.description.load import load_robot
 
-ROOT = Path(__file__).resolve().parents[1]
-ROBOTS = [ROOT / "examples" / "planar3.yaml", ROOT / "examples" / "scara4.yaml",
-          ROOT / "examples" / "ur6" / "ur6.yaml", ROOT / "benchmarks" / "chain7.yaml"]
 LIMIT_MB = {"ur6": 50.0}  # the 10 s, 1 kHz ur6 table must stay below this
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = parser(__doc__)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     print(f"{'robot':<9} {'n':>2} {'m':>2} {'p1':>3} {'p2':>3} {'row':>5} {'kB/s traj':>10} "

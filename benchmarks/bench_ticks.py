@@ -13,25 +13,19 @@ C ns/tick of the three controllers side by side, one column per example (by defa
 the 6-joint arm with an explicit constraint, and the Panda, 7 joints on a surface)."""
 from __future__ import annotations
 
-import argparse
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
-import timeit
 from pathlib import Path
 
-import jinja2
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # this checkout's ahcgen, not an installed copy
+from harness import EXAMPLES, ROOT, median_us, parser, render, step_cases
+
+from ahcgen.controllers import BY_NAME  # noqa: E402  (after harness put this checkout first)
+
 HARNESS = ROOT / "benchmarks" / "c_harness" / "harness.c.jinja"
-EXAMPLES = {"planar3": ROOT / "examples" / "planar3.yaml", "scara4": ROOT / "examples" / "scara4.yaml",
-            "ur6": ROOT / "examples" / "ur6" / "ur6.yaml", "panda": ROOT / "examples" / "panda" / "panda.yaml",
-            "ur6_plane": ROOT / "examples" / "ur6" / "ur6_plane.yaml"}
-from ahcgen.controllers import BY_NAME  # noqa: E402  (after the path insert)
 
 #: the adaptive controllers timed, by the registry's names and classes
 CLASSES = {name: BY_NAME[name].class_name for name in ("lagrange", "table", "newton_euler")}
@@ -39,27 +33,9 @@ CFLAGS = ["-std=c99", "-O2"]
 
 
 def harness_source(b) -> str:
-    from ahcgen.codegen.c_files import initial_state
-    from ahcgen.codegen.controllers import c_context
-
-    st = initial_state(b)
-    arrays = [{"name": f"{k}0", "size": len(v), "init": ", ".join(repr(float(x)) for x in v)}
-              for k, v in st.items()]
-    controllers = []
-    for c in b.controllers.values():
-        ctx = c_context(b.spec, c, b.force)
-        est = BY_NAME[c.name].estimate  # the registry's estimate argument (theta or m_hat)
-        call = []
-        for s in ctx["step_args"]:
-            x = s["name"]
-            call.append({"table": "table", "k": "k", "q": "q", est: "estimate"}.get(x, f"{x}0"))
-        controllers.append({"ctrl": c.name, "prefix": ctx["prefix"], "PREFIX": ctx["PREFIX"],
-                            "call": call, "estimate_init": f"{est}0"})
-    env = jinja2.Environment(undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-                             keep_trailing_newline=True)
-    return env.from_string(HARNESS.read_text()).render(
-        name=b.spec.name, NAME=b.spec.name.upper(), arrays=arrays, controllers=controllers,
-        perturb=b.spec.constraint.independent[0])
+    arrays, controllers = step_cases(b, table="table")
+    return render(HARNESS, name=b.spec.name, NAME=b.spec.name.upper(), arrays=arrays, controllers=controllers,
+                  perturb=b.spec.constraint.independent[0])
 
 
 def write_package(b, out: Path) -> Path:
@@ -81,12 +57,6 @@ def time_c(b, root: Path, work: Path, ticks: int, runs: int) -> dict[str, float]
     return {line.split()[0]: float(line.split()[1]) for line in out.splitlines()}
 
 
-def _median_us(fn, runs: int, budget: float = 0.2) -> float:
-    fn()
-    number = max(1, int(budget / max(timeit.timeit(fn, number=3) / 3, 1e-9)))
-    return statistics.median(timeit.repeat(fn, number=number, repeat=runs)) / number * 1e6
-
-
 def time_python(pkg, b, runs: int) -> dict[str, dict[str, float]]:
     from ahcgen.codegen.c_files import initial_state
 
@@ -104,7 +74,7 @@ def time_python(pkg, b, runs: int) -> dict[str, dict[str, float]]:
         out[ctrl] = {}
         for backend in ("python", "c"):
             c = cls(backend=backend)
-            out[ctrl][backend] = _median_us(lambda: c.step(*args), runs)
+            out[ctrl][backend] = median_us(lambda: c.step(*args), runs)
     return out
 
 
@@ -118,12 +88,12 @@ def time_pinocchio(b, runs: int) -> dict[str, float]:
     data = model.createData()
     st = initial_state(b)
     q, v, a = st["q"], st["dq"], np.full(b.spec.n, 0.1)
-    return {"rnea": _median_us(lambda: pin.rnea(model, data, q, v, a), runs),
-            "regressor": _median_us(lambda: pin.computeJointTorqueRegressor(model, data, q, v, a), runs)}
+    return {"rnea": median_us(lambda: pin.rnea(model, data, q, v, a), runs),
+            "regressor": median_us(lambda: pin.computeJointTorqueRegressor(model, data, q, v, a), runs)}
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--ticks", type=int, default=100_000)
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--examples", nargs="*", default=["ur6", "panda"], choices=list(EXAMPLES))

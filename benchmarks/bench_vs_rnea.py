@@ -20,7 +20,6 @@ cached in $AHCGEN_CACHE (default ~/.cache/ahcgen) under bench/.  Ratios are read
 never asserted in a test (docs/performance.md)."""
 from __future__ import annotations
 
-import argparse
 import hashlib
 import os
 import subprocess
@@ -29,43 +28,20 @@ import sysconfig
 import tempfile
 from pathlib import Path
 
-import jinja2
+from harness import EXAMPLES, ROOT, machine, parser, render, step_cases
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # this checkout's ahcgen, not an installed copy
-sys.path.insert(0, str(ROOT / "benchmarks"))
 HERE = ROOT / "benchmarks" / "one_binary"
 FLAGS = ["-O3", "-march=native"]
 CXX_DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
                "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DNDEBUG"]
 DEFAULT_EXAMPLES = ["planar3", "scara4", "ur6", "ur6_plane", "panda"]
-ESTIMATE = {"newton_euler": "m_hat"}
-
-
-def _env() -> jinja2.Environment:
-    return jinja2.Environment(undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-                              keep_trailing_newline=True)
 
 
 def cases_source(b) -> str:
     """The per-example C cases: every controller's step with the harness's inputs."""
-    from ahcgen.codegen.c_files import initial_state
-    from ahcgen.codegen.controllers import c_context, definition
-
-    st = initial_state(b)
-    arrays = [{"name": f"{k}0", "size": len(v), "init": ", ".join(repr(float(x)) for x in v)}
-              for k, v in st.items()]
-    controllers = []
-    for c in b.controllers.values():
-        ctx = c_context(b.spec, c, b.force)
-        est = ESTIMATE.get(c.name, "theta")
-        call = [{"table": "&table", "k": "k", "q": "q", est: "estimate"}.get(s["name"], f"{s['name']}0")
-                for s in ctx["step_args"]]
-        controllers.append({"ctrl": c.name, "prefix": ctx["prefix"], "PREFIX": ctx["PREFIX"], "call": call,
-                            "estimate_init": f"{est}0", "uses_table": definition(c).uses_table})
-    return _env().from_string((HERE / "cases.c.jinja").read_text()).render(
-        name=b.spec.name, NAME=b.spec.name.upper(), arrays=arrays, controllers=controllers,
-        perturb=b.spec.constraint.independent[0])
+    arrays, controllers = step_cases(b, table="&table")
+    return render(HERE / "cases.c.jinja", name=b.spec.name, NAME=b.spec.name.upper(), arrays=arrays,
+                  controllers=controllers, perturb=b.spec.constraint.independent[0])
 
 
 def _prefix() -> Path:
@@ -106,15 +82,8 @@ def pinocchio_object(cxx: str) -> Path:
     return obj
 
 
-def machine() -> list[str]:
-    out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-    keep = ("Model name", "CPU(s)", "Thread(s) per core", "L1d cache", "L2 cache", "L3 cache", "Hypervisor vendor")
-    info = {k.strip(): v.strip() for k, _, v in (line.partition(":") for line in out.splitlines())}
-    return [f"{k}: {info[k]}" for k in keep if k in info]
-
-
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser(__doc__)
     ap.add_argument("--reps", type=int, default=11)
     ap.add_argument("--calls", type=int, default=100_000)
     ap.add_argument("--examples", nargs="*", default=DEFAULT_EXAMPLES)
@@ -122,7 +91,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from bench_pinocchio_cpp import model_text
-    from bench_ticks import EXAMPLES, write_package
+    from bench_ticks import write_package
 
     from ahcgen.build import build
     from ahcgen.description.load import load_robot
@@ -155,7 +124,7 @@ def main() -> None:
             run_args += [str(root / "table.bin"), str(model)]
         examples = [{"name": n} for n in args.examples]
         driver = work / "driver.c"
-        driver.write_text(_env().from_string((HERE / "driver.c.jinja").read_text()).render(examples=examples))
+        driver.write_text(render(HERE / "driver.c.jinja", examples=examples))
         subprocess.run([cc, "-std=c99", *FLAGS, "-Wall", "-c", str(driver), "-o", str(work / "driver.o")], check=True)
         exe = work / "bench"
         lib = _prefix() / "lib"

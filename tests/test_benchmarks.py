@@ -1,5 +1,6 @@
-"""The benchmark programs still build against today's generated C (they are not run for
-their numbers here: timings go to benchmarks/, never into assertions).
+"""The benchmark programs (and the studies of docs/studies/) still build against today's
+generated C (they are not run for their numbers here: timings go to benchmarks/, never into
+assertions).
 
 benchmarks/bench_ticks.py's C harness is rendered, compiled and run for a few ticks;
 benchmarks/bench_vs_rnea.py's per-example cases and its driver are rendered and compiled
@@ -14,15 +15,16 @@ import subprocess
 import sys
 from pathlib import Path
 
-import jinja2
 import pytest
 
 from helpers import ROOT
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path.insert(0, str(ROOT / "docs" / "studies"))
 
 import bench_ticks  # noqa: E402
 import bench_vs_rnea  # noqa: E402
+import harness  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -43,10 +45,8 @@ def test_one_binary_cases_and_driver_compile(package):
     b, root, work = package
     cases = work / "cases_planar3.c"
     cases.write_text(bench_vs_rnea.cases_source(b))
-    env = jinja2.Environment(undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     driver = work / "driver.c"
-    driver.write_text(env.from_string((bench_vs_rnea.HERE / "driver.c.jinja").read_text())
-                      .render(examples=[{"name": "planar3"}]))
+    driver.write_text(harness.render(bench_vs_rnea.HERE / "driver.c.jinja", examples=[{"name": "planar3"}]))
     cc = os.environ.get("CC", "gcc")
     for src in (cases, driver):
         r = subprocess.run([cc, "-std=c99", "-O1", "-Wall", "-Werror", f"-I{root / 'c'}", "-c", str(src),
@@ -70,8 +70,7 @@ def test_tick_parts_compile(package):
                                           "lagrange_torque", "lagrange_torque_y"]
     assert ops["plain_rnea"] < ops["recursion"] < ops["recursion_w"]
     assert ops["lagrange_torque"] < ops["lagrange_torque_y"] <= b.controllers["lagrange"].kernel.op_counts()["total"]
-    env = jinja2.Environment(undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-    driver = env.from_string(bench_parts.DRIVER).render(name="planar3", parts=views, steps=[
+    driver = harness.render(bench_parts.DRIVER, name="planar3", parts=views, steps=[
         {"name": "newton_euler_step", "index": 2}, {"name": "lagrange_step", "index": 0}])
     cc = os.environ.get("CC", "gcc")
     for name, text in (("parts_planar3.c", src), ("driver_parts.c", driver)):
@@ -83,7 +82,7 @@ def test_tick_parts_compile(package):
 
 
 def test_grouped_newton_euler_count_is_exact(built):
-    """benchmarks/count_ne_grouped.py: the Newton-Euler tick with only the base parameters
+    """docs/studies/count_ne_grouped.py: the Newton-Euler tick with only the base parameters
     of C2)'s regressor adapted reproduces the standard tick's torque and power identity
     (w = T' w_B) at sampled states, and costs fewer operations."""
     import count_ne_grouped

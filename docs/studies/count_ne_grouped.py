@@ -1,6 +1,6 @@
 """What the Newton-Euler tick would cost adapting grouped parameters (counts, not times).
 
-    python benchmarks/count_ne_grouped.py [--examples ur6 panda]
+    python docs/studies/count_ne_grouped.py [--examples ur6 panda]
 
 Issue 14 names one lever for the Newton-Euler tick's operation count: adapt grouped (base)
 parameters per link, in the Khalil-Gautier manner, so that parameters that never act are
@@ -30,8 +30,9 @@ from unittest import mock
 import casadi as ca
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # this checkout's ahcgen, not an installed copy
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from harness import EXAMPLES  # noqa: E402  (it also puts this checkout's ahcgen first on the path)
 
 
 def base_of_ne_regressor(cm, states: int = 200):
@@ -131,8 +132,6 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--examples", nargs="*", default=["ur6", "panda"])
     args = ap.parse_args()
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_ticks import EXAMPLES
 
     from ahcgen.description.load import load_robot
 
