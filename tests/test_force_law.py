@@ -10,11 +10,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from helpers import EXAMPLES, SURFACES, one_line_error, run_cli, write_variant
+from helpers import ALL_EXAMPLES, EXAMPLES, SURFACES, one_line_error, package_builder, run_cli, write_variant
 
-from ahcgen import load
-from ahcgen.build import build
-from ahcgen.codegen.render import write_atomically
 from ahcgen.controllers import force_law as fl
 from ahcgen.description.load import load_robot, with_force_law
 from ahcgen.description.pinocchio_model import to_pinocchio
@@ -25,19 +22,8 @@ from ahcgen.simulate import Options, simulate
 @pytest.fixture(scope="module")
 def integral(tmp_path_factory):
     """name -> (Build, package) of an example built with force_law: integral."""
-    out = tmp_path_factory.mktemp("integral")
-    cache = {}
-
-    def get(name):
-        if name not in cache:
-            source = {**EXAMPLES, **SURFACES}[name]
-            spec = with_force_law(load_robot(source), "integral")
-            b = build(spec)
-            write_atomically(b.files, out / spec.name)
-            cache[name] = (b, load(out / spec.name))
-        return cache[name]
-
-    return get
+    get = package_builder(tmp_path_factory.mktemp("integral"), ALL_EXAMPLES)
+    return lambda name: get(f"{name}_integral")
 
 
 def _state(pkg, rng):
