@@ -9,20 +9,18 @@ gains_check and by ``simulate --gain``."""
 from __future__ import annotations
 
 import ctypes
-import os
-import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from conftest import ALL_EXAMPLES, ROOT
+from helpers import ALL_EXAMPLES, run_cli
 
 from ahcgen.codegen.c_files import initial_state
 
 CONTROLLERS = ("LagrangeController", "TableController", "NewtonEulerController", "ComputedTorqueController")
 #: an explicit-Omega example and a surface one (its model functions take the full q)
-EXAMPLES = ("planar3", "planar3_wall")
+VALIDATED = ("planar3", "planar3_wall")  # an explicit-Omega and a surface example
 
 
 class Raised(tuple):
@@ -101,11 +99,11 @@ def bad_values(shape):
 
 @pytest.fixture(scope="module")
 def packages(built):
-    return {name: built(name) for name in EXAMPLES}
+    return {name: built(name) for name in VALIDATED}
 
 
 @pytest.mark.parametrize("cls_name", CONTROLLERS)
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_every_bad_argument_gives_the_same_error_in_both_backends(packages, example, cls_name, monkeypatch):
     b, pkg = packages[example]
     ctrls = backends(pkg, cls_name, monkeypatch)
@@ -139,7 +137,7 @@ def test_every_bad_argument_gives_the_same_error_in_both_backends(packages, exam
     assert checked >= 10 * len(args)
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_accepted_variants_agree(packages, example, monkeypatch):
     """Integers, float32, lists and row vectors are real numbers of the right shape: the same
     result in both backends as the float64 arrays."""
@@ -159,7 +157,7 @@ def test_accepted_variants_agree(packages, example, monkeypatch):
         assert np.allclose(x, y, rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_a_state_outside_the_domain_is_the_same_domain_error(packages, example, monkeypatch):
     """Finite inputs without a finite result: DomainError (an ArithmeticError and a ValueError)
     with the same words in both backends, also for huge inputs."""
@@ -206,7 +204,7 @@ def tick_cases(n_ticks):
     ]
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_table_ticks_are_checked_alike_and_never_wrap(packages, example, monkeypatch):
     b, pkg = packages[example]
     ctrls = backends(pkg, "TableController", monkeypatch)
@@ -229,7 +227,7 @@ def test_table_ticks_are_checked_alike_and_never_wrap(packages, example, monkeyp
             assert issubclass(py[0], TypeError) and "tick must be an integer" in py[1], py
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_step_batch_ticks_and_empty_batches(packages, example, monkeypatch):
     b, pkg = packages[example]
     ctrls = backends(pkg, "TableController", monkeypatch)
@@ -263,7 +261,7 @@ def test_step_batch_ticks_and_empty_batches(packages, example, monkeypatch):
         assert [o.shape for o in out] == [(0,) + w.shape[1:] for w in want], label
 
 
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_step_batch_validates_like_step(packages, example, monkeypatch):
     b, pkg = packages[example]
     for cls_name in ("LagrangeController", "NewtonEulerController"):
@@ -296,7 +294,7 @@ def test_step_batch_validates_like_step(packages, example, monkeypatch):
 
 # ---- gains ----------------------------------------------------------------------------------
 @pytest.mark.parametrize("backend", ["python", "c"])
-@pytest.mark.parametrize("example", EXAMPLES)
+@pytest.mark.parametrize("example", VALIDATED)
 def test_gains_without_a_finite_inverse_are_refused(packages, example, backend):
     _, pkg = packages[example]
     p = len(np.concatenate(pkg.model.theta_from_pi(pkg.model.PI_NOMINAL)))
@@ -344,11 +342,9 @@ def test_c_gains_check_refuses_an_infinite_gamma_inverse(packages):
 
 
 def test_simulate_refuses_a_gain_without_a_finite_inverse():
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     for gain in ("Gamma=1e-320", "Kv=1e-320,20"):
-        res = subprocess.run([sys.executable, "-m", "ahcgen.cli", "simulate", str(ALL_EXAMPLES["planar3"]),
-                              "--controller", "lagrange", "--duration", "0.01", "--gain", gain],
-                             capture_output=True, text=True, timeout=300, env=env)
+        res = run_cli("simulate", ALL_EXAMPLES["planar3"], "--controller", "lagrange", "--duration", "0.01",
+                      "--gain", gain, timeout=300, in_process=False)
         assert res.returncode == 2, res.stderr
         lines = res.stderr.strip().splitlines()
         assert len(lines) == 1 and "--gain" in lines[0] and gain.split("=")[0] in lines[0], lines
