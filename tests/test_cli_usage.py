@@ -2,26 +2,18 @@
 like every other input error: no "Usage:" block, no tab or newline inside the line."""
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 
-from conftest import SURFACES
+from helpers import SURFACES, one_line_error, run_cli
 
 
 @pytest.mark.parametrize("args, key, words", [
-    (["simulate", str(SURFACES["planar3_wall"])], "--controller",
+    (["simulate", SURFACES["planar3_wall"]], "--controller",
      ["Missing option '--controller'", "lagrange, table, newton-euler, computed-torque"]),
-    (["simulate", str(SURFACES["planar3_wall"]), "--controller", "pid"], "--controller", ["'pid'", "lagrange"]),
+    (["simulate", SURFACES["planar3_wall"], "--controller", "pid"], "--controller", ["'pid'", "lagrange"]),
     (["build"], "robot", ["Missing argument"]),
 ])
 def test_usage_errors_are_one_line(args, key, words):
-    r = subprocess.run([sys.executable, "-m", "ahcgen.cli", *args], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 2, r
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("ahcgen: error: ") and f": {key}: " in lines[0].lower(), lines[0]
-    assert "\\n" not in lines[0] and "\\t" not in lines[0] and "\t" not in lines[0], lines[0]
-    for w in words:
-        assert w in lines[0], lines[0]
+    line = one_line_error(run_cli(*args, in_process=False), "ahcgen: error: ", *words)
+    assert f": {key}: " in line.lower(), line
+    assert "\\n" not in line and "\\t" not in line and "\t" not in line, line
