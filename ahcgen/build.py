@@ -17,23 +17,18 @@ from typing import Callable, Iterator
 import numpy as np
 
 from . import __version__
-from .codegen.python import function_context, math_imports
-from .codegen.status import status_context
-from .codegen.outdir import Staging, crash_point, write_tree
-from .codegen.render import diff_against_disk, render, write_atomically
-from .codegen.c_files import c_support_files
-from .codegen.constraint_files import constraint_files
-from .codegen.controllers import controller_files
+from .codegen.backends import BACKENDS, package_files
+from .codegen.model_context import (constraint_context, friction_context, limits_context,  # noqa: F401
+                                    model_context, with_force_law_gains)
+from .codegen.outdir import Staging, crash_point, write_tree  # noqa: F401
+from .codegen.render import diff_against_disk, write_atomically  # noqa: F401
 from .controllers import CONTROLLERS
-from .controllers.base import Controller
 from .controllers.model import Regressors
 from .derivation import Derivation, derive, quiet
-from .gains.resolve import controller_defaults, shared_defaults
 from .description.load import load_robot
-from .controllers.force_law import ForceGains
 from .description.schema import RobotSpec
-from .symbolic.constraint import NEWTON_MAX_ITER, NEWTON_TOL
-from .tables import TableFile, reader_files, stream_table
+from .kernel import Kernel
+from .tables import TableFile, stream_table
 
 Progress = Callable[[str], None]
 
@@ -86,72 +81,6 @@ class Build(Derivation):
 _quiet = quiet
 
 
-def _pylist(a) -> str:
-    return repr([float(x) for x in np.asarray(a, dtype=float).ravel()])
-
-
-def model_context(spec: RobotSpec, reg: Regressors, kernels: list[Kernel], force: ForceGains) -> dict:
-    c = spec.constraint
-    g = spec.gains
-    return {
-        "name": spec.name,
-        "math_names": math_imports(),
-        "joint_names": repr(spec.joint_names),
-        "dependent": repr(tuple(c.dependent)),
-        "independent": repr(tuple(c.independent)),
-        "n": spec.n,
-        "m": spec.m,
-        "gravity": _pylist(spec.gravity),
-        "pi_nominal": _pylist(spec.pi_nominal()),
-        "p1": len(reg.base1.columns),
-        "p2": len(reg.base2.columns),
-        "base_columns1": repr(reg.base1.columns),
-        "base_columns2": repr(reg.base2.columns),
-        "T1": _pylist(reg.base1.T),
-        "T2": _pylist(reg.base2.T),
-        **friction_context(spec),
-        "gains": repr(with_force_law_gains(shared_defaults(g), force)),
-        "controller_gains": repr({c: with_force_law_gains(v, force) for c, v in controller_defaults(g).items()}),
-        "force_law": repr(spec.force_law.law),
-        "dt": repr(float(spec.trajectory.dt)),
-        "duration": repr(float(spec.trajectory.duration)),
-        "functions": [function_context(k) for k in kernels],
-        "constraint": c.kind,
-        "task": spec.trajectory.task is not None,
-        "n_ticks": spec.trajectory.n_ticks,
-        "motion_sha256": "",
-        **constraint_context(spec),
-        **limits_context(spec),
-    }
-
-
-def with_force_law_gains(gains: dict, force: ForceGains) -> dict:
-    """Default gains with the force law's: under the integral law its Kf replaces gains.Kf
-    and Ki, f_max (and lift_off) join (docs/theory.md section 9.4)."""
-    return dict(gains) | force.owned()
-
-
-def limits_context(spec: RobotSpec) -> dict:
-    """The joint limits and the locked joints for the model module (docs/limits.md)."""
-    from .description.limits import JointLimits
-
-    def num(x):
-        return None if x is None else float(x)
-
-    lims = spec.limits or (JointLimits(),) * spec.n
-    return {"position_limits": repr(tuple((num(lim.lower), num(lim.upper)) for lim in lims)),
-            "velocity_limits": repr(tuple(num(lim.velocity) for lim in lims)),
-            "effort_limits": repr(tuple(num(lim.effort) for lim in lims)),
-            "locked": "{" + ", ".join(f"{name!r}: {float(v)!r}" for name, v in spec.locked) + "}"}
-
-
-def friction_context(spec: RobotSpec) -> dict:
-    """The friction/armature part of the model module (docs/theory.md section 10); n_friction 0: none."""
-    return {"n_friction": len(spec.friction_columns()), "friction_nominal": _pylist(spec.friction_nominal()),
-            "friction_columns": repr(spec.friction_columns()),
-            "coulomb_smoothing": repr(float(spec.friction.coulomb_smoothing))}
-
-
 def check_gains(d: Derivation, progress: Progress = _quiet) -> None:
     """The sampled-loop condition along the trajectory for the gains generated
     (docs/gains.md); InputError naming the joint, the time and a gain that passes."""
@@ -160,15 +89,6 @@ def check_gains(d: Derivation, progress: Progress = _quiet) -> None:
     along = d.along.finite(regressors=False) if d.along is not None else along_trajectory(d.spec, d.model)
     for note in check_sampled_loops(d.spec, along, CONTROLLERS, origin):
         progress(f"{d.spec.name}: {note}")
-
-
-def constraint_context(spec: RobotSpec) -> dict:
-    """The constraint form's own part of the model module (none for an explicit Omega)."""
-    s = spec.constraint.surface
-    if s is None:
-        return {"constraint_template": None}
-    return {"constraint_template": "_surface.py.jinja", "newton_tol": repr(NEWTON_TOL),
-            "newton_max_iter": NEWTON_MAX_ITER, "contact_frame": s.frame, "contact_point": _pylist(s.point), "guess": _pylist(s.guess)}
 
 
 def manifest(spec: RobotSpec, reg: Regressors, kernels: dict[str, Kernel], files: Mapping[str, bytes]) -> bytes:
@@ -203,25 +123,9 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
     spec = d.spec  # with every controller's own gains (ahcgen/gains/resolve.py)
     check_gains(d, progress)
     progress(f"{spec.name}: rendering")
-    context = model_context(spec, d.regressors, list(d.model_kernels), d.force)
-    extra = {}
-    if spec.trajectory.task is not None:  # the task's samples (docs/surfaces.md, "Task-space motion")
-        from .motion.report import motion_file
-
-        extra["motion.npy"] = motion_file(d.path)
-        context["motion_sha256"] = hashlib.sha256(extra["motion.npy"]).hexdigest()
-    files = {
-        "__init__.py": render("__init__.py.jinja", name=spec.name,
-                              classes=[{"module": c.name, "class_name": c.class_name} for c in CONTROLLERS]).encode(),
-        "model.py": render("model.py.jinja", **context).encode(),
-        **extra,
-        "_runtime.py": render("_runtime.py.jinja", name=spec.name).encode(),
-    }
-    files |= controller_files(spec, d.regressors, d.controllers, d.force)
-    files |= constraint_files(spec, d.model.ck, d.kernels)
+    files = package_files(d)  # every backend's manifest (ahcgen/codegen/backends.py)
     progress(f"{spec.name}: evaluating the desired-trajectory regressor tables "
              f"({spec.trajectory.n_ticks} ticks)")
-    files |= reader_files(d)
     table = stream_table(d, table_dir)
     smallest = d.model.ck.conditioning()
     if smallest is not None:
@@ -232,7 +136,6 @@ def build(spec: RobotSpec, progress: Progress = _quiet, table_dir: str | Path | 
 
         for line in task_report(spec, d.path):
             progress(f"{spec.name}: {line}")
-    files |= c_support_files(d)
     out = BuildFiles(files, table)
     files["manifest.json"] = manifest(spec, d.regressors, d.kernels, out)
     return Build(d.spec, d.model, d.regressors, d.model_kernels, d.controllers, d.force, d.path, d.along,

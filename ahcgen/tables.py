@@ -50,7 +50,6 @@ import casadi as ca
 import numpy as np
 
 from .codegen.outdir import crash_point
-from .codegen.render import render
 from .errors import InputError
 
 MAGIC = b"AHCGTBL\0"
@@ -357,43 +356,14 @@ def stream_table(build, directory: str | Path | None = None) -> TableFile:
     return TableFile(Path(name), sha, size)
 
 
-def render_context(build) -> dict:
-    """What the reader templates need: dimensions, identity and the format constants."""
-    spec = build.spec
-    n, m, p1, p2 = _dims(build)
-    _robot_field(spec)
-    layout = row_layout(n, m, p1, p2)
-    dt = float(spec.trajectory.dt)
-    return {
-        "name": spec.name, "NAME": spec.name.upper(),
-        "n": n, "m": m, "p1": p1, "p2": p2,
-        "input_hash": spec.input_hash,
-        "dt": repr(dt), "dt_hex": dt.hex(),
-        "dt_bits": struct.unpack("<Q", struct.pack("<d", dt))[0],
-        "n_ticks": spec.trajectory.n_ticks,
-        "row_doubles": row_doubles(n, m, p1, p2),
-        "layout": layout,
-        "row_blocks": ROW_BLOCKS,
-        "magic": MAGIC, "magic_repr": repr(MAGIC), "magic_c": ", ".join(f"0x{b:02x}" for b in MAGIC),
-        "end_magic_repr": repr(END_MAGIC), "end_magic_c": ", ".join(f"0x{b:02x}" for b in END_MAGIC),
-        "version": VERSION, "header_size": HEADER_SIZE, "header_format_repr": repr(HEADER_FORMAT),
-        "header_fields_repr": repr(tuple(f for f, _ in HEADER_FIELDS)), "offsets": HEADER_OFFSETS,
-        "name_size": NAME_SIZE, "trailer_format_repr": repr(TRAILER_FORMAT), "trailer_size": TRAILER_SIZE,
-        "crc_table_lines": [" ".join(f"0x{c:08x}u," for c in chunk)
-                            for chunk in (crc32_table()[i:i + 6] for i in range(0, 256, 6))],
-    }
-
-
 def reader_files(build) -> dict[str, bytes]:
     """The table variant's rendered files (all but table.bin): the Python reader
-    tablefile.py and the C loader c/<name>_table.h, c/<name>_table.c."""
-    ctx = render_context(build)
-    name = build.spec.name
-    return {
-        "tablefile.py": render("tablefile.py.jinja", **ctx).encode(),
-        f"c/{name}_table.h": render("c/table.h.jinja", **ctx).encode(),
-        f"c/{name}_table.c": render("c/table.c.jinja", **ctx).encode(),
-    }
+    tablefile.py and the C loader c/<name>_table.h, c/<name>_table.c (the table backend's
+    manifest, ahcgen/codegen/table_files.py)."""
+    from .codegen.render import produce
+    from .codegen.table_files import reader_artefacts
+
+    return produce(reader_artefacts(build))
 
 
 def table_files(build) -> dict[str, bytes]:
@@ -403,6 +373,6 @@ def table_files(build) -> dict[str, bytes]:
 
 
 __all__ = ["evaluate_table", "table_bytes", "table_files", "reader_files", "write_table", "stream_table",
-           "TableFile", "chunk_ticks", "render_context", "MAGIC", "VERSION",
+           "TableFile", "chunk_ticks", "MAGIC", "VERSION",
            "HEADER_SIZE", "HEADER_FIELDS", "HEADER_OFFSETS", "END_MAGIC", "TRAILER_SIZE",
            "row_layout", "row_doubles"]

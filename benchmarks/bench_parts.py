@@ -146,7 +146,7 @@ def lagrange_parts(model, regressors) -> dict[str, tuple[list, list]]:
 def kernels_source(b, helper_c: str, parts: dict[str, tuple[list, list]]) -> tuple[str, list[dict], dict[str, int]]:
     """C of ``parts`` for the build ``b``, printed like the controllers' kernels, each as
     ``void parts_<name>(inputs..., outputs...)``; the SIMD switch, multiply-add macro and
-    sincos helper are taken from the controller's generated C ``helper_c``.  Returns the
+    sincos helper are taken from the controller's generated C ``helper_c`` and c/ahc_sincos.h.  Returns the
     source, the driver's view of each part (sizes, parameters) and the operation counts."""
     from ahcgen.codegen.printers import c_statements
     from ahcgen.kernel import make_kernel
@@ -156,13 +156,17 @@ def kernels_source(b, helper_c: str, parts: dict[str, tuple[list, list]]) -> tup
     start = start if start >= 0 else helper_c.index("/* a * b + c in the kernel")
     end = helper_c.index("/* operations per call")
     helpers = "".join(ln for ln in helper_c[start:end].splitlines(keepends=True) if not ln.startswith('#include "'))
+    from ahcgen.codegen.c_files import SINCOS_HEADER
+    from ahcgen.codegen.render import STATIC_DIR
+
+    helpers = (STATIC_DIR / "c" / SINCOS_HEADER).read_text() + helpers  # the kernels' ahc_sincos
     lines, views, ops = [helpers.replace(prefix.upper(), "PARTS").replace(prefix, "parts")], [], {}
     for name, (ins, outs) in parts.items():
         fn = f"parts_{name}"
         k = make_kernel(fn, "", ins, outs)
         ops[name] = k.op_counts()["total"]
         body = c_statements(k, [nm for nm, _ in ins], [nm for nm, _ in outs], muladd="PARTS_MULADD",
-                            sincos="parts_sincos")
+                            sincos="ahc_sincos")
         params = [f"const double *{nm}" for nm, _ in ins] + [f"double *{nm}" for nm, _ in outs]
         lines.append(f"void {fn}({', '.join(params)})\n{{\n" + "".join(f"    {ln}\n" for ln in body) + "}\n")
         in_sizes = [max(e.nnz(), 1) for _, e in ins]

@@ -1,5 +1,5 @@
-"""The generated C's ``<prefix>_sincos`` (docs/performance.md, "Sines and cosines, four at a
-time"): the controllers' kernels compute the sines and cosines whose arguments are ready
+"""The generated C's ``ahc_sincos`` (c/ahc_sincos.h; docs/performance.md, "Sines and
+cosines, four at a time"): the controllers' kernels compute the sines and cosines whose arguments are ready
 together in one call of it.  The oracle is libm through Python's ``math`` module:
 
 * the portable build (the C backend's default flags) calls libm lane by lane, so it equals
@@ -8,7 +8,7 @@ together in one call of it.  The oracle is libm through Python's ``math`` module
   Cephes' polynomials: within 2 ulp of libm on |x| <= 1e5, and four lanes of which one is
   outside that range, or NaN, or infinite, are libm's exactly.
 
-The helper is taken from the shipped golden ``generated/ur6/c/ur6_newton_euler.c`` (the
+The helper is taken from the shipped golden ``generated/ur6/c/ahc_sincos.h`` (the
 generator's own output, kept up to date by tests/test_build.py), included into a small
 driver that reads doubles from one file and writes sin and cos to another."""
 from __future__ import annotations
@@ -25,7 +25,7 @@ GOLDEN = ROOT / "generated" / "ur6" / "c"
 DRIVER = r"""
 #include <stdio.h>
 #include <stdlib.h>
-#include "ur6_newton_euler.c"
+#include "ahc_sincos.h"
 /* argv: in out lanes -- sin and cos of the doubles of `in`, `lanes` (<= 8) per call */
 int main(int argc, char **argv)
 {
@@ -40,7 +40,7 @@ int main(int argc, char **argv)
         double xs[8] = {0.0}, s[8], c[8];
         int k, count = n - i < lanes ? (int)(n - i) : lanes;
         for (k = 0; k < count; ++k) xs[k] = x[i + k];
-        ur6_newton_euler_sincos(xs, s, c, count);
+        ahc_sincos(xs, s, c, count);
         for (k = 0; k < count; ++k) { out[2 * (i + k)] = s[k]; out[2 * (i + k) + 1] = c[k]; }
     }
     g = fopen(argv[2], "wb");

@@ -16,7 +16,7 @@ from ..symbolic import friction as fr
 from ..tables import row_doubles
 from .controllers import c_outputs, c_prefix, c_signals, definition
 from .printers import literal
-from .render import render
+from .render import Artefact, produce
 
 #: the example keeps the table in a static buffer up to this size, else it skips the table
 STATIC_TABLE_LIMIT = 256 * 1024 * 1024
@@ -29,7 +29,7 @@ def c_source_names(build) -> tuple[list[str], list[str]]:
     prefixes = [c_prefix(build.spec, c) for c in build.controllers.values()]
     sources = sorted([f"{p}.c" for p in prefixes] + [f"{name}_table.c", f"{name}_constraint.c"])
     headers = sorted([f"{p}.h" for p in prefixes] + [f"{name}_table.h", f"{name}_common.h",
-                                                     f"{name}_constraint.h"])
+                                                     f"{name}_constraint.h", SINCOS_HEADER])
     return sources, headers
 
 
@@ -106,18 +106,31 @@ def extension_context(build) -> dict:
     return {"name": spec.name, "NAME": spec.name.upper(), "controllers": controllers}
 
 
-def c_support_files(build) -> dict[str, bytes]:
-    """{"_cbackend.py", "pyext/<name>_pyext.c", "c/Makefile", "c/CMakeLists.txt", "c/main.c"} of
-    generated/<name>/."""
+#: the static C header of the kernels' sines and cosines (ahcgen/package_runtime/c/)
+SINCOS_HEADER = "ahc_sincos.h"
+
+
+def c_support_artefacts(build) -> list[Artefact]:
+    """The C backend's support files: its Python loader (the static ``_cbackend.py`` and the
+    robot's ``_build_info.py`` it reads), the static ``c/ahc_sincos.h``, the extension's source,
+    ``c/Makefile``, ``c/CMakeLists.txt`` and the example ``c/main.c``."""
     name = build.spec.name
     sources, headers = c_source_names(build)
-    return {
-        "_cbackend.py": render("_cbackend.py.jinja", name=name, sources=repr(tuple(sources))).encode(),
-        f"pyext/{name}_pyext.c": render("c/pyext.c.jinja", **extension_context(build)).encode(),
-        "c/Makefile": render("c/Makefile.jinja", name=name, sources=sources, headers=headers).encode(),
-        "c/CMakeLists.txt": render("c/CMakeLists.txt.jinja", name=name, sources=sources, headers=headers).encode(),
-        "c/main.c": render("c/main.c.jinja", **main_context(build)).encode(),
-    }
+    make = {"name": name, "sources": sources, "headers": headers}
+    return [
+        Artefact("_build_info.py", "_build_info.py.jinja", {"name": name, "sources": repr(tuple(sources))}),
+        Artefact("_cbackend.py", static="_cbackend.py"),
+        Artefact(f"c/{SINCOS_HEADER}", static=f"c/{SINCOS_HEADER}"),
+        Artefact(f"pyext/{name}_pyext.c", "c/pyext.c.jinja", extension_context(build)),
+        Artefact("c/Makefile", "c/Makefile.jinja", make),
+        Artefact("c/CMakeLists.txt", "c/CMakeLists.txt.jinja", make),
+        Artefact("c/main.c", "c/main.c.jinja", main_context(build)),
+    ]
 
 
-__all__ = ["c_support_files", "c_source_names", "extension_context", "initial_state", "main_context"]
+def c_support_files(build) -> dict[str, bytes]:
+    """{path: bytes} of :func:`c_support_artefacts`."""
+    return produce(c_support_artefacts(build))
+
+
+__all__ = ["c_support_artefacts", "c_support_files", "c_source_names", "extension_context", "initial_state", "main_context"]

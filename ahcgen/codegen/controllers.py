@@ -12,7 +12,7 @@ from ..controllers.force_law import ForceGains
 from ..description.schema import RobotSpec, gain_matrix
 from ..gains.resolve import gamma_diagonal
 from .printers import c_statements, literal, ops_comment
-from .render import render
+from .render import Artefact, produce
 from .status import status_context
 from .python import function_context, math_imports
 
@@ -59,6 +59,10 @@ def _c_doc(docs: dict[str, tuple[str, str]], name: str) -> str:
     shape, doc = docs[name]
     return f"{shape.replace(',)', ')')} {doc}"
 
+
+#: the kernels' batched sines and cosines: a static inline function of the static header
+#: c/ahc_sincos.h (internal linkage: no symbol of its own, so no robot prefix)
+SINCOS = "ahc_sincos"
 
 SCALAR_GAINS = ("kr", "sigma", "rho", "lift_off")
 VECTOR_GAINS = ("Ki", "f_max")  # one entry per dependent joint (diagonal)
@@ -166,7 +170,7 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
                f"({sum(tot.values())} total: the kernel's {kernel.op_counts()['total']} and the regressor "
                f"product loops' {loops['total']}), before Gamma^-1 y")
     kernel_lines = c_statements(kernel, kernel_args, [p.name for p in kernel.outputs],
-                                muladd=f"{prefix.upper()}_MULADD", sincos=f"{prefix}_sincos")
+                                muladd=f"{prefix.upper()}_MULADD", sincos=SINCOS)
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
         "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops,
@@ -184,7 +188,7 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
         "kernel_lines": kernel_lines,
-        "trig": any(line.startswith(f"{prefix}_sincos(") for line in kernel_lines),  # a batch is called
+        "trig": any(line.startswith(f"{SINCOS}(") for line in kernel_lines),  # a batch is called
         "force_outputs": force_outputs,
         "row_inputs": row_inputs, "row_size": row_inputs[-1]["stop"] if row_inputs else 0,
         "step_outputs": step_outputs, "out_size": step_outputs[-1]["stop"],
@@ -323,18 +327,31 @@ def c_outputs(spec: RobotSpec, c: Controller) -> list[dict]:
     return out
 
 
+def common_context(spec: RobotSpec, reg: Regressors) -> dict:
+    """c/<name>_common.h: the dimensions, the input's hash and the status codes."""
+    name = spec.name
+    return {"name": name, "NAME": name.upper(), "n": spec.n, "m": spec.m,
+            "p1": len(reg.base1.columns), "p2": len(reg.base2.columns), "input_hash": spec.input_hash,
+            **status_context()}
+
+
+def python_controller_artefacts(spec: RobotSpec, controllers: dict[str, Controller]) -> list[Artefact]:
+    """<controller>.py of every controller (the Python backend's manifest)."""
+    return [Artefact(f"{c.name}.py", "controller.py.jinja", python_context(spec, c)) for c in controllers.values()]
+
+
+def c_controller_artefacts(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller],
+                           force: ForceGains) -> list[Artefact]:
+    """c/<name>_common.h, then c/<prefix>.h and .c of every controller (the C backend's manifest)."""
+    out = [Artefact(f"c/{spec.name}_common.h", "c/common.h.jinja", common_context(spec, reg))]
+    for c in controllers.values():
+        ctx, prefix = c_context(spec, c, force), c_prefix(spec, c)
+        out += [Artefact(f"c/{prefix}.h", "c/controller.h.jinja", ctx), Artefact(f"c/{prefix}.c", "c/controller.c.jinja", ctx)]
+    return out
+
+
 def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller],
                      force: ForceGains) -> dict[str, bytes]:
     """Python module and C header/source of every controller, and the shared C header."""
-    name = spec.name
-    common = {"name": name, "NAME": name.upper(), "n": spec.n, "m": spec.m,
-              "p1": len(reg.base1.columns), "p2": len(reg.base2.columns), "input_hash": spec.input_hash,
-              **status_context()}
-    files = {f"c/{name}_common.h": render("c/common.h.jinja", **common).encode()}
-    for c in controllers.values():
-        files[f"{c.name}.py"] = render("controller.py.jinja", **python_context(spec, c)).encode()
-        ctx = c_context(spec, c, force)
-        prefix = c_prefix(spec, c)
-        files[f"c/{prefix}.h"] = render("c/controller.h.jinja", **ctx).encode()
-        files[f"c/{prefix}.c"] = render("c/controller.c.jinja", **ctx).encode()
-    return files
+    return produce(python_controller_artefacts(spec, controllers)
+                   + c_controller_artefacts(spec, reg, controllers, force))

@@ -21,7 +21,28 @@ def literal(x: float) -> str:
     return r if ("." in r or "e" in r) else r + ".0"
 
 
-def _expr(ins: Instr, lang: str) -> str:
+@dataclass(frozen=True)
+class Syntax:
+    """What differs between the languages' statements: the name of a whitelisted function
+    (ahcgen/functions.py), how pow is written, the statement terminator.  A backend's printer
+    choice (ahcgen/codegen/backends.py)."""
+
+    name: str
+    functions: dict[str, str]  # casadi's C name -> this language's name, where they differ
+    pow_infix: bool            # a ** b rather than pow(a, b)
+    terminator: str
+
+    def call(self, symbol: str, args: list[str]) -> str:
+        if symbol == "pow" and self.pow_infix:
+            return f"{args[0]}**{args[1]}"
+        return f"{self.functions.get(symbol, symbol)}({', '.join(args)})"
+
+
+PYTHON = Syntax("py", {c: py for c, py in PY_FUNCS.items() if py is not None}, pow_infix=True, terminator="")
+C = Syntax("c", {}, pow_infix=False, terminator=";")
+
+
+def _expr(ins: Instr, syntax: Syntax) -> str:
     a = [f"w{i}" for i in ins.args]
     if ins.op == "binop":
         return f"{a[0]} {ins.symbol} {a[1]}"
@@ -34,14 +55,11 @@ def _expr(ins: Instr, lang: str) -> str:
     if ins.op == "inv":
         return f"1.0/{a[0]}"
     if ins.op == "call":
-        if ins.symbol == "pow":
-            return f"{a[0]}**{a[1]}" if lang == "py" else f"pow({a[0]}, {a[1]})"
-        name = PY_FUNCS.get(ins.symbol, ins.symbol) if lang == "py" else ins.symbol
-        return f"{name}({', '.join(a)})"
+        return syntax.call(ins.symbol, a)
     raise ValueError(ins.op)
 
 
-def _assignment(ins: Instr, input_names: list[str], lang: str) -> str:
+def _assignment(ins: Instr, input_names: list[str], syntax: Syntax) -> str:
     """One instruction; input element e of input i is read as ``input_names[i][e]``."""
     if ins.op == "input":
         i, e = ins.input
@@ -49,18 +67,18 @@ def _assignment(ins: Instr, input_names: list[str], lang: str) -> str:
     elif ins.op == "const":
         rhs = literal(ins.value)
     else:
-        rhs = _expr(ins, lang)
-    return f"w{ins.out} = {rhs}{';' if lang == 'c' else ''}"
+        rhs = _expr(ins, syntax)
+    return f"w{ins.out} = {rhs}{syntax.terminator}"
 
 
-def _assignments(kernel: Kernel, input_names: list[str], lang: str) -> list[str]:
-    return [_assignment(ins, input_names, lang) for ins in kernel.body]
+def _assignments(kernel: Kernel, input_names: list[str], syntax: Syntax) -> list[str]:
+    return [_assignment(ins, input_names, syntax) for ins in kernel.body]
 
 
 def python_statements(kernel: Kernel, input_names: list[str]) -> list[str]:
     """Assignments of the kernel body (the caller binds the input names to flat sequences
     of floats)."""
-    return _assignments(kernel, input_names, "py")
+    return _assignments(kernel, input_names, PYTHON)
 
 
 def result_ref(kernel: Kernel, o: int, e: int) -> str:
@@ -241,7 +259,7 @@ def c_statements(kernel: Kernel, input_names: list[str], output_names: list[str]
             a, b, c, _ = fused[ins.out]
             lines.append(f"w{ins.out} = {muladd}({a}, {b}, {c});")
         else:
-            lines.append(_assignment(ins, input_names, "c"))
+            lines.append(_assignment(ins, input_names, C))
     for o, port in enumerate(kernel.outputs):
         for e in range(port.size):
             lines.append(f"{output_names[o]}[{e}] = {result_ref(kernel, o, e)};")

@@ -10,7 +10,10 @@ from __future__ import annotations
 import difflib
 import functools
 import importlib.resources
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import jinja2
 
@@ -56,6 +59,46 @@ def render(template: str, **context) -> str:
         return environment().get_template(template).render(preamble=preamble(template), **context)
     except jinja2.TemplateError as exc:  # jinja hides some exception types: name the artefact
         raise GenerationError(f"rendering {template}: {exc}") from exc
+
+
+#: the static files copied verbatim into every package (real Python and C sources)
+STATIC_DIR = Path(__file__).resolve().parents[1] / "package_runtime"
+
+
+@dataclass(frozen=True)
+class Artefact:
+    """One file of a generated package, as a backend's manifest lists it: ``path`` relative to
+    ``generated/<name>/``, made from exactly one of a ``template`` of templates/ rendered with
+    ``context``, a ``static`` file of ahcgen/package_runtime/ copied verbatim, or ``data``
+    computed by the build (motion.npy)."""
+
+    path: str
+    template: str | None = None
+    context: Mapping[str, Any] = field(default_factory=dict)
+    static: str | None = None
+    data: bytes | None = None
+
+    def __post_init__(self):
+        if sum(x is not None for x in (self.template, self.static, self.data)) != 1:
+            raise GenerationError(f"{self.path}: an artefact needs one of template, static, data")
+
+    def produce(self) -> bytes:
+        """The file's bytes: the one place where a template is rendered."""
+        if self.template is not None:
+            return render(self.template, **self.context).encode()
+        if self.static is not None:
+            return (STATIC_DIR / self.static).read_bytes()
+        return self.data
+
+
+def produce(artefacts: Iterable[Artefact]) -> dict[str, bytes]:
+    """{path: bytes} of the artefacts, in their order; two with one path are refused."""
+    out: dict[str, bytes] = {}
+    for a in artefacts:
+        if a.path in out:
+            raise GenerationError(f"{a.path}: listed twice in the manifest")
+        out[a.path] = a.produce()
+    return out
 
 
 def write_atomically(files: dict[str, bytes], target: Path) -> None:

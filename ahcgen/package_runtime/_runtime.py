@@ -1,5 +1,5 @@
-{{ preamble }}
-"""Run-time helpers shared by the modules of robot {{ name }}: argument flattening, the
+# copied verbatim by ahcgen from ahcgen/package_runtime/_runtime.py into every generated package; do not edit
+"""Run-time helpers shared by the modules of a generated package: argument flattening, the
 validation of every step() / step_batch() argument (one routine for both backends, so that a
 bad input gives the same exception and the same message whichever backend runs), and gain
 handling: a gain is a scalar (that times identity), a vector (the diagonal) or a full

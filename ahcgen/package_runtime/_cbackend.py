@@ -1,21 +1,22 @@
-{{ preamble }}
-"""C backend of robot {{ name }}: compile the generated C once, cache it, load it with ctypes.
+# copied verbatim by ahcgen from ahcgen/package_runtime/_cbackend.py into every generated package; do not edit
+"""C backend of a generated package: compile the generated C once, cache it, load it with
+ctypes.  What varies per robot (NAME, SOURCES) is read from the generated ``_build_info.py``.
 
     from ._cbackend import library
-    lib = library()          # ctypes.CDLL of lib{{ name }}.so
+    lib = library()          # ctypes.CDLL of lib<NAME>.so
 
 The shared library is built from every c/*.c of this package except the example main.c
 (one compiler process per source, in parallel, then one link),
 with ``$CC`` (default ``gcc``) ``-std=c99 -O2 -fPIC -shared`` plus the flags in
 ``$AHCGEN_CFLAGS``, and cached in ``$AHCGEN_CACHE`` (default ``~/.cache/ahcgen``) under
-``<sha256 of the sources, compiler and flags>/lib{{ name }}.so``.  The compiler writes to a
+``<sha256 of the sources, compiler and flags>/lib<NAME>.so``.  The compiler writes to a
 temporary name in that directory which is then renamed into place, so concurrent processes
 are safe; each process loads the library once.
 
     from ._cbackend import extension
-    ext = extension()        # the module _{{ name }}_ext, or None
+    ext = extension()        # the module _<NAME>_ext, or None
 
-The CPython extension module ``_{{ name }}_ext`` (pyext/{{ name }}_pyext.c: one function per
+The CPython extension module ``_<NAME>_ext`` (pyext/<NAME>_pyext.c: one function per
 controller calling ``<prefix>_step`` directly, no ctypes) is built the same way into the
 same cache directory from the same object files plus its own source, compiled with
 Python's and numpy's include directories; it is cached under
@@ -40,9 +41,8 @@ import threading
 import warnings
 from pathlib import Path
 
-NAME = "{{ name }}"
-#: C sources compiled into the library (main.c is the stand-alone example, not part of it)
-SOURCES = {{ sources }}
+from ._build_info import NAME, SOURCES  # noqa: F401  (the robot's name; the C sources of its library)
+
 BASE_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
 LIBS = ("-lm",)
 
@@ -237,7 +237,7 @@ def _numpy_include():
 
 
 def _extension_target(target_dir):
-    """<library's cache dir>/py-<digest>/_{{ name }}_ext<EXT_SUFFIX>: the digest covers the
+    """<library's cache dir>/py-<digest>/_<NAME>_ext<EXT_SUFFIX>: the digest covers the
     extension's source, Python's version, ABI and include directory, numpy's version and
     include directory (the library's digest covers the rest)."""
     import numpy
@@ -283,7 +283,7 @@ def extension_path():
 
 
 def extension():
-    """The extension module _{{ name }}_ext, built and loaded once per process; None where it
+    """The extension module _<NAME>_ext, built and loaded once per process; None where it
     is disabled ($AHCGEN_C_EXTENSION=0), Python's headers are missing, or it failed to build
     or load (extension_error() then says why, and a RuntimeWarning said so once)."""
     global _EXTENSION, _EXTENSION_ERROR

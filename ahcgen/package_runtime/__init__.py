@@ -1,0 +1,9 @@
+"""The static part of every generated package: real Python (and C) source files that
+``ahcgen build`` copies verbatim into ``generated/<name>/`` (see the C and Python backends'
+manifests in ahcgen/codegen/backends.py and docs/architecture.md, "Backends: what a
+generated package contains").
+
+What varies per robot is not here: the backends render it into small generated files that
+these modules read (``_build_info.py``: the robot's name and its C sources).  The copies
+stand alone: they import nothing from ahcgen.  ``_build_info.py`` in this folder is a
+placeholder that makes the modules importable (and testable) in place; it is not copied."""
