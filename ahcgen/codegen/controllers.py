@@ -11,6 +11,7 @@ from ..controllers.base import Controller, ControllerDef
 from ..controllers.force_law import ForceGains
 from ..description.schema import RobotSpec, gain_matrix
 from ..gains.resolve import gamma_diagonal
+from ..tables import ROW_BLOCKS
 from .printers import c_statements, literal, ops_comment
 from .render import Artefact, produce
 from .status import status_context
@@ -123,6 +124,39 @@ def c_prefix(spec: RobotSpec, c: Controller) -> str:
     return f"{spec.name}_{definition(c).c_suffix}"
 
 
+def _c_step_args(spec: RobotSpec, c: Controller, d: ControllerDef, docs: dict) -> list[dict]:
+    """<prefix>_step's arguments after the gains: [table, k,] the signals not from the table."""
+    args = []
+    if d.uses_table:
+        args = [{"name": "table", "ctype": f"{spec.name}_table *", "doc": "the loaded table", "pointer": True},
+                {"name": "k", "ctype": "long ", "doc": "control tick, t = k dt", "pointer": False}]
+    return args + [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
+                   for s in c.signals if s not in d.table_inputs]
+
+
+def _c_kernel_call(spec: RobotSpec, c: Controller, d: ControllerDef, kernel_args: list[str]) -> list[str]:
+    """The step's arguments of <prefix>_kernel: the gains from the struct, the table's
+    signals from its row, the others as passed."""
+    call = []
+    for a in kernel_args:
+        if a in c.gains:
+            call.append(f"&gains->{a}" if a in SCALAR_GAINS else f"gains->{a}")
+        elif a in d.table_inputs:
+            call.append(f"row + {spec.name.upper()}_TABLE_{a.upper()}")
+        else:
+            call.append(a)
+    return call
+
+
+def _c_ops_comment(c: Controller, kernel) -> str:
+    """The operation count of a step with product blocks: the kernel's and the loops'."""
+    loops = product_loop_counts(c.products)
+    tot = {k: kernel.op_counts()[k] + loops[k] for k in ("add", "mul", "div", "fun")}
+    return (f"operations per call: {tot['add']} add, {tot['mul']} mul, {tot['div']} div, {tot['fun']} fun "
+            f"({sum(tot.values())} total: the kernel's {kernel.op_counts()['total']} and the regressor "
+            f"product loops' {loops['total']}), before Gamma^-1 y")
+
+
 def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
     name = spec.name
     prefix = c_prefix(spec, c)
@@ -132,22 +166,8 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
     if spec.friction_columns() and d.estimate_is_matrix:  # docs/theory.md section 10
         estimate_doc = "m_hat (n x 13, one row per link: its 10 parameters, then the joint's viscous, coulomb, armature)"
     kernel_args = [p.name for p in c.kernel.inputs]
-    if d.uses_table:
-        step_args = [{"name": "table", "ctype": f"{name}_table *", "doc": "the loaded table", "pointer": True},
-                     {"name": "k", "ctype": "long ", "doc": "control tick, t = k dt", "pointer": False}]
-        step_args += [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
-                      for s in c.signals if s not in d.table_inputs]
-    else:
-        step_args = [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
-                     for s in c.signals]
-    call = []
-    for a in kernel_args:
-        if a in c.gains:
-            call.append(f"&gains->{a}" if a in SCALAR_GAINS else f"gains->{a}")
-        elif a in d.table_inputs:
-            call.append(f"row + {name.upper()}_TABLE_{a.upper()}")
-        else:
-            call.append(a)
+    step_args = _c_step_args(spec, c, d, docs)
+    call = _c_kernel_call(spec, c, d, kernel_args)
     gamma_inv, diag = default_gamma_inverse(spec, c)
     # <prefix>_step_batch: one row of the packed input is the step's array signals in order,
     # one row of the packed output its outputs in order
@@ -162,13 +182,7 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         kernel_out_call = [f"k_{o}" for o in kernel_outputs]
         locals_ = [{"name": f"k_{p.name}", "size": p.size} for p in kernel.outputs if p.name not in force_names]
     products = _product_context(spec, c, d)
-    ops = ops_comment(kernel)
-    if products:
-        loops = product_loop_counts(c.products)
-        tot = {k: kernel.op_counts()[k] + loops[k] for k in ("add", "mul", "div", "fun")}
-        ops = (f"operations per call: {tot['add']} add, {tot['mul']} mul, {tot['div']} div, {tot['fun']} fun "
-               f"({sum(tot.values())} total: the kernel's {kernel.op_counts()['total']} and the regressor "
-               f"product loops' {loops['total']}), before Gamma^-1 y")
+    ops = _c_ops_comment(c, kernel) if products else ops_comment(kernel)
     kernel_lines = c_statements(kernel, kernel_args, [p.name for p in kernel.outputs],
                                 muladd=f"{prefix.upper()}_MULADD", sincos=SINCOS)
     return {
@@ -266,6 +280,26 @@ def _python_arg_docs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[s
     return lines
 
 
+#: what step() refuses, both backends alike (_runtime.py); the table's step checks its tick too
+_REFUSES = ("Refuses (both backends alike, _runtime.py): arguments that are not real numbers",
+            "(InputTypeError) or of the wrong shape (InputShapeError), NaN or infinite entries",
+            "(NonFiniteInputError); DomainError when finite inputs give no finite result.")
+_REFUSES_TICK = ("Refuses (both backends alike, _runtime.py): a tick that is not an integer",
+                 "(InputTypeError) or outside the table (TickRangeError), arguments that are not real",
+                 "numbers (InputTypeError) or of the wrong shape (InputShapeError), NaN or infinite",
+                 "entries (NonFiniteInputError); DomainError when finite inputs give no finite result.")
+
+
+def _python_step_doc(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[str]:
+    """The lines of step()'s docstring: what it computes, its arguments, what it refuses."""
+    if d.uses_table:
+        head = ["tau and d/dt theta_hat at control tick k (t = k dt) of the table; the desired",
+                "trajectory and the regressor rows come from the table."]
+    else:
+        head = [f"tau and d/dt {d.estimate}."]
+    return head + [""] + _python_arg_docs(spec, c, d) + list(_REFUSES_TICK if d.uses_table else _REFUSES)
+
+
 def python_context(spec: RobotSpec, c: Controller) -> dict:
     d = definition(c)
     class_name, title = d.class_name, d.title
@@ -274,7 +308,8 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "name": spec.name, "math_names": math_imports(), "ctrl": c.name, "cprefix": c_prefix(spec, c), "class_name": class_name, "title": title,
         "kernel": function_context(c.kernel, name="_kernel"),
         "signals": [{"name": s, "size": ports[s].size} for s in c.signals],
-        "arg_docs": _python_arg_docs(spec, c, d),
+        "step_doc": _python_step_doc(spec, c, d),
+        "table_row": ", ".join(ROW_BLOCKS),  # tablefile's row(k), in the format's order
         "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS,
                    "vector": g in VECTOR_GAINS, "doc": GAIN_DOCS[g], "diagonal": diagonal_gain(spec, g)}
                   for g in c.gains],
