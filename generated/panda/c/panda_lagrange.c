@@ -2,12 +2,6 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
-#if defined(__AVX2__) && defined(__FMA__)
-#include <immintrin.h>
-#define PANDA_LAGRANGE_SIMD 1
-#else
-#define PANDA_LAGRANGE_SIMD 0
-#endif
 
 #include "panda_lagrange.h"
 
@@ -18,6 +12,7 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVX512F__)
 #pragma GCC target("prefer-vector-width=256")
 #endif
+#include "ahc_sincos.h"  /* after the pragma: its functions follow it too */
 
 /* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
  * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
@@ -28,63 +23,6 @@
 #else
 #define PANDA_LAGRANGE_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
-
-/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
- * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
- * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
- * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
- * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
- * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
- * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
-static void panda_lagrange_sincos(const double *x, double *s, double *c, int count)
-{
-    int i = 0;
-#if PANDA_LAGRANGE_SIMD
-    for (; i < count; i += 4) {
-        const __m256d xv = _mm256_loadu_pd(x + i);
-        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
-        __m256d k, r, z, ps, pc, sr, cr, swap;
-        __m256i q, ssign, csign;
-        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
-            int l;
-            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
-            continue;
-        }
-        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
-                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
-        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
-        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
-        z = _mm256_mul_pd(r, r);
-        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
-        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
-        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
-        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
-                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
-        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
-        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
-        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
-                                                      _mm256_set1_epi64x(1)));
-        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
-        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
-                                                   _mm256_set1_epi64x(2)), 62);
-        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
-        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
-    }
-#endif
-    for (; i < count; ++i) {
-        s[i] = sin(x[i]);
-        c[i] = cos(x[i]);
-    }
-}
 
 /* operations per call: 1329 add, 1731 mul, 8 div, 12 fun (3080 total) */
 static void panda_lagrange_kernel(const double *q, const double *dq, const double *lam, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *theta, const double *kr, const double *Kv, const double *Kp, const double *Kf, double *tau, double *y)
@@ -304,7 +242,7 @@ static void panda_lagrange_kernel(const double *q, const double *dq, const doubl
     trig_x0[3] = w377;
     trig_x0[4] = w380;
     trig_x0[5] = w1477;
-    panda_lagrange_sincos(trig_x0, trig_s0, trig_c0, 6);
+    ahc_sincos(trig_x0, trig_s0, trig_c0, 6);
     w10 = trig_s0[0];
     w13 = trig_c0[0];
     w109 = trig_s0[1];
