@@ -64,3 +64,56 @@ def test_the_manifest_hash_guards_the_table(tmp_path):
     changed.write_text(EXAMPLES["planar3"].read_text().replace("5 + sin(t)", "5 + sin(1.01*t)"))
     r = ahcgen("build", changed, "-o", tmp_path, "--check")
     assert r.returncode == 1 and '"table.bin"' in r.stdout
+
+
+def test_a_package_is_exactly_its_backends_manifests():
+    """generated/planar3 holds the files of the backends' manifests (ahcgen/codegen/backends.py)
+    and nothing else but table.bin and manifest.json; every static file of
+    ahcgen/package_runtime/ is in a manifest and copied verbatim; every template named exists."""
+    from ahcgen.codegen.backends import BACKENDS, package_manifest
+    from ahcgen.codegen.render import STATIC_DIR, _artefact
+    from ahcgen.derivation import derive
+    from ahcgen.description.load import load_robot
+
+    assert {b.name for b in BACKENDS} == {"python", "c", "table"}
+    artefacts = package_manifest(derive(load_robot(EXAMPLES["planar3"])))
+    paths = [a.path for a in artefacts]
+    assert len(paths) == len(set(paths))
+    golden = ROOT / "generated" / "planar3"
+    on_disk = {str(p.relative_to(golden)) for p in golden.rglob("*") if p.is_file()}
+    assert {p for p in on_disk if not _artefact(p)} - {"table.bin"} == set(paths) | {"manifest.json"}
+    assert set(json.loads((golden / "manifest.json").read_text())["files"]) == set(paths) | {"table.bin"}
+    static = {str(p.relative_to(STATIC_DIR)) for p in STATIC_DIR.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+    assert {a.static for a in artefacts if a.static} == static - {"__init__.py", "_build_info.py"}
+    for a in artefacts:
+        if a.static is not None:
+            assert (golden / a.path).read_bytes() == (STATIC_DIR / a.static).read_bytes(), a.path
+        if a.template is not None:
+            assert (ROOT / "templates" / a.template).is_file(), a.template
+
+
+def test_the_static_modules_stand_alone():
+    """The package's static Python (ahcgen/package_runtime/) imports nothing of ahcgen: a
+    generated package runs without ahcgen installed."""
+    import ast
+
+    from ahcgen.codegen.render import STATIC_DIR
+
+    for path in STATIC_DIR.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                assert not any(a.name.split(".")[0] == "ahcgen" for a in node.names), path
+            elif isinstance(node, ast.ImportFrom):
+                assert node.level == 1 or (node.module or "").split(".")[0] != "ahcgen", path
+                assert node.level <= 1, path
+
+
+def test_the_static_files_are_packaged():
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "ahcgen.package_runtime" in cfg["packages"]
+    patterns = cfg["package-data"]["ahcgen.package_runtime"]
+    data = ROOT / "ahcgen" / "package_runtime"
+    files = {str(p.relative_to(data)) for p in data.rglob("*") if p.is_file() and p.suffix != ".py"
+             and "__pycache__" not in p.parts}
+    assert files and all(any(__import__("fnmatch").fnmatch(f, pat) for pat in patterns) for f in files)

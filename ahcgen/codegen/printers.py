@@ -128,8 +128,8 @@ def multiply_adds(kernel: Kernel) -> dict[int, tuple[str, str, str, int]]:
     return out
 
 
-#: functions evaluated together by the C helper ``<prefix>_sincos`` (docs/performance.md,
-#: "Sines and cosines, four at a time"), lanes per SIMD step
+#: functions evaluated together by the C helper ``ahc_sincos`` of c/ahc_sincos.h
+#: (docs/performance.md, "Sines and cosines, four at a time"), lanes per SIMD step
 TRIG = ("sin", "cos")
 TRIG_LANES = 4
 

@@ -59,15 +59,19 @@ def _function_body(text: str, signature: str) -> str:
 
 def c_kernel_counts(text: str, prefix: str) -> dict[str, int]:
     """Operators of ``static void <prefix>_kernel(...)`` in a rendered c/<prefix>.c."""
+    from ..codegen.c_files import SINCOS_HEADER
+    from ..codegen.controllers import SINCOS
+
     body = _function_body(text, f"static void {prefix}_kernel(")
     c = zero()
     called: dict[str, int] = {}  # trig batch -> lanes its call computed, so far
-    batch_call = re.compile(rf"^\s*{prefix}_sincos\(trig_x(\d+), trig_s\1, trig_c\1, (\d+)\);\s*$")
+    batch_call = re.compile(rf"^\s*{SINCOS}\(trig_x(\d+), trig_s\1, trig_c\1, (\d+)\);\s*$")
     for line in body.splitlines():
         mo = _ASSIGN.match(line)
         call = batch_call.match(line)
         if call:  # the sines and cosines are counted where they are read, one fun each
-            _function_body(text, f"static void {prefix}_sincos(")
+            if f'#include "{SINCOS_HEADER}"' not in text:
+                raise ValueError(f"c/{prefix}.c calls {SINCOS} without including {SINCOS_HEADER}")
             called[call.group(1)] = int(call.group(2))
         elif mo:
             read = re.fullmatch(r"trig_[sc](\d+)\[(\d+)\]", mo.group(1).strip())
