@@ -84,7 +84,9 @@ def test_a_package_is_exactly_its_backends_manifests():
     assert {p for p in on_disk if not _artefact(p)} - {"table.bin"} == set(paths) | {"manifest.json"}
     assert set(json.loads((golden / "manifest.json").read_text())["files"]) == set(paths) | {"table.bin"}
     static = {str(p.relative_to(STATIC_DIR)) for p in STATIC_DIR.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
-    assert {a.static for a in artefacts if a.static} == static - {"__init__.py", "_build_info.py"}
+    placeholders = {a.path for a in artefacts if a.template} & static  # generated here, not copied
+    assert placeholders == {"_build_info.py", "_table_layout.py"}
+    assert {a.static for a in artefacts if a.static} == static - {"__init__.py"} - placeholders
     for a in artefacts:
         if a.static is not None:
             assert (golden / a.path).read_bytes() == (STATIC_DIR / a.static).read_bytes(), a.path

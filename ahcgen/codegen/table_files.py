@@ -40,9 +40,10 @@ def render_context(build) -> dict:
 
 
 def reader_artefacts(build) -> list[Artefact]:
-    """tablefile.py, c/<name>_table.h and c/<name>_table.c."""
+    """_table_layout.py (what the static tablefile.py reads), tablefile.py, c/<name>_table.h and .c."""
     ctx = render_context(build)
     name = build.spec.name
-    return [Artefact("tablefile.py", "tablefile.py.jinja", ctx),
+    return [Artefact("_table_layout.py", "_table_layout.py.jinja", ctx),
+            Artefact("tablefile.py", static="tablefile.py"),
             Artefact(f"c/{name}_table.h", "c/table.h.jinja", ctx),
             Artefact(f"c/{name}_table.c", "c/table.c.jinja", ctx)]

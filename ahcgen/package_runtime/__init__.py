@@ -4,6 +4,8 @@ manifests in ahcgen/codegen/backends.py and docs/architecture.md, "Backends: wha
 generated package contains").
 
 What varies per robot is not here: the backends render it into small generated files that
-these modules read (``_build_info.py``: the robot's name and its C sources).  The copies
-stand alone: they import nothing from ahcgen.  ``_build_info.py`` in this folder is a
-placeholder that makes the modules importable (and testable) in place; it is not copied."""
+these modules read (``_build_info.py``: the robot's name and its C sources, for
+``_cbackend.py``; ``_table_layout.py``: the table format's constants and the build's identity,
+for ``tablefile.py``).  The copies stand alone: they import nothing from ahcgen.  The two
+generated modules have placeholders in this folder that make the static ones importable (and
+testable) in place; they are not copied."""

@@ -1,6 +1,7 @@
-{{ preamble }}
-"""Reader of table.bin, the off-line desired-trajectory table of robot {{ name }}
-(desired-compensation controller (3.11)-(3.13)), ahcgen table format version {{ version }}.
+# copied verbatim by ahcgen from ahcgen/package_runtime/tablefile.py into every generated package; do not edit
+"""Reader of table.bin, the off-line desired-trajectory table of this package's robot ROBOT
+(desired-compensation controller (3.11)-(3.13)), ahcgen table format FORMAT_VERSION; the
+constants and the build's identity are the generated ``_table_layout.py``.
 
     table = load_table()            # table.bin beside this module
     q2d, dq2d, ddq2d, lam_d, W1, W2 = table.row(k)
@@ -21,30 +22,12 @@ import zlib
 
 import numpy as _np
 
-ROBOT = {{ name | tojson }}
-INPUT_SHA256 = {{ input_hash | tojson }}
-N_JOINTS = {{ n }}
-N_INDEPENDENT = {{ m }}
-N_THETA1 = {{ p1 }}
-N_THETA2 = {{ p2 }}
-N_TICKS = {{ n_ticks }}
-DT = {{ dt }}
-ROW_DOUBLES = {{ row_doubles }}
-#: block -> (offset, size) inside a row, in doubles
-ROW_LAYOUT = {
-{% for b in row_blocks %}
-    {{ b | tojson }}: {{ layout[b] | list | tojson }},
-{% endfor %}
-}
+from ._table_layout import (DT, END_MAGIC, FORMAT_VERSION, HEADER_FIELDS, HEADER_FORMAT, HEADER_SIZE,  # noqa: F401
+                            INPUT_SHA256, MAGIC, N_INDEPENDENT, N_JOINTS, N_THETA1, N_THETA2, N_TICKS, ROBOT,
+                            ROW_DOUBLES, ROW_LAYOUT, TRAILER_FORMAT, TRAILER_SIZE)
 
-FORMAT_VERSION = {{ version }}
-MAGIC = {{ magic_repr }}
-END_MAGIC = {{ end_magic_repr }}
-HEADER_SIZE = {{ header_size }}
-HEADER_FIELDS = {{ header_fields_repr }}
-_HEADER = struct.Struct({{ header_format_repr }})
-_TRAILER = struct.Struct({{ trailer_format_repr }})
-TRAILER_SIZE = {{ trailer_size }}
+_HEADER = struct.Struct(HEADER_FORMAT)
+_TRAILER = struct.Struct(TRAILER_FORMAT)
 _DEFAULT_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "table.bin")
 
 
