@@ -24,6 +24,7 @@ from conftest import ALL_EXAMPLES, ROOT, native_has_avx2_fma, package_builder, r
 from ahcgen.codegen.c_files import initial_state
 from ahcgen.controllers import base as controllers_base
 from ahcgen.codegen.controllers import c_prefix, controller_files
+from ahcgen.codegen.render import STATIC_DIR
 from ahcgen.derivation import derive
 from ahcgen.description.load import load_robot
 
@@ -115,10 +116,11 @@ def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
         blocks = re.findall(r"/\* product (W[12]) \((\d+) x (\d+)\)", step)
         p1, p2 = d.regressors.w1.shape[1], d.regressors.w2.shape[1]
         assert blocks == [("W1", str(spec.n - spec.m), str(p1)), ("W2", str(spec.m), str(p2))]
-        assert step.count(f"{prefix}_products(") == 2  # one call per block
-        calls = re.findall(rf"{prefix}_products\(([^;]*)\);", step)
+        assert step.count("ahc_products(") == 2 and '#include "ahc_products.h"' in text  # one call per block
+        calls = re.findall(r"ahc_products\(([^;]*)\);", step)
         assert all(("NULL, dot, NULL" in a) == (ctrl == "computed_torque") for a in calls), calls
-        helper = text[text.index(f"static void {prefix}_products("):text.index(f"int {prefix}_step(")]
+        header = (STATIC_DIR / "c" / "ahc_products.h").read_text()
+        helper = header[header.index("static void ahc_products("):]
         assert "_mm256_fmadd_pd(w4, th4, acc[r])" in helper and "dot[r] += W[r * P + j] * th[j];" in helper
         # the kernel writes tau_pre, no tau and no y
         kernel = text[text.index(f"static void {prefix}_kernel("):text.index(f"void {prefix}_gains_default")]

@@ -18,6 +18,10 @@ from .controllers import c_outputs, c_prefix, c_signals, definition
 from .printers import literal
 from .render import Artefact, produce
 
+#: the static C headers (ahcgen/package_runtime/c/): the kernels' sines and cosines, the
+#: steps' regressor products
+SINCOS_HEADER = "ahc_sincos.h"
+PRODUCTS_HEADER = "ahc_products.h"
 #: the example keeps the table in a static buffer up to this size, else it skips the table
 STATIC_TABLE_LIMIT = 256 * 1024 * 1024
 EXAMPLE_TICKS = 3
@@ -29,7 +33,7 @@ def c_source_names(build) -> tuple[list[str], list[str]]:
     prefixes = [c_prefix(build.spec, c) for c in build.controllers.values()]
     sources = sorted([f"{p}.c" for p in prefixes] + [f"{name}_table.c", f"{name}_constraint.c"])
     headers = sorted([f"{p}.h" for p in prefixes] + [f"{name}_table.h", f"{name}_common.h",
-                                                     f"{name}_constraint.h", SINCOS_HEADER])
+                                                     f"{name}_constraint.h", SINCOS_HEADER, PRODUCTS_HEADER])
     return sources, headers
 
 
@@ -106,10 +110,6 @@ def extension_context(build) -> dict:
     return {"name": spec.name, "NAME": spec.name.upper(), "controllers": controllers}
 
 
-#: the static C header of the kernels' sines and cosines (ahcgen/package_runtime/c/)
-SINCOS_HEADER = "ahc_sincos.h"
-
-
 def c_support_artefacts(build) -> list[Artefact]:
     """The C backend's support files: its Python loader (the static ``_cbackend.py`` and the
     robot's ``_build_info.py`` it reads), the static ``c/ahc_sincos.h``, the extension's source,
@@ -121,6 +121,7 @@ def c_support_artefacts(build) -> list[Artefact]:
         Artefact("_build_info.py", "_build_info.py.jinja", {"name": name, "sources": repr(tuple(sources))}),
         Artefact("_cbackend.py", static="_cbackend.py"),
         Artefact(f"c/{SINCOS_HEADER}", static=f"c/{SINCOS_HEADER}"),
+        Artefact(f"c/{PRODUCTS_HEADER}", static=f"c/{PRODUCTS_HEADER}"),
         Artefact(f"pyext/{name}_pyext.c", "c/pyext.c.jinja", extension_context(build)),
         Artefact("c/Makefile", "c/Makefile.jinja", make),
         Artefact("c/CMakeLists.txt", "c/CMakeLists.txt.jinja", make),

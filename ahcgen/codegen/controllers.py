@@ -61,7 +61,7 @@ def _c_doc(docs: dict[str, tuple[str, str]], name: str) -> str:
     return f"{shape.replace(',)', ')')} {doc}"
 
 
-#: the kernels' batched sines and cosines: a static inline function of the static header
+#: the kernels' batched sines and cosines: a static function of the static header
 #: c/ahc_sincos.h (internal linkage: no symbol of its own, so no robot prefix)
 SINCOS = "ahc_sincos"
 

@@ -90,7 +90,7 @@ def c_product_counts(text: str, prefix: str) -> dict[str, int]:
     """Arithmetic of the regressor products of ``<prefix>_step`` from their dimensions in the
     C text: per block ``W`` (r x p), tau = W theta -/+ tau_pre costs r p mul and r p add
     (p - 1 per row from the sums started at the first products, 1 with tau_pre), and
-    y = W' t r p mul and (r - 1) p add: the portable loops of ``<prefix>_products`` exactly.
+    y = W' t r p mul and (r - 1) p add: the portable loops of ``ahc_products`` (c/ahc_products.h) exactly.
     The SIMD path does the same multiplications, in fused multiply-adds, with its four lane
     sums started at zero: 4 more additions per row of W theta (p >= 4), 1 more per column of y
     in the four-column steps (docs/flops.md).
@@ -102,10 +102,14 @@ def c_product_counts(text: str, prefix: str) -> dict[str, int]:
     blocks = _PRODUCT.findall(body)
     for _, r, p, adapt in blocks:  # the dimensions read off the C text
         c = plus(c, product_block_counts(int(r), int(p), bool(adapt)))
-    if blocks:  # the loops themselves, not only their comments
-        helper = _function_body(text, f"static void {prefix}_products(")
+    if blocks:  # the loops themselves (the static c/ahc_products.h), not only their comments
+        from ..codegen.c_files import PRODUCTS_HEADER
+        from ..codegen.render import STATIC_DIR
+
+        assert f'#include "{PRODUCTS_HEADER}"' in text
+        helper = _function_body((STATIC_DIR / "c" / PRODUCTS_HEADER).read_text(), "static void ahc_products(")
         assert "dot[r] += W[r * P + j] * th[j];" in helper and "yj += W[r * P + j] * t[r];" in helper
-        assert len(re.findall(rf"\b{prefix}_products\(", body)) == len(blocks)
+        assert len(re.findall(r"\bahc_products\(", body)) == len(blocks)
     return total(c)
 
 
