@@ -1,10 +1,12 @@
 // copied verbatim by ahcgen from ahcgen/package_runtime/c/ahc_sincos.h into every generated package; do not edit
 /* The sines and cosines of a controller's kernel, four at a time: included by the
- * controllers' .c files that call it.  A static inline function in a header, not an extern
- * one in a .c of its own: each kernel's calls inline as they did when the function was
- * emitted into every .c (no link-time optimisation is assumed), and, having internal linkage,
- * it defines no symbol, so several generated packages link into one program without a clash
- * (every extern symbol of a package is prefixed by its robot's name). */
+ * controllers' .c files that call it (and only by them: unused, the function would be a
+ * warning).  A static function in a header, not an extern one in a .c of its own: each
+ * kernel's calls compile exactly as when the function was emitted into every .c (no link-time
+ * optimisation is assumed), and, having internal linkage, it defines no symbol, so several
+ * generated packages link into one program without a clash (every extern symbol of a package
+ * is prefixed by its robot's name).  Not "inline": the keyword changes gcc's inlining
+ * decisions (for ahc_products.h it inlined both calls and changed the table step's code). */
 #ifndef AHC_SINCOS_H
 #define AHC_SINCOS_H
 
@@ -23,7 +25,7 @@
  * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
  * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
  * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
-static inline void ahc_sincos(const double *x, double *s, double *c, int count)
+static void ahc_sincos(const double *x, double *s, double *c, int count)
 {
     int i = 0;
 #if AHC_SINCOS_SIMD

@@ -2,12 +2,6 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
-#if defined(__AVX2__) && defined(__FMA__)
-#include <immintrin.h>
-#define PLANAR3_TABLE_CONTROLLER_SIMD 1
-#else
-#define PLANAR3_TABLE_CONTROLLER_SIMD 0
-#endif
 
 #include "planar3_table_controller.h"
 
@@ -19,6 +13,8 @@
 #pragma GCC target("prefer-vector-width=256")
 #endif
 #include "ahc_sincos.h"  /* after the pragma: its functions follow it too */
+#define AHC_PRODUCT_ROWS 2
+#include "ahc_products.h"
 
 /* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
  * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
@@ -186,51 +182,6 @@ int planar3_table_controller_gains_check(const planar3_table_controller_gains *g
     return PLANAR3_OK;
 }
 
-/* The regressor products of one block W (R x P, row-major, R <= 2):
- * dot[r] = W[r, :] th and, when t is not NULL, y = W' t (docs/performance.md, "Regressor
- * products with SIMD").  Where the compiler targets AVX2 with FMA (-march=native on most
- * x86-64 machines) four columns at a time in fused multiply-adds, each entry of W loaded once
- * for both products; elsewhere plain loops in the same order of columns. */
-static void planar3_table_controller_products(const double *W, int R, int P, const double *th, const double *t,
-                                  double *dot, double *y)
-{
-    int r, j = 0;
-#if PLANAR3_TABLE_CONTROLLER_SIMD
-    __m256d acc[2];
-    for (r = 0; r < R; ++r) acc[r] = _mm256_setzero_pd();
-    for (; j + 4 <= P; j += 4) {
-        const __m256d th4 = _mm256_loadu_pd(th + j);
-        __m256d y4 = _mm256_setzero_pd();
-        for (r = 0; r < R; ++r) {
-            const __m256d w4 = _mm256_loadu_pd(W + r * P + j);
-            acc[r] = _mm256_fmadd_pd(w4, th4, acc[r]);
-            if (t != NULL) y4 = _mm256_fmadd_pd(w4, _mm256_set1_pd(t[r]), y4);
-        }
-        if (t != NULL) _mm256_storeu_pd(y + j, y4);
-    }
-    for (r = 0; r < R; ++r) {
-        double lane[4];
-        _mm256_storeu_pd(lane, acc[r]);
-        dot[r] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
-    }
-#else
-    for (r = 0; r < R; ++r) dot[r] = W[r * P] * th[0];
-    if (t != NULL) {
-        y[0] = W[0] * t[0];
-        for (r = 1; r < R; ++r) y[0] += W[r * P] * t[r];
-    }
-    j = 1;
-#endif
-    for (; j < P; ++j) {
-        for (r = 0; r < R; ++r) dot[r] += W[r * P + j] * th[j];
-        if (t != NULL) {
-            double yj = W[j] * t[0];
-            for (r = 1; r < R; ++r) yj += W[r * P + j] * t[r];
-            y[j] = yj;
-        }
-    }
-}
-
 int planar3_table_controller_step(const planar3_table_controller_gains *gains,
                     const planar3_table *table,
                     const long k,
@@ -256,14 +207,14 @@ int planar3_table_controller_step(const planar3_table_controller_gains *gains,
     {
         static const int rows[1] = { 2 };
         double dot[1];
-        planar3_table_controller_products(row + PLANAR3_TABLE_W1, 1, 3, theta + 0, k_t1, dot, y + 0);
+        ahc_products(row + PLANAR3_TABLE_W1, 1, 3, theta + 0, k_t1, dot, y + 0);
         for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
     }
     /* product W2 (2 x 9): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
     {
         static const int rows[2] = { 0, 1 };
         double dot[2];
-        planar3_table_controller_products(row + PLANAR3_TABLE_W2, 2, 9, theta + 3, k_t2, dot, y + 3);
+        ahc_products(row + PLANAR3_TABLE_W2, 2, 9, theta + 3, k_t2, dot, y + 3);
         for (i = 0; i < 2; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
     }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */

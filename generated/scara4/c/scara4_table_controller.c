@@ -2,12 +2,6 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
-#if defined(__AVX2__) && defined(__FMA__)
-#include <immintrin.h>
-#define SCARA4_TABLE_CONTROLLER_SIMD 1
-#else
-#define SCARA4_TABLE_CONTROLLER_SIMD 0
-#endif
 
 #include "scara4_table_controller.h"
 
@@ -19,6 +13,8 @@
 #pragma GCC target("prefer-vector-width=256")
 #endif
 #include "ahc_sincos.h"  /* after the pragma: its functions follow it too */
+#define AHC_PRODUCT_ROWS 3
+#include "ahc_products.h"
 
 /* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
  * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
@@ -193,51 +189,6 @@ int scara4_table_controller_gains_check(const scara4_table_controller_gains *gai
     return SCARA4_OK;
 }
 
-/* The regressor products of one block W (R x P, row-major, R <= 3):
- * dot[r] = W[r, :] th and, when t is not NULL, y = W' t (docs/performance.md, "Regressor
- * products with SIMD").  Where the compiler targets AVX2 with FMA (-march=native on most
- * x86-64 machines) four columns at a time in fused multiply-adds, each entry of W loaded once
- * for both products; elsewhere plain loops in the same order of columns. */
-static void scara4_table_controller_products(const double *W, int R, int P, const double *th, const double *t,
-                                  double *dot, double *y)
-{
-    int r, j = 0;
-#if SCARA4_TABLE_CONTROLLER_SIMD
-    __m256d acc[3];
-    for (r = 0; r < R; ++r) acc[r] = _mm256_setzero_pd();
-    for (; j + 4 <= P; j += 4) {
-        const __m256d th4 = _mm256_loadu_pd(th + j);
-        __m256d y4 = _mm256_setzero_pd();
-        for (r = 0; r < R; ++r) {
-            const __m256d w4 = _mm256_loadu_pd(W + r * P + j);
-            acc[r] = _mm256_fmadd_pd(w4, th4, acc[r]);
-            if (t != NULL) y4 = _mm256_fmadd_pd(w4, _mm256_set1_pd(t[r]), y4);
-        }
-        if (t != NULL) _mm256_storeu_pd(y + j, y4);
-    }
-    for (r = 0; r < R; ++r) {
-        double lane[4];
-        _mm256_storeu_pd(lane, acc[r]);
-        dot[r] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
-    }
-#else
-    for (r = 0; r < R; ++r) dot[r] = W[r * P] * th[0];
-    if (t != NULL) {
-        y[0] = W[0] * t[0];
-        for (r = 1; r < R; ++r) y[0] += W[r * P] * t[r];
-    }
-    j = 1;
-#endif
-    for (; j < P; ++j) {
-        for (r = 0; r < R; ++r) dot[r] += W[r * P + j] * th[j];
-        if (t != NULL) {
-            double yj = W[j] * t[0];
-            for (r = 1; r < R; ++r) yj += W[r * P + j] * t[r];
-            y[j] = yj;
-        }
-    }
-}
-
 int scara4_table_controller_step(const scara4_table_controller_gains *gains,
                     const scara4_table *table,
                     const long k,
@@ -263,14 +214,14 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
     {
         static const int rows[1] = { 2 };
         double dot[1];
-        scara4_table_controller_products(row + SCARA4_TABLE_W1, 1, 1, theta + 0, k_t1, dot, y + 0);
+        ahc_products(row + SCARA4_TABLE_W1, 1, 1, theta + 0, k_t1, dot, y + 0);
         for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
     }
     /* product W2 (3 x 7): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
     {
         static const int rows[3] = { 0, 1, 3 };
         double dot[3];
-        scara4_table_controller_products(row + SCARA4_TABLE_W2, 3, 7, theta + 1, k_t2, dot, y + 1);
+        ahc_products(row + SCARA4_TABLE_W2, 3, 7, theta + 1, k_t2, dot, y + 1);
         for (i = 0; i < 3; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
     }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */
