@@ -22,6 +22,8 @@ from .render import Artefact, produce
 #: steps' regressor products
 SINCOS_HEADER = "ahc_sincos.h"
 PRODUCTS_HEADER = "ahc_products.h"
+#: the static helpers of the CPython extension (ahcgen/package_runtime/pyext/)
+PYEXT_HEADER = "pyext/ahc_pyext.h"
 #: the example keeps the table in a static buffer up to this size, else it skips the table
 STATIC_TABLE_LIMIT = 256 * 1024 * 1024
 EXAMPLE_TICKS = 3
@@ -122,6 +124,7 @@ def c_support_artefacts(build) -> list[Artefact]:
         Artefact("_cbackend.py", static="_cbackend.py"),
         Artefact(f"c/{SINCOS_HEADER}", static=f"c/{SINCOS_HEADER}"),
         Artefact(f"c/{PRODUCTS_HEADER}", static=f"c/{PRODUCTS_HEADER}"),
+        Artefact(PYEXT_HEADER, static=PYEXT_HEADER),
         Artefact(f"pyext/{name}_pyext.c", "c/pyext.c.jinja", extension_context(build)),
         Artefact("c/Makefile", "c/Makefile.jinja", make),
         Artefact("c/CMakeLists.txt", "c/CMakeLists.txt.jinja", make),
