@@ -54,6 +54,8 @@ _EXTENSION_ERROR = ""
 #: the extension's source (not in c/: it needs Python's headers, c/Makefile and plain C99 builds do not)
 EXT_SOURCE = "pyext/%s_pyext.c" % NAME
 EXT_MODULE = "_%s_ext" % NAME
+#: the extension's static helpers, included by its source
+EXT_HEADER = "pyext/ahc_pyext.h"
 
 
 def _manifest_sources():
@@ -238,13 +240,14 @@ def _numpy_include():
 
 def _extension_target(target_dir):
     """<library's cache dir>/py-<digest>/_<NAME>_ext<EXT_SUFFIX>: the digest covers the
-    extension's source, Python's version, ABI and include directory, numpy's version and
+    extension's source and its header, Python's version, ABI and include directory, numpy's version and
     include directory (the library's digest covers the rest)."""
     import numpy
 
     h = hashlib.sha256()
-    data = _source_bytes(EXT_SOURCE)
-    h.update(b"ext\0%d\0" % len(data) + data)
+    for rel in (EXT_SOURCE, EXT_HEADER):
+        data = _source_bytes(rel)
+        h.update(b"ext\0%d\0" % len(data) + data)
     for part in (sysconfig.get_config_var("EXT_SUFFIX") or ".so", sysconfig.get_config_var("SOABI") or "",
                  python_include(), numpy.__version__, _numpy_include()):
         h.update(b"\0" + str(part).encode())
