@@ -66,17 +66,40 @@ def test_the_manifest_hash_guards_the_table(tmp_path):
     assert r.returncode == 1 and '"table.bin"' in r.stdout
 
 
+def _planar3_manifest():
+    from ahcgen.codegen.backends import package_manifest
+    from ahcgen.derivation import derive
+    from ahcgen.description.load import load_robot
+
+    return package_manifest(derive(load_robot(EXAMPLES["planar3"])))
+
+
+def test_the_architecture_doc_lists_every_file_of_the_manifests():
+    """docs/architecture.md, "Backends: what a generated package contains", names every file
+    of planar3's manifests in its generic form (<name>, <prefix>, <controller>)."""
+    from ahcgen.controllers import CONTROLLERS
+
+    doc = (ROOT / "docs" / "architecture.md").read_text()
+    section = doc[doc.index("## Backends: what a generated package contains"):]
+    section = section[:section.index("\n## ", 1)] if "\n## " in section[1:] else section
+    for a in _planar3_manifest():
+        generic = a.path
+        for c in CONTROLLERS:
+            generic = generic.replace(f"planar3_{c.c_suffix}.", "<prefix>.")
+            generic = generic if generic != f"{c.name}.py" else "<controller>.py"
+        generic = generic.replace("planar3", "<name>")
+        assert f"`{generic}`" in section, generic
+
+
 def test_a_package_is_exactly_its_backends_manifests():
     """generated/planar3 holds the files of the backends' manifests (ahcgen/codegen/backends.py)
     and nothing else but table.bin and manifest.json; every static file of
     ahcgen/package_runtime/ is in a manifest and copied verbatim; every template named exists."""
-    from ahcgen.codegen.backends import BACKENDS, package_manifest
+    from ahcgen.codegen.backends import BACKENDS
     from ahcgen.codegen.render import STATIC_DIR, _artefact
-    from ahcgen.derivation import derive
-    from ahcgen.description.load import load_robot
 
     assert {b.name for b in BACKENDS} == {"python", "c", "table"}
-    artefacts = package_manifest(derive(load_robot(EXAMPLES["planar3"])))
+    artefacts = _planar3_manifest()
     paths = [a.path for a in artefacts]
     assert len(paths) == len(set(paths))
     golden = ROOT / "generated" / "planar3"
@@ -84,7 +107,7 @@ def test_a_package_is_exactly_its_backends_manifests():
     assert {p for p in on_disk if not _artefact(p)} - {"table.bin"} == set(paths) | {"manifest.json"}
     assert set(json.loads((golden / "manifest.json").read_text())["files"]) == set(paths) | {"table.bin"}
     static = {str(p.relative_to(STATIC_DIR)) for p in STATIC_DIR.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
-    placeholders = {a.path for a in artefacts if a.template} & static  # generated here, not copied
+    placeholders = {a.path for a in artefacts if a.template} & (static - {"__init__.py"})  # generated, not copied
     assert placeholders == {"_build_info.py", "_table_layout.py"}
     assert {a.static for a in artefacts if a.static} == static - {"__init__.py"} - placeholders
     for a in artefacts:
