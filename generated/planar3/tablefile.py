@@ -22,9 +22,18 @@ import zlib
 
 import numpy as _np
 
-from ._table_layout import (DT, END_MAGIC, FORMAT_VERSION, HEADER_FIELDS, HEADER_FORMAT, HEADER_SIZE,  # noqa: F401
-                            INPUT_SHA256, MAGIC, N_INDEPENDENT, N_JOINTS, N_THETA1, N_THETA2, N_TICKS, ROBOT,
-                            ROW_DOUBLES, ROW_LAYOUT, TRAILER_FORMAT, TRAILER_SIZE)
+try:
+    from ._table_layout import (DT, END_MAGIC, FORMAT_VERSION, HEADER_FIELDS, HEADER_FORMAT,  # noqa: F401
+                                HEADER_SIZE, INPUT_SHA256, MAGIC, N_INDEPENDENT, N_JOINTS, N_THETA1, N_THETA2,
+                                N_TICKS, ROBOT, ROW_DOUBLES, ROW_LAYOUT, TRAILER_FORMAT, TRAILER_SIZE)
+except ImportError:  # this file loaded on its own, outside its package: the constants of the file beside it
+    import importlib.util as _util
+
+    _spec = _util.spec_from_file_location(
+        "_ahcgen_table_layout", os.path.join(os.path.dirname(os.path.abspath(__file__)), "_table_layout.py"))
+    _layout = _util.module_from_spec(_spec)
+    _spec.loader.exec_module(_layout)
+    globals().update((k, v) for k, v in vars(_layout).items() if k.isupper())
 
 _HEADER = struct.Struct(HEADER_FORMAT)
 _TRAILER = struct.Struct(TRAILER_FORMAT)

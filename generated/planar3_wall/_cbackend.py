@@ -41,7 +41,23 @@ import threading
 import warnings
 from pathlib import Path
 
-from ._build_info import NAME, SOURCES  # noqa: F401  (the robot's name; the C sources of its library)
+
+def _read_build_info():
+    """NAME (the robot's) and SOURCES (the C sources of its library) from _build_info.py
+    beside this file: imported from the package, or, with this file loaded on its own
+    (importlib's spec_from_file_location, as the tests do), read from the file."""
+    try:
+        from ._build_info import NAME, SOURCES
+    except ImportError:  # no parent package
+        path = Path(__file__).resolve().parent / "_build_info.py"
+        spec = importlib.util.spec_from_file_location("_ahcgen_build_info", str(path))
+        info = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(info)
+        NAME, SOURCES = info.NAME, info.SOURCES
+    return NAME, tuple(SOURCES)
+
+
+NAME, SOURCES = _read_build_info()
 
 BASE_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
 LIBS = ("-lm",)
