@@ -1,11 +1,19 @@
 // copied verbatim by ahcgen from ahcgen/package_runtime/pyext/ahc_pyext.h into every generated package; do not edit
 /* The helpers of a package's CPython extension module (pyext/<name>_pyext.c, which includes
- * this after Python.h and numpy/arrayobject.h): reading an array input in place, the
+ * it; it includes Python.h and numpy's arrayobject.h itself): reading an array input in place, the
  * finiteness check, the bytes of a C struct, a new float64 array.  Static functions: one
  * translation unit includes them, and they define no symbol. */
 #ifndef AHC_PYEXT_H
 #define AHC_PYEXT_H
 
+#ifndef PY_SSIZE_T_CLEAN
+#define PY_SSIZE_T_CLEAN
+#endif
+#include <Python.h>
+#ifndef NPY_NO_DEPRECATED_API
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#endif
+#include <numpy/arrayobject.h>
 #include <float.h>
 #include <math.h>
 #include <string.h>

@@ -6,8 +6,10 @@
 #ifndef AHC_PRODUCTS_H
 #define AHC_PRODUCTS_H
 
-#ifndef AHC_PRODUCT_ROWS
-#error "define AHC_PRODUCT_ROWS (the most rows of a product block) before including ahc_products.h"
+#include <stddef.h>
+
+#ifndef AHC_PRODUCT_ROWS  /* defined by the including .c; this default only makes the header alone compile */
+#define AHC_PRODUCT_ROWS 1
 #endif
 #if defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
