@@ -11,8 +11,9 @@ from ..controllers.base import Controller, ControllerDef
 from ..controllers.force_law import ForceGains
 from ..description.schema import RobotSpec, gain_matrix
 from ..gains.resolve import gamma_diagonal
+from ..tables import ROW_BLOCKS
 from .printers import c_statements, literal, ops_comment
-from .render import render
+from .render import Artefact, produce
 from .status import status_context
 from .python import function_context, math_imports
 
@@ -59,6 +60,10 @@ def _c_doc(docs: dict[str, tuple[str, str]], name: str) -> str:
     shape, doc = docs[name]
     return f"{shape.replace(',)', ')')} {doc}"
 
+
+#: the kernels' batched sines and cosines: a static function of the static header
+#: c/ahc_sincos.h (internal linkage: no symbol of its own, so no robot prefix)
+SINCOS = "ahc_sincos"
 
 SCALAR_GAINS = ("kr", "sigma", "rho", "lift_off")
 VECTOR_GAINS = ("Ki", "f_max")  # one entry per dependent joint (diagonal)
@@ -119,6 +124,39 @@ def c_prefix(spec: RobotSpec, c: Controller) -> str:
     return f"{spec.name}_{definition(c).c_suffix}"
 
 
+def _c_step_args(spec: RobotSpec, c: Controller, d: ControllerDef, docs: dict) -> list[dict]:
+    """<prefix>_step's arguments after the gains: [table, k,] the signals not from the table."""
+    args = []
+    if d.uses_table:
+        args = [{"name": "table", "ctype": f"{spec.name}_table *", "doc": "the loaded table", "pointer": True},
+                {"name": "k", "ctype": "long ", "doc": "control tick, t = k dt", "pointer": False}]
+    return args + [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
+                   for s in c.signals if s not in d.table_inputs]
+
+
+def _c_kernel_call(spec: RobotSpec, c: Controller, d: ControllerDef, kernel_args: list[str]) -> list[str]:
+    """The step's arguments of <prefix>_kernel: the gains from the struct, the table's
+    signals from its row, the others as passed."""
+    call = []
+    for a in kernel_args:
+        if a in c.gains:
+            call.append(f"&gains->{a}" if a in SCALAR_GAINS else f"gains->{a}")
+        elif a in d.table_inputs:
+            call.append(f"row + {spec.name.upper()}_TABLE_{a.upper()}")
+        else:
+            call.append(a)
+    return call
+
+
+def _c_ops_comment(c: Controller, kernel) -> str:
+    """The operation count of a step with product blocks: the kernel's and the loops'."""
+    loops = product_loop_counts(c.products)
+    tot = {k: kernel.op_counts()[k] + loops[k] for k in ("add", "mul", "div", "fun")}
+    return (f"operations per call: {tot['add']} add, {tot['mul']} mul, {tot['div']} div, {tot['fun']} fun "
+            f"({sum(tot.values())} total: the kernel's {kernel.op_counts()['total']} and the regressor "
+            f"product loops' {loops['total']}), before Gamma^-1 y")
+
+
 def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
     name = spec.name
     prefix = c_prefix(spec, c)
@@ -128,22 +166,8 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
     if spec.friction_columns() and d.estimate_is_matrix:  # docs/theory.md section 10
         estimate_doc = "m_hat (n x 13, one row per link: its 10 parameters, then the joint's viscous, coulomb, armature)"
     kernel_args = [p.name for p in c.kernel.inputs]
-    if d.uses_table:
-        step_args = [{"name": "table", "ctype": f"{name}_table *", "doc": "the loaded table", "pointer": True},
-                     {"name": "k", "ctype": "long ", "doc": "control tick, t = k dt", "pointer": False}]
-        step_args += [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
-                      for s in c.signals if s not in d.table_inputs]
-    else:
-        step_args = [{"name": s, "ctype": "double *", "doc": _c_doc(docs, s), "pointer": True}
-                     for s in c.signals]
-    call = []
-    for a in kernel_args:
-        if a in c.gains:
-            call.append(f"&gains->{a}" if a in SCALAR_GAINS else f"gains->{a}")
-        elif a in d.table_inputs:
-            call.append(f"row + {name.upper()}_TABLE_{a.upper()}")
-        else:
-            call.append(a)
+    step_args = _c_step_args(spec, c, d, docs)
+    call = _c_kernel_call(spec, c, d, kernel_args)
     gamma_inv, diag = default_gamma_inverse(spec, c)
     # <prefix>_step_batch: one row of the packed input is the step's array signals in order,
     # one row of the packed output its outputs in order
@@ -158,15 +182,9 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         kernel_out_call = [f"k_{o}" for o in kernel_outputs]
         locals_ = [{"name": f"k_{p.name}", "size": p.size} for p in kernel.outputs if p.name not in force_names]
     products = _product_context(spec, c, d)
-    ops = ops_comment(kernel)
-    if products:
-        loops = product_loop_counts(c.products)
-        tot = {k: kernel.op_counts()[k] + loops[k] for k in ("add", "mul", "div", "fun")}
-        ops = (f"operations per call: {tot['add']} add, {tot['mul']} mul, {tot['div']} div, {tot['fun']} fun "
-               f"({sum(tot.values())} total: the kernel's {kernel.op_counts()['total']} and the regressor "
-               f"product loops' {loops['total']}), before Gamma^-1 y")
+    ops = _c_ops_comment(c, kernel) if products else ops_comment(kernel)
     kernel_lines = c_statements(kernel, kernel_args, [p.name for p in kernel.outputs],
-                                muladd=f"{prefix.upper()}_MULADD", sincos=f"{prefix}_sincos")
+                                muladd=f"{prefix.upper()}_MULADD", sincos=SINCOS)
     return {
         "name": name, "NAME": name.upper(), "ctrl": c.name, "prefix": prefix, "PREFIX": prefix.upper(),
         "title": d.title, "doc": c.kernel.doc, "uses_table": d.uses_table, "adaptive": d.adaptive, "ops": ops,
@@ -184,7 +202,7 @@ def c_context(spec: RobotSpec, c: Controller, force: ForceGains) -> dict:
         "estimate_name": estimate_name, "estimate_doc": estimate_doc,
         "step_args": step_args, "kernel_args": kernel_args, "kernel_call": call,
         "kernel_lines": kernel_lines,
-        "trig": any(line.startswith(f"{prefix}_sincos(") for line in kernel_lines),  # a batch is called
+        "trig": any(line.startswith(f"{SINCOS}(") for line in kernel_lines),  # a batch is called
         "force_outputs": force_outputs,
         "row_inputs": row_inputs, "row_size": row_inputs[-1]["stop"] if row_inputs else 0,
         "step_outputs": step_outputs, "out_size": step_outputs[-1]["stop"],
@@ -262,6 +280,26 @@ def _python_arg_docs(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[s
     return lines
 
 
+#: what step() refuses, both backends alike (_runtime.py); the table's step checks its tick too
+_REFUSES = ("Refuses (both backends alike, _runtime.py): arguments that are not real numbers",
+            "(InputTypeError) or of the wrong shape (InputShapeError), NaN or infinite entries",
+            "(NonFiniteInputError); DomainError when finite inputs give no finite result.")
+_REFUSES_TICK = ("Refuses (both backends alike, _runtime.py): a tick that is not an integer",
+                 "(InputTypeError) or outside the table (TickRangeError), arguments that are not real",
+                 "numbers (InputTypeError) or of the wrong shape (InputShapeError), NaN or infinite",
+                 "entries (NonFiniteInputError); DomainError when finite inputs give no finite result.")
+
+
+def _python_step_doc(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[str]:
+    """The lines of step()'s docstring: what it computes, its arguments, what it refuses."""
+    if d.uses_table:
+        head = ["tau and d/dt theta_hat at control tick k (t = k dt) of the table; the desired",
+                "trajectory and the regressor rows come from the table."]
+    else:
+        head = [f"tau and d/dt {d.estimate}."]
+    return head + [""] + _python_arg_docs(spec, c, d) + list(_REFUSES_TICK if d.uses_table else _REFUSES)
+
+
 def python_context(spec: RobotSpec, c: Controller) -> dict:
     d = definition(c)
     class_name, title = d.class_name, d.title
@@ -270,7 +308,8 @@ def python_context(spec: RobotSpec, c: Controller) -> dict:
         "name": spec.name, "math_names": math_imports(), "ctrl": c.name, "cprefix": c_prefix(spec, c), "class_name": class_name, "title": title,
         "kernel": function_context(c.kernel, name="_kernel"),
         "signals": [{"name": s, "size": ports[s].size} for s in c.signals],
-        "arg_docs": _python_arg_docs(spec, c, d),
+        "step_doc": _python_step_doc(spec, c, d),
+        "table_row": ", ".join(ROW_BLOCKS),  # tablefile's row(k), in the format's order
         "gains": [{"name": g, "dim": ports[g].shape[0], "scalar": g in SCALAR_GAINS,
                    "vector": g in VECTOR_GAINS, "doc": GAIN_DOCS[g], "diagonal": diagonal_gain(spec, g)}
                   for g in c.gains],
@@ -323,18 +362,31 @@ def c_outputs(spec: RobotSpec, c: Controller) -> list[dict]:
     return out
 
 
+def common_context(spec: RobotSpec, reg: Regressors) -> dict:
+    """c/<name>_common.h: the dimensions, the input's hash and the status codes."""
+    name = spec.name
+    return {"name": name, "NAME": name.upper(), "n": spec.n, "m": spec.m,
+            "p1": len(reg.base1.columns), "p2": len(reg.base2.columns), "input_hash": spec.input_hash,
+            **status_context()}
+
+
+def python_controller_artefacts(spec: RobotSpec, controllers: dict[str, Controller]) -> list[Artefact]:
+    """<controller>.py of every controller (the Python backend's manifest)."""
+    return [Artefact(f"{c.name}.py", "controller.py.jinja", python_context(spec, c)) for c in controllers.values()]
+
+
+def c_controller_artefacts(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller],
+                           force: ForceGains) -> list[Artefact]:
+    """c/<name>_common.h, then c/<prefix>.h and .c of every controller (the C backend's manifest)."""
+    out = [Artefact(f"c/{spec.name}_common.h", "c/common.h.jinja", common_context(spec, reg))]
+    for c in controllers.values():
+        ctx, prefix = c_context(spec, c, force), c_prefix(spec, c)
+        out += [Artefact(f"c/{prefix}.h", "c/controller.h.jinja", ctx), Artefact(f"c/{prefix}.c", "c/controller.c.jinja", ctx)]
+    return out
+
+
 def controller_files(spec: RobotSpec, reg: Regressors, controllers: dict[str, Controller],
                      force: ForceGains) -> dict[str, bytes]:
     """Python module and C header/source of every controller, and the shared C header."""
-    name = spec.name
-    common = {"name": name, "NAME": name.upper(), "n": spec.n, "m": spec.m,
-              "p1": len(reg.base1.columns), "p2": len(reg.base2.columns), "input_hash": spec.input_hash,
-              **status_context()}
-    files = {f"c/{name}_common.h": render("c/common.h.jinja", **common).encode()}
-    for c in controllers.values():
-        files[f"{c.name}.py"] = render("controller.py.jinja", **python_context(spec, c)).encode()
-        ctx = c_context(spec, c, force)
-        prefix = c_prefix(spec, c)
-        files[f"c/{prefix}.h"] = render("c/controller.h.jinja", **ctx).encode()
-        files[f"c/{prefix}.c"] = render("c/controller.c.jinja", **ctx).encode()
-    return files
+    return produce(python_controller_artefacts(spec, controllers)
+                   + c_controller_artefacts(spec, reg, controllers, force))

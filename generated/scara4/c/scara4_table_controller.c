@@ -2,12 +2,6 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
-#if defined(__AVX2__) && defined(__FMA__)
-#include <immintrin.h>
-#define SCARA4_TABLE_CONTROLLER_SIMD 1
-#else
-#define SCARA4_TABLE_CONTROLLER_SIMD 0
-#endif
 
 #include "scara4_table_controller.h"
 
@@ -18,6 +12,9 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVX512F__)
 #pragma GCC target("prefer-vector-width=256")
 #endif
+#include "ahc_sincos.h"  /* after the pragma: its functions follow it too */
+#define AHC_PRODUCT_ROWS 3
+#include "ahc_products.h"
 
 /* a * b + c in the kernel below: one fused multiply-add where the target has a fast one
  * (C99's FP_FAST_FMA: gcc and clang define it with -mfma or -march=native on x86-64, and on
@@ -28,63 +25,6 @@
 #else
 #define SCARA4_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
-
-/* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
- * multiple of four (docs/performance.md, "Sines and cosines, four at a time").  Where the
- * compiler targets AVX2 with FMA, four lanes at a time: x = k pi/2 + r with |r| <= pi/4 (pi/2
- * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
- * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
- * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
- * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
-static void scara4_table_controller_sincos(const double *x, double *s, double *c, int count)
-{
-    int i = 0;
-#if SCARA4_TABLE_CONTROLLER_SIMD
-    for (; i < count; i += 4) {
-        const __m256d xv = _mm256_loadu_pd(x + i);
-        const __m256d ax = _mm256_andnot_pd(_mm256_set1_pd(-0.0), xv);
-        __m256d k, r, z, ps, pc, sr, cr, swap;
-        __m256i q, ssign, csign;
-        if (_mm256_movemask_pd(_mm256_cmp_pd(ax, _mm256_set1_pd(1e5), _CMP_LE_OQ)) != 15) {
-            int l;
-            for (l = i; l < i + 4; ++l) { s[l] = sin(x[l]); c[l] = cos(x[l]); }
-            continue;
-        }
-        k = _mm256_round_pd(_mm256_mul_pd(xv, _mm256_set1_pd(0.63661977236758134308)),
-                            _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(1.5707963267948965580e+00), xv);
-        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(6.1232339957367658e-17), r);
-        r = _mm256_fnmadd_pd(k, _mm256_set1_pd(-1.4973849048591698e-33), r);
-        z = _mm256_mul_pd(r, r);
-        ps = _mm256_fmadd_pd(_mm256_set1_pd(1.58962301576546568060e-10), z, _mm256_set1_pd(-2.50507477628578072866e-8));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(2.75573136213857245213e-6));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.98412698295895385996e-4));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(8.33333333332211858878e-3));
-        ps = _mm256_fmadd_pd(ps, z, _mm256_set1_pd(-1.66666666666666307295e-1));
-        sr = _mm256_fmadd_pd(_mm256_mul_pd(r, z), ps, r);  /* sin r = r + r z S(z) */
-        pc = _mm256_fmadd_pd(_mm256_set1_pd(-1.13585365213876817300e-11), z, _mm256_set1_pd(2.08757008419747316778e-9));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-2.75573141792967388112e-7));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(2.48015872888517045348e-5));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(-1.38888888888730564116e-3));
-        pc = _mm256_fmadd_pd(pc, z, _mm256_set1_pd(4.16666666666665929218e-2));
-        cr = _mm256_fmadd_pd(_mm256_mul_pd(z, z), pc,  /* cos r = 1 - z/2 + z^2 C(z) */
-                             _mm256_fnmadd_pd(_mm256_set1_pd(0.5), z, _mm256_set1_pd(1.0)));
-        /* quadrant k mod 4: (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
-        q = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(k));
-        swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(1)),
-                                                      _mm256_set1_epi64x(1)));
-        ssign = _mm256_slli_epi64(_mm256_and_si256(q, _mm256_set1_epi64x(2)), 62);
-        csign = _mm256_slli_epi64(_mm256_and_si256(_mm256_add_epi64(q, _mm256_set1_epi64x(1)),
-                                                   _mm256_set1_epi64x(2)), 62);
-        _mm256_storeu_pd(s + i, _mm256_xor_pd(_mm256_blendv_pd(sr, cr, swap), _mm256_castsi256_pd(ssign)));
-        _mm256_storeu_pd(c + i, _mm256_xor_pd(_mm256_blendv_pd(cr, sr, swap), _mm256_castsi256_pd(csign)));
-    }
-#endif
-    for (; i < count; ++i) {
-        s[i] = sin(x[i]);
-        c[i] = cos(x[i]);
-    }
-}
 
 /* operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total: the kernel's 53 and the regressor product loops' 80), before Gamma^-1 y */
 static void scara4_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
@@ -126,7 +66,7 @@ static void scara4_table_controller_kernel(const double *q, const double *dq, co
     w16 = w4 + w15;
     trig_x0[0] = w4;
     trig_x0[1] = w16;
-    scara4_table_controller_sincos(trig_x0, trig_s0, trig_c0, 2);
+    ahc_sincos(trig_x0, trig_s0, trig_c0, 2);
     w12 = trig_s0[0];
     w17 = trig_s0[1];
     w14 = -0.025;
@@ -249,51 +189,6 @@ int scara4_table_controller_gains_check(const scara4_table_controller_gains *gai
     return SCARA4_OK;
 }
 
-/* The regressor products of one block W (R x P, row-major, R <= 3):
- * dot[r] = W[r, :] th and, when t is not NULL, y = W' t (docs/performance.md, "Regressor
- * products with SIMD").  Where the compiler targets AVX2 with FMA (-march=native on most
- * x86-64 machines) four columns at a time in fused multiply-adds, each entry of W loaded once
- * for both products; elsewhere plain loops in the same order of columns. */
-static void scara4_table_controller_products(const double *W, int R, int P, const double *th, const double *t,
-                                  double *dot, double *y)
-{
-    int r, j = 0;
-#if SCARA4_TABLE_CONTROLLER_SIMD
-    __m256d acc[3];
-    for (r = 0; r < R; ++r) acc[r] = _mm256_setzero_pd();
-    for (; j + 4 <= P; j += 4) {
-        const __m256d th4 = _mm256_loadu_pd(th + j);
-        __m256d y4 = _mm256_setzero_pd();
-        for (r = 0; r < R; ++r) {
-            const __m256d w4 = _mm256_loadu_pd(W + r * P + j);
-            acc[r] = _mm256_fmadd_pd(w4, th4, acc[r]);
-            if (t != NULL) y4 = _mm256_fmadd_pd(w4, _mm256_set1_pd(t[r]), y4);
-        }
-        if (t != NULL) _mm256_storeu_pd(y + j, y4);
-    }
-    for (r = 0; r < R; ++r) {
-        double lane[4];
-        _mm256_storeu_pd(lane, acc[r]);
-        dot[r] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
-    }
-#else
-    for (r = 0; r < R; ++r) dot[r] = W[r * P] * th[0];
-    if (t != NULL) {
-        y[0] = W[0] * t[0];
-        for (r = 1; r < R; ++r) y[0] += W[r * P] * t[r];
-    }
-    j = 1;
-#endif
-    for (; j < P; ++j) {
-        for (r = 0; r < R; ++r) dot[r] += W[r * P + j] * th[j];
-        if (t != NULL) {
-            double yj = W[j] * t[0];
-            for (r = 1; r < R; ++r) yj += W[r * P + j] * t[r];
-            y[j] = yj;
-        }
-    }
-}
-
 int scara4_table_controller_step(const scara4_table_controller_gains *gains,
                     const scara4_table *table,
                     const long k,
@@ -319,14 +214,14 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
     {
         static const int rows[1] = { 2 };
         double dot[1];
-        scara4_table_controller_products(row + SCARA4_TABLE_W1, 1, 1, theta + 0, k_t1, dot, y + 0);
+        ahc_products(row + SCARA4_TABLE_W1, 1, 1, theta + 0, k_t1, dot, y + 0);
         for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
     }
     /* product W2 (3 x 7): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
     {
         static const int rows[3] = { 0, 1, 3 };
         double dot[3];
-        scara4_table_controller_products(row + SCARA4_TABLE_W2, 3, 7, theta + 1, k_t2, dot, y + 1);
+        ahc_products(row + SCARA4_TABLE_W2, 3, 7, theta + 1, k_t2, dot, y + 1);
         for (i = 0; i < 3; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
     }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */

@@ -1,21 +1,22 @@
-{{ preamble }}
-"""C backend of robot {{ name }}: compile the generated C once, cache it, load it with ctypes.
+# copied verbatim by ahcgen from ahcgen/package_runtime/_cbackend.py into every generated package; do not edit
+"""C backend of a generated package: compile the generated C once, cache it, load it with
+ctypes.  What varies per robot (NAME, SOURCES) is read from the generated ``_build_info.py``.
 
     from ._cbackend import library
-    lib = library()          # ctypes.CDLL of lib{{ name }}.so
+    lib = library()          # ctypes.CDLL of lib<NAME>.so
 
 The shared library is built from every c/*.c of this package except the example main.c
 (one compiler process per source, in parallel, then one link),
 with ``$CC`` (default ``gcc``) ``-std=c99 -O2 -fPIC -shared`` plus the flags in
 ``$AHCGEN_CFLAGS``, and cached in ``$AHCGEN_CACHE`` (default ``~/.cache/ahcgen``) under
-``<sha256 of the sources, compiler and flags>/lib{{ name }}.so``.  The compiler writes to a
+``<sha256 of the sources, compiler and flags>/lib<NAME>.so``.  The compiler writes to a
 temporary name in that directory which is then renamed into place, so concurrent processes
 are safe; each process loads the library once.
 
     from ._cbackend import extension
-    ext = extension()        # the module _{{ name }}_ext, or None
+    ext = extension()        # the module _<NAME>_ext, or None
 
-The CPython extension module ``_{{ name }}_ext`` (pyext/{{ name }}_pyext.c: one function per
+The CPython extension module ``_<NAME>_ext`` (pyext/<NAME>_pyext.c: one function per
 controller calling ``<prefix>_step`` directly, no ctypes) is built the same way into the
 same cache directory from the same object files plus its own source, compiled with
 Python's and numpy's include directories; it is cached under
@@ -40,9 +41,24 @@ import threading
 import warnings
 from pathlib import Path
 
-NAME = "{{ name }}"
-#: C sources compiled into the library (main.c is the stand-alone example, not part of it)
-SOURCES = {{ sources }}
+
+def _read_build_info():
+    """NAME (the robot's) and SOURCES (the C sources of its library) from _build_info.py
+    beside this file: imported from the package, or, with this file loaded on its own
+    (importlib's spec_from_file_location, as the tests do), read from the file."""
+    try:
+        from ._build_info import NAME, SOURCES
+    except ImportError:  # no parent package
+        path = Path(__file__).resolve().parent / "_build_info.py"
+        spec = importlib.util.spec_from_file_location("_ahcgen_build_info", str(path))
+        info = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(info)
+        NAME, SOURCES = info.NAME, info.SOURCES
+    return NAME, tuple(SOURCES)
+
+
+NAME, SOURCES = _read_build_info()
+
 BASE_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
 LIBS = ("-lm",)
 
@@ -54,6 +70,8 @@ _EXTENSION_ERROR = ""
 #: the extension's source (not in c/: it needs Python's headers, c/Makefile and plain C99 builds do not)
 EXT_SOURCE = "pyext/%s_pyext.c" % NAME
 EXT_MODULE = "_%s_ext" % NAME
+#: the extension's static helpers, included by its source
+EXT_HEADER = "pyext/ahc_pyext.h"
 
 
 def _manifest_sources():
@@ -237,14 +255,15 @@ def _numpy_include():
 
 
 def _extension_target(target_dir):
-    """<library's cache dir>/py-<digest>/_{{ name }}_ext<EXT_SUFFIX>: the digest covers the
-    extension's source, Python's version, ABI and include directory, numpy's version and
+    """<library's cache dir>/py-<digest>/_<NAME>_ext<EXT_SUFFIX>: the digest covers the
+    extension's source and its header, Python's version, ABI and include directory, numpy's version and
     include directory (the library's digest covers the rest)."""
     import numpy
 
     h = hashlib.sha256()
-    data = _source_bytes(EXT_SOURCE)
-    h.update(b"ext\0%d\0" % len(data) + data)
+    for rel in (EXT_SOURCE, EXT_HEADER):
+        data = _source_bytes(rel)
+        h.update(b"ext\0%d\0" % len(data) + data)
     for part in (sysconfig.get_config_var("EXT_SUFFIX") or ".so", sysconfig.get_config_var("SOABI") or "",
                  python_include(), numpy.__version__, _numpy_include()):
         h.update(b"\0" + str(part).encode())
@@ -283,7 +302,7 @@ def extension_path():
 
 
 def extension():
-    """The extension module _{{ name }}_ext, built and loaded once per process; None where it
+    """The extension module _<NAME>_ext, built and loaded once per process; None where it
     is disabled ($AHCGEN_C_EXTENSION=0), Python's headers are missing, or it failed to build
     or load (extension_error() then says why, and a RuntimeWarning said so once)."""
     global _EXTENSION, _EXTENSION_ERROR
