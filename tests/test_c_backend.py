@@ -233,6 +233,11 @@ def test_make_builds_and_runs_the_example(cbuilt, name, tmp_path):
     r = subprocess.run(["./example", str(tmp_path / "missing.bin")], cwd=tmp_path / "c",
                        capture_output=True, text=True, timeout=60)
     assert r.returncode != 0
+    if hasattr(os, "mkfifo"):  # a FIFO is refused at once, not waited on (the timeout would fire)
+        os.mkfifo(tmp_path / "fifo.bin")
+        r = subprocess.run(["./example", str(tmp_path / "fifo.bin")], cwd=tmp_path / "c",
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode != 0 and "fifo.bin" in r.stderr, r.stdout + r.stderr
     r = subprocess.run(["make", "clean"], cwd=tmp_path / "c", capture_output=True, text=True, env=env)
     assert r.returncode == 0 and not list((tmp_path / "c").glob("*.o"))
     assert not (tmp_path / "c" / "example").exists()
