@@ -647,7 +647,7 @@ def test_unexpected_library_error_while_loading_is_one_line(tmp_path, monkeypatc
     def broken(*_args, **_kwargs):
         raise np.linalg.LinAlgError("Singular matrix")
 
-    monkeypatch.setattr(load_module._Loader, "trajectory", broken)
+    monkeypatch.setattr(load_module, "read_trajectory", broken)
     with pytest.raises(InputError) as info:
         load_robot(path)
     assert info.value.key == "trajectory" and "LinAlgError" in info.value.problem
