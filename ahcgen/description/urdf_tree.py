@@ -10,6 +10,7 @@ joint, no cycle, one root link, and (given ``root`` and ``tip``) both links of t
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 
 from ahcgen.errors import AhcgenError
 
@@ -33,30 +34,33 @@ def _single_link(joint: ET.Element, name: str, role: str) -> str:
     return link
 
 
+#: the refusal of a name given twice, by element
+_TWICE = {"link": "link {!r} is defined twice", "joint": "joint {!r}: the joint name is used twice"}
+
+
+def _unique_names(root: ET.Element, tag: str) -> Iterator[tuple[ET.Element, str]]:
+    """(element, name) of each <tag> child of <robot>, in file order, as they are reached:
+    TreeError for one without a name or with the name of an earlier one."""
+    seen: set[str] = set()
+    for element in root.findall(tag):
+        name = element.get("name")
+        if not name:
+            raise TreeError("file", f"a <{tag}> has no name")
+        if name in seen:
+            raise TreeError("file", _TWICE[tag].format(name))
+        seen.add(name)
+        yield element, name
+
+
 def tree_parents(root: ET.Element) -> tuple[dict[str, tuple[str, str]], list[str]]:
     """(child link -> (joint name, parent link), the links in file order) of a URDF's
     <robot> element; TreeError for anything that is not a tree."""
-    links: list[str] = []
-    seen_links: set[str] = set()
-    for link in root.findall("link"):
-        name = link.get("name")
-        if not name:
-            raise TreeError("file", "a <link> has no name")
-        if name in seen_links:
-            raise TreeError("file", f"link {name!r} is defined twice")
-        seen_links.add(name)
-        links.append(name)
+    links = [name for _, name in _unique_names(root, "link")]
+    seen_links = set(links)
     if not links:
         raise TreeError("file", "the URDF has no <link>")
     parent_of: dict[str, tuple[str, str]] = {}
-    joint_names: set[str] = set()
-    for joint in root.findall("joint"):
-        name = joint.get("name")
-        if not name:
-            raise TreeError("file", "a <joint> has no name")
-        if name in joint_names:
-            raise TreeError("file", f"joint {name!r}: the joint name is used twice")
-        joint_names.add(name)
+    for joint, name in _unique_names(root, "joint"):
         parent = _single_link(joint, name, "parent")
         child = _single_link(joint, name, "child")
         for role, link in (("parent", parent), ("child", child)):
