@@ -2,15 +2,12 @@
 (``ahcgen build`` renders it, ``ahcgen flops`` counts it, ``ahcgen simulate`` builds on it).
 
 robot.yaml -> RobotSpec (description/) -> ConstrainedModel (symbolic/) -> base-parameter
-regressors -> the model kernels and the controllers (controllers/), then one validation of
-what only the derivation can tell (e.g. the length of a Gamma list) before any rendering."""
+regressors -> the model kernels and the controllers (controllers/), then the checks that
+only the derivation can make (ahcgen/model_checks.py) before any rendering."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Callable
-
-import numpy as np
-
 
 from .controllers import CONTROLLERS
 from .controllers import force_law
@@ -19,8 +16,9 @@ from .controllers.force_law import ForceGains
 from .controllers.model import Regressors, base_regressors, model_kernels
 from .description.schema import PAPER, RobotSpec
 from .gains.along import AlongTrajectory, DesiredPath, along_trajectory, desired_path
-from .gains.resolve import check_sections, gamma_diagonal, resolve_gains
+from .gains.resolve import check_sections, resolve_gains
 from .kernel import Kernel
+from .model_checks import check_conditioning, check_derivation
 from .symbolic.reduced import ConstrainedModel, derive as derive_model
 
 Progress = Callable[[str], None]
@@ -77,39 +75,5 @@ def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     if force.design:
         progress(f"{spec.name}: {force.design}")
     d = Derivation(spec, model, reg, kernels, controllers, force, path, along)
-    validate(d)
+    check_derivation(d)  # ahcgen/model_checks.py
     return d
-
-
-def check_conditioning(spec: RobotSpec, form, path: DesiredPath, progress: Progress = quiet) -> None:
-    """The dependent joints' hold on the constraint along the desired motion, for every form:
-    InputError below constraint.min_conditioning (ahcgen/motion/conditioning.py)."""
-    from .gains.along import sample_ticks
-    from .motion import conditioning
-
-    ticks = sample_ticks(len(path.config))
-    J = conditioning.jacobians(form, np.asarray(path.config[ticks]))
-    if not np.isfinite(J).all():
-        return  # the trajectory leaves the constraint's domain: the table names the first tick
-    cond = conditioning.along(J, spec.constraint.dependent, ticks * float(spec.trajectory.dt))
-    names = ", ".join(spec.joint_names[j] for j in spec.constraint.dependent)
-    progress(f"{spec.name}: conditioning of the dependent joints ({names}) along the trajectory: "
-             f"sigma_min(J1)/sigma_max(J) >= {cond.relative:.3g} (at t = {cond.relative_t:.6g} s; "
-             f"constraint.min_conditioning = {spec.constraint.min_conditioning:g})")
-    conditioning.check(spec, cond, names)
-    if spec.constraint.surface is not None and spec.trajectory.task is None:
-        # phi > 0 is free space (a task trajectory is refused otherwise, motion/resolve.py)
-        from .motion.resolve import free_side
-
-        side = free_side(spec, None, np.asarray(path.config[0]))
-        if side is not None:
-            i, value = side
-            progress(f"{spec.name}: warning: constraint.surface.phi[{i}]: the robot's side at t = 0 has phi = "
-                     f"{value:.3g} < 0, but phi > 0 is free space (f > 0 pushes the tool into the surface); "
-                     f"if the robot approaches from there, write it as -({spec.constraint.surface.phi[i]})")
-
-
-def validate(d: Derivation) -> None:
-    """Input checks that need the derivation's sizes, before anything is rendered."""
-    for c in d.controllers.values():
-        gamma_diagonal(d.spec, c)  # the Gamma list's length against the controller's parameters

@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from ahcgen.description.schema import (Inertia, Joint, PRISMATIC, REVOLUTE, freeze_mat,
                                        freeze_vec)
-from ahcgen.description.urdf_text import (MAX_URDF_BYTES, UrdfError, check_numbers, one_line,  # noqa: F401
+from ahcgen.description.urdf_text import (MAX_URDF_BYTES, MIN_AXIS, UrdfError, check_numbers, one_line,  # noqa: F401
                                           read_urdf_text, urdf_joint_types)
 from ahcgen.description.urdf_tree import TreeError, check_tree
 
