@@ -9,7 +9,8 @@ import ast
 import math
 
 from ahcgen.description.expression_syntax import (BINARY, CONSTANTS, FUNCTIONS, MAX_LITERAL_EXPONENT, MAX_MAGNITUDE,
-                                                  NAMED_REFUSALS, literal_value, number, parse_tree, refuse_literal)
+                                                  NAMED_REFUSALS, dispatch, literal_value, number, parse_tree,
+                                                  refuse_literal)
 from ahcgen.errors import ExpressionError
 from ahcgen.functions import BY_NAME
 
@@ -43,26 +44,16 @@ class FloatEvaluator:
 
     def build(self, node: ast.AST) -> float:
         try:
-            return _checked(self._build(node))
+            return _checked(dispatch(self, node))
         except (OverflowError, ZeroDivisionError, ValueError) as exc:
             raise ExpressionError(f"cannot evaluate: {math_reason(exc)}") from None
 
-    def _build(self, node: ast.AST) -> float:
-        if isinstance(node, ast.Constant):
-            refuse_literal(node)
-            return _checked(float(number(node.value)))
-        if isinstance(node, ast.Name):
-            return self._name(node.id)
-        if isinstance(node, ast.UnaryOp):
-            return self._unary(node)
-        if isinstance(node, ast.BinOp):
-            return self._binop(node)
-        if isinstance(node, ast.Call):
-            return self._call(node)
-        what = NAMED_REFUSALS.get(type(node), f"unsupported syntax ({type(node).__name__})")
-        raise ExpressionError(f"{what} not allowed")
+    def _constant(self, node: ast.Constant) -> float:
+        refuse_literal(node)
+        return _checked(float(number(node.value)))
 
-    def _name(self, name: str) -> float:
+    def _name(self, node: ast.Name) -> float:
+        name = node.id
         if name in CONSTANTS:
             return float(CONSTANTS[name])
         if name in FUNCTIONS:

@@ -170,6 +170,21 @@ def literal_value(node: ast.AST) -> float | None:
     return None
 
 
+#: the node kinds of the grammar -> the walker's method for each
+_METHODS = {ast.Constant: "_constant", ast.Name: "_name", ast.BinOp: "_binop", ast.UnaryOp: "_unary",
+            ast.Call: "_call"}
+
+
+def dispatch(walker, node: ast.AST):
+    """``walker``'s method for the kind of ``node`` (the sympy builder and the evaluator of
+    constants walk the same grammar); any other node is refused, named when it has a name."""
+    method = _METHODS.get(type(node))
+    if method is None:
+        what = NAMED_REFUSALS.get(type(node), f"unsupported syntax ({type(node).__name__})")
+        raise ExpressionError(f"{what} not allowed")
+    return getattr(walker, method)(node)
+
+
 def refuse_literal(node: ast.Constant) -> None:
     """Refuse a literal other than an int or a float (strings, bytes, None, ...)."""
     if isinstance(node.value, str):
@@ -182,4 +197,4 @@ def refuse_literal(node: ast.Constant) -> None:
 
 __all__ = ["MAX_TEXT_LENGTH", "MAX_NODES", "MAX_DEPTH", "MAX_CALL_DEPTH", "MAX_LITERAL_EXPONENT",
            "MAX_POWER_PRODUCT", "MAX_RESULT_BITS", "MAX_MAGNITUDE", "FUNCTIONS", "CONSTANTS", "RESERVED_NAMES",
-           "BINARY", "NAMED_REFUSALS", "parse_tree", "number", "literal_value", "refuse_literal"]
+           "BINARY", "NAMED_REFUSALS", "parse_tree", "number", "literal_value", "refuse_literal", "dispatch"]

@@ -23,7 +23,7 @@ from ahcgen.description.constant_eval import FloatEvaluator, evaluate_constant, 
 from ahcgen.description.expression_syntax import (BINARY, CONSTANTS, FUNCTIONS, MAX_CALL_DEPTH, MAX_DEPTH,
                                                   MAX_LITERAL_EXPONENT, MAX_MAGNITUDE, MAX_NODES,
                                                   MAX_POWER_PRODUCT, MAX_RESULT_BITS, MAX_TEXT_LENGTH,
-                                                  NAMED_REFUSALS, RESERVED_NAMES, literal_value, number,
+                                                  NAMED_REFUSALS, RESERVED_NAMES, dispatch, literal_value, number,
                                                   parse_tree, refuse_literal)
 from ahcgen.errors import ExpressionError
 
@@ -128,24 +128,14 @@ class _Builder:
         self.forbidden = forbidden
 
     def build(self, node: ast.AST) -> sympy.Expr:
-        if isinstance(node, ast.Constant):
-            return self._constant(node)
-        if isinstance(node, ast.Name):
-            return self._name(node.id)
-        if isinstance(node, ast.BinOp):
-            return self._binop(node)
-        if isinstance(node, ast.UnaryOp):
-            return self._unary(node)
-        if isinstance(node, ast.Call):
-            return self._call(node)
-        what = NAMED_REFUSALS.get(type(node), f"unsupported syntax ({type(node).__name__})")
-        raise ExpressionError(f"{what} not allowed")
+        return dispatch(self, node)
 
     def _constant(self, node: ast.Constant) -> sympy.Expr:
         refuse_literal(node)
         return number(node.value)
 
-    def _name(self, name: str) -> sympy.Expr:
+    def _name(self, node: ast.Name) -> sympy.Expr:
+        name = node.id
         if name in self.forbidden:
             raise ExpressionError(self.forbidden[name])
         if name in self.symbols:
