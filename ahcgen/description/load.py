@@ -21,7 +21,7 @@ import sympy
 
 from ahcgen.description.bounds import *  # noqa: F401,F403  (the input limits, re-exported)
 from ahcgen.description.bounds import DEFAULT_GRAVITY, MAX_DURATION, MAX_JOINTS, MAX_TICKS
-from ahcgen.description.document import read_bytes, read_document, read_gravity, read_name
+from ahcgen.description.document import ROBOT_NAME, read_bytes, read_document, read_gravity, read_name  # noqa: F401
 from ahcgen.description.reader import Reader
 from ahcgen.description.schema import FORCE_LAWS, PAPER, Contact, ForceLaw, Friction, RobotSpec
 from ahcgen.description.sections.constraint import read_constraint
@@ -29,6 +29,7 @@ from ahcgen.description.sections.contact import read_contact
 from ahcgen.description.sections.force_law import default_lift_off, read_force_law
 from ahcgen.description.sections.friction import read_friction, read_joint_friction
 from ahcgen.description.sections.gains import read_gains
+from ahcgen.description.sections.joint_names import JOINT_NAME  # noqa: F401 (re-exported)
 from ahcgen.description.sections.joints import read_joint_limits
 from ahcgen.description.sections.kinematics import read_kinematics
 from ahcgen.description.sections.lock import check_locked_not_dependent
