@@ -9,8 +9,8 @@ import ast
 import math
 
 from ahcgen.description.expression_syntax import (BINARY, CONSTANTS, FUNCTIONS, MAX_LITERAL_EXPONENT, MAX_MAGNITUDE,
-                                                  NAMED_REFUSALS, dispatch, literal_value, number, parse_tree,
-                                                  refuse_literal)
+                                                  called_function, dispatch, literal_value, number,
+                                                  parse_tree, refuse_literal)
 from ahcgen.errors import ExpressionError
 from ahcgen.functions import BY_NAME
 
@@ -83,13 +83,7 @@ class FloatEvaluator:
         return op(self.build(node.left), self.build(node.right))
 
     def _call(self, node: ast.Call) -> float:
-        if not isinstance(node.func, ast.Name):
-            what = NAMED_REFUSALS.get(type(node.func), "calling a computed value")
-            raise ExpressionError(f"{what} not allowed (only plain function names may be called)")
-        name = node.func.id
-        if name not in FUNCTIONS:
-            raise ExpressionError(
-                f"unknown function {name!r} (allowed: {', '.join(sorted(FUNCTIONS))})")
+        name = called_function(node)
         if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
             raise ExpressionError(f"only plain positional arguments allowed in {name}()")
         row = BY_NAME[name]

@@ -185,6 +185,18 @@ def dispatch(walker, node: ast.AST):
     return getattr(walker, method)(node)
 
 
+def called_function(node: ast.Call) -> str:
+    """The name of the whitelisted function a call calls (a computed callee or an unknown
+    name is refused)."""
+    if not isinstance(node.func, ast.Name):
+        what = NAMED_REFUSALS.get(type(node.func), "calling a computed value")
+        raise ExpressionError(f"{what} not allowed (only plain function names may be called)")
+    name = node.func.id
+    if name not in FUNCTIONS:
+        raise ExpressionError(f"unknown function {name!r} (allowed: {', '.join(sorted(FUNCTIONS))})")
+    return name
+
+
 def refuse_literal(node: ast.Constant) -> None:
     """Refuse a literal other than an int or a float (strings, bytes, None, ...)."""
     if isinstance(node.value, str):
@@ -197,4 +209,4 @@ def refuse_literal(node: ast.Constant) -> None:
 
 __all__ = ["MAX_TEXT_LENGTH", "MAX_NODES", "MAX_DEPTH", "MAX_CALL_DEPTH", "MAX_LITERAL_EXPONENT",
            "MAX_POWER_PRODUCT", "MAX_RESULT_BITS", "MAX_MAGNITUDE", "FUNCTIONS", "CONSTANTS", "RESERVED_NAMES",
-           "BINARY", "NAMED_REFUSALS", "parse_tree", "number", "literal_value", "refuse_literal", "dispatch"]
+           "BINARY", "NAMED_REFUSALS", "parse_tree", "number", "literal_value", "refuse_literal", "dispatch", "called_function"]

@@ -23,8 +23,8 @@ from ahcgen.description.constant_eval import FloatEvaluator, evaluate_constant, 
 from ahcgen.description.expression_syntax import (BINARY, CONSTANTS, FUNCTIONS, MAX_CALL_DEPTH, MAX_DEPTH,
                                                   MAX_LITERAL_EXPONENT, MAX_MAGNITUDE, MAX_NODES,
                                                   MAX_POWER_PRODUCT, MAX_RESULT_BITS, MAX_TEXT_LENGTH,
-                                                  NAMED_REFUSALS, RESERVED_NAMES, dispatch, literal_value, number,
-                                                  parse_tree, refuse_literal)
+                                                  RESERVED_NAMES, called_function, dispatch, literal_value,
+                                                  number, parse_tree, refuse_literal)
 from ahcgen.errors import ExpressionError
 
 
@@ -180,13 +180,7 @@ class _Builder:
         raise ExpressionError(f"operator {type(node.op).__name__} not allowed")
 
     def _call(self, node: ast.Call) -> sympy.Expr:
-        if not isinstance(node.func, ast.Name):
-            what = NAMED_REFUSALS.get(type(node.func), "calling a computed value")
-            raise ExpressionError(f"{what} not allowed (only plain function names may be called)")
-        name = node.func.id
-        if name not in FUNCTIONS:
-            raise ExpressionError(
-                f"unknown function {name!r} (allowed: {', '.join(sorted(FUNCTIONS))})")
+        name = called_function(node)
         if node.keywords:
             raise ExpressionError(f"keyword arguments not allowed in {name}()")
         if any(isinstance(a, ast.Starred) for a in node.args):
