@@ -11,10 +11,11 @@ from ahcgen.controllers import CONTROLLERS
 
 def _parse_gain(text: str):
     """NAME=VALUE with VALUE a number or a comma-separated diagonal."""
+    from ahcgen.description.schema import FORCE_LAW_GAIN_NAMES, GAIN_NAMES
     from ahcgen.errors import InputError
 
     name, sep, value = text.partition("=")
-    names = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho", "Ki", "f_max", "lift_off")  # checks.check_gain: whose
+    names = GAIN_NAMES + FORCE_LAW_GAIN_NAMES  # checks.check_gain: whose
     if not sep or name.strip() not in names:
         raise InputError("simulate", "--gain", f"expected NAME=VALUE with NAME one of {' '.join(names)}, got {text!r}")
     try:

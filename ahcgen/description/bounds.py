@@ -4,7 +4,7 @@ one names it.  The section readers (description/sections/) import them from here
 from __future__ import annotations
 
 from ahcgen.description.limits import LIMIT_KEYS
-from ahcgen.description.schema import FRICTION_KINDS
+from ahcgen.description.schema import FRICTION_KINDS, GAIN_NAMES
 
 MAX_YAML_BYTES = 100_000
 #: characters of robot.yaml's name (the output folder, the generated C prefix)
@@ -26,7 +26,6 @@ MAX_GRAVITY = 1e3  # m/s^2, every component
 MAX_GAIN = 1e9  # every gain entry (kr, Kv, Kp, Kf, Gamma, sigma, rho)
 #: smallest positive gain entry: the generated code divides by Gamma (its inverse stays finite)
 MIN_GAIN = 1e-9
-GAIN_NAMES = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
 MAX_BANDWIDTH = 1e6  # rad/s, gains.auto.bandwidth
 MIN_BANDWIDTH = 1e-3  # rad/s: the gains scale with its square
 #: samples of the trajectory checked at load time (the build checks every tick)

@@ -184,6 +184,9 @@ class Gains:
 #: the gains robot.yaml can give, in the order of :class:`Gains`' value fields (docs/gains.md):
 #: the one list the loader, the resolver and the controllers' signatures read
 GAIN_NAMES = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho")
+#: the integral force law's gains (:class:`ForceLaw`), which ``simulate --gain`` and a sweep's
+#: ``gain.<K>`` also take
+FORCE_LAW_GAIN_NAMES = ("Ki", "f_max", "lift_off")
 
 
 @dataclass(frozen=True)
@@ -319,5 +322,5 @@ def freeze_mat(a) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(x) for x in row) for row in np.asarray(a, dtype=float))
 
 
-__all__ = ["GAIN_NAMES", "Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "AutoGains", "Contact", "ForceLaw", "FORCE_LAWS", "PAPER", "INTEGRAL", "Friction", "FRICTION_KINDS", "RobotSpec", "GainValue",
+__all__ = ["GAIN_NAMES", "FORCE_LAW_GAIN_NAMES", "Inertia", "Joint", "Constraint", "Surface", "OMEGA", "SURFACE", "X", "Y", "Z", "Trajectory", "Gains", "AutoGains", "Contact", "ForceLaw", "FORCE_LAWS", "PAPER", "INTEGRAL", "Friction", "FRICTION_KINDS", "RobotSpec", "GainValue",
            "gain_matrix", "freeze_vec", "freeze_mat", "REVOLUTE", "PRISMATIC", "JOINT_KINDS", "T"]

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ahcgen.description.schema import FORCE_LAW_GAIN_NAMES
+from ahcgen.description.schema import GAIN_NAMES as SCHEMA_GAIN_NAMES
 from ahcgen.errors import InputError
 
 SCALES = ("lin", "log", "grid", "loggrid")
@@ -29,7 +31,7 @@ OPTION_FIELDS = {"param-scale": "param_scale", "initial-error": "initial_error",
                  "kf": "kf", "substeps": "substeps"}
 INTEGER_NAMES = ("substeps",)
 #: gains a campaign can vary as gain.<K> (a scalar: that times identity)
-GAIN_NAMES = ("kr", "Kv", "Kp", "Kf", "Gamma", "sigma", "rho", "Ki", "f_max", "lift_off")
+GAIN_NAMES = SCHEMA_GAIN_NAMES + FORCE_LAW_GAIN_NAMES
 MAX_RUNS = 1_000_000
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _VARY = re.compile(rf"^([A-Za-z][A-Za-z0-9_.\-]*)=({_NUMBER}):({_NUMBER})(?::([a-z]+))?$")
