@@ -115,6 +115,7 @@ class Measured:
     ddq2r: ca.SX
     s: ca.SX  # dq2 - dq2r = dq2~ + kr q2~
     K: ca.SX  # J1' [Kf (lambda - lambda_d) - lambda (+ sat(Ki z))]   (3.5), docs/theory.md 9.3
+    EK: ca.SX  # E' K, from the bracket at once: on a surface E' J1' = -J2' (no J1^-1)  (3.6)
     z: ca.SX | None = None  # the integral force law's state (None: the paper's law)
     dz: ca.SX | None = None  # its rate
     force_gains: tuple[tuple[str, ca.SX], ...] = ()  # the force law's gains besides Kf
@@ -162,11 +163,13 @@ def measured(cm: ConstrainedModel, q2d: ca.SX, dq2d: ca.SX, ddq2d: ca.SX, lam_d:
     # (3.5), (3.17); on a surface lam is the force f in newtons and K = J1' [Kf (f - f_d) - f]
     # (docs/theory.md): force_map is the identity for an explicit Omega; the integral law adds
     # sat(Ki z) inside the bracket (docs/theory.md section 9.3)
-    (force_map,) = ca.substitute([cm.ck.force_map], [cm.config], [cm.ck.config_of(q)])
+    force_map, force_map2 = ca.substitute([cm.ck.force_map, cm.ck.force_map2], [cm.config],
+                                          [cm.ck.config_of(q)])
     b = force_law.bracket(cm.spec, g["Kf"], lam, lam_d, g)
     K = ca.mtimes(force_map, b.u)
+    EK = ca.mtimes(force_map2, b.u)  # = E' K
     fg = tuple((k, g[k]) for k in force_law.gain_names(cm.spec))
-    return Measured(q, dq, lam, q2, dq2, q2_err, dq2r, ddq2r, s, K, b.z, b.dz, fg)
+    return Measured(q, dq, lam, q2, dq2, q2_err, dq2r, ddq2r, s, K, EK, b.z, b.dz, fg)
 
 
 def on_model(cm: ConstrainedModel, exprs: list[ca.SX], x: Measured, v: ca.SX, u: ca.SX) -> list[ca.SX]:

@@ -48,7 +48,7 @@ def certainty_equivalence(cm: ConstrainedModel, reg: Regressors, gain_names: tup
     y = adaptation(W1, W2, E, x) if adaptation is not None else None
     feedback = (ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err))
     tau1 = W1t + x.K  # (3.5)
-    tau2 = W2t - ca.mtimes(E.T, x.K) - feedback[0] - feedback[1]  # (3.6)
+    tau2 = W2t - x.EK - feedback[0] - feedback[1]  # (3.6)
     tau = assemble(cm.spec, tau1, tau2)
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
                ("ddq2d", ddq2d), ("lam_d", lam_d), ("theta", theta)) + x.force_signals()
@@ -62,7 +62,7 @@ def product_split(cm: ConstrainedModel, ce: CertaintyEquivalence, name: str, doc
     ``t``), and the product blocks (docs/performance.md, "Regressor products with SIMD"):
     tau1 = W1 theta1 + K (3.5), tau2 = W2 theta2 - (E' K + Kv s + Kp q2~) (3.6)."""
     x = ce.x
-    pre2 = ca.mtimes(ce.E.T, x.K) + ce.feedback[0] + ce.feedback[1]
+    pre2 = x.EK + ce.feedback[0] + ce.feedback[1]
     p1, p2 = ce.W1.shape[1], ce.W2.shape[1]
     return split_products(cm, name, doc + " Without the regressor products (looped in the C step).",
                           list(ce.signals + ce.gains), (x.K, pre2), (ce.W1, ce.W2), (p1, p2), t,

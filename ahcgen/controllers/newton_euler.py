@@ -41,7 +41,7 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
         tau_r, w = joint_friction(spec, m_hat, tau_r, w, dq_full, dqr, ddqr_rho)
     tau1r, tau2r = split_rows(spec, tau_r)
     # C3) (3.17)-(3.18)
-    tau = assemble(spec, tau1r + x.K, tau2r - ca.mtimes(E.T, x.K))
+    tau = assemble(spec, tau1r + x.K, tau2r - x.EK)
     y = -ca.vertcat(*w)  # d/dt m_hat_i = -Gamma_i^-1 w_i
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
                ("ddq2d", ddq2d), ("lam_d", lam_d), ("m_hat", m_hat)) + x.force_signals()

@@ -31,7 +31,7 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     feedback = (ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err),
                 g["sigma"] * ca.sumsqr(x.q2_err) * x.s)
     tau1 = W1t + x.K  # (3.11)
-    tau2 = W2t - ca.mtimes(E.T, x.K) - feedback[0] - feedback[1] - feedback[2]  # (3.12)
+    tau2 = W2t - x.EK - feedback[0] - feedback[1] - feedback[2]  # (3.12)
     tau = assemble(cm.spec, tau1, tau2)
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("theta", theta), *x.force_signals(),
                ("q2d", q2d), ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1), ("W2", W2))
@@ -49,7 +49,7 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     small, products = None, ()
     if "table" in base.LOOP_PRODUCTS and not any(coulomb_positions(cm.spec, b) for b in (reg.base1, reg.base2)):
         # tau1 = W1 theta1 + K (3.11), tau2 = W2 theta2 - (E' K + Kv s + Kp q2~ + sigma |q2~|^2 s) (3.12)
-        pre2 = ca.mtimes(E.T, x.K) + feedback[0] + feedback[1] + feedback[2]
+        pre2 = x.EK + feedback[0] + feedback[1] + feedback[2]
         small, products = split_products(
             cm, "table", kernel.doc + " Without the products with the row (looped in the C step).",
             list(signals + gains), (x.K, pre2), ("W1", "W2"), (p1, p2),

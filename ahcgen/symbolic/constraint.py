@@ -112,6 +112,10 @@ class ConstraintForm:
     E: ca.SX  # (n-m) x m                                                         (2.2)
     F: ca.SX  # (n-m) x m, dE/dt along dq = X dq2                                (2.2)
     force_map: ca.SX  # (n-m) x (n-m): lambda = force_map @ (measured force)
+    #: m x (n-m): E' force_map, the independent joints' share -E' lambda of the force term
+    #: (3.6), (3.12), (3.18) as one product with the measured force (on a surface E' J1' =
+    #: -J2' exactly: no J1^-1 on the force path)
+    force_map2: ca.SX
     functions: tuple[ModelFunction, ...] = field(default=())
     #: docstrings of the generated E and F
     derivative_docs: tuple[str, str] = ("", "")
@@ -179,7 +183,7 @@ def explicit_constraint(spec: RobotSpec) -> ExplicitConstraint:
                                (("q2", q2),), (("omega", omega),)),)
     docs = ("E = dOmega/dq2, (n-m) x m (2.2).", "F = dE/dt = sum_j dE/dq2_j dq2_j, (n-m) x m (2.2).")
     return ExplicitConstraint(spec, OMEGA, q2, "q2", dq2, assemble(spec, omega, q2), E, F,
-                              ca.SX.eye(spec.n - m), functions, docs, omega=omega)
+                              ca.SX.eye(spec.n - m), E.T, functions, docs, omega=omega)
 
 
 # ---------------------------------------------------------------------------------------
@@ -311,7 +315,7 @@ def surface_constraint(spec: RobotSpec) -> SurfaceConstraint:
     )
     docs = ("E = -J1^-1 J2 at q on the surface (implicit function theorem), (n-m) x m.",
             "F = dE/dt = -J1^-1 (dJ1/dt E + dJ2/dt) along dq = X dq2, (n-m) x m.")
-    return SurfaceConstraint(spec, SURFACE, q, "q", dq2, q, E, F, J1.T, functions, docs, 0.5,
+    return SurfaceConstraint(spec, SURFACE, q, "q", dq2, q, E, F, J1.T, -J2.T, functions, docs, 0.5,
                              phi=phi, point=point, Jp=Jp, J1=J1, newton_step=step)
 
 
