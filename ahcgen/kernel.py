@@ -95,10 +95,15 @@ def _shape(x) -> tuple[int, int]:
 
 
 def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
-                outputs: list[tuple[str, ca.SX]], matrices: tuple[str, ...] = ()) -> Kernel:
+                outputs: list[tuple[str, ca.SX]], matrices: tuple[str, ...] = (),
+                reassociate: bool = False) -> Kernel:
     """CSE the outputs and copy casadi's instruction list.  Inputs are SX symbol vectors or
     matrices (row-major element order in the generated code); outputs any SX matrices;
-    outputs named in ``matrices`` are matrices even with one column (e.g. a (1, 1) E)."""
+    outputs named in ``matrices`` are matrices even with one column (e.g. a (1, 1) E).
+    ``reassociate`` (the controllers' ticks) adds the two rewrites that change a result in
+    its last bits, not bit for bit casadi's evaluation: one reciprocal per shared
+    denominator (_shared_reciprocals) and chains of constant additions folded
+    (_fold_constant_chains); docs/performance.md, "Reciprocals and constant chains"."""
     # row-major flattening; a sparse input (a diagonal gain) is the vector of its nonzeros
     in_sx = [ca.vec(x.T) if x.is_dense() else ca.vertcat(*x.nonzeros()) for _, x in inputs]
     out_sx = [ca.vec(ca.densify(x).T) for _, x in outputs]
@@ -108,6 +113,8 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
     body, results = _instructions(name, fun)
     body = _drop_dead(body, results)
     body, results = _fold_negations(body, results)
+    if reassociate:
+        body = _shared_reciprocals(body, results)
     return Kernel(name, doc, tuple(Port(n, _shape(x) if x.is_dense() else (x.nnz(), 1)) for n, x in inputs),
                   tuple(Port(n, _shape(x), n in matrices or _shape(x)[1] > 1) for n, x in outputs), tuple(body),
                   tuple(tuple(r) for r in results))
@@ -299,3 +306,72 @@ def _fold_negations(body: list[Instr], results):
     results = tuple(tuple(None if r is None else g.real(r) for r in res) for res in results)
     new_body = g.new_consts + [g.defs[w] for w in order if w not in g.alias]
     return _drop_dead(new_body, results), results
+
+
+# ---------------------------------------------------------------------------------------
+# Reassociations (docs/performance.md, "Reciprocals and constant chains"): each changes a
+# value by at most a rounding or two, so only the controllers' ticks ask for them
+# (make_kernel's ``reassociate``); the printers and counters read the result as any body.
+
+def _const_term(g: _Graph, ins: Instr) -> tuple[int, float] | None:
+    """(x, c) with ins = x + c, for ``x + c``, ``c + x`` and ``x - c`` (c a constant), else None."""
+    if ins.op != "binop" or ins.symbol not in ("+", "-"):
+        return None
+    a, b = ins.args
+    if g.defs[b].op == "const" and g.defs[a].op != "const":
+        return a, (g.defs[b].value if ins.symbol == "+" else -g.defs[b].value)
+    if ins.symbol == "+" and g.defs[a].op == "const" and g.defs[b].op != "const":
+        return b, g.defs[a].value
+    return None
+
+
+def _fold_constant_chains(body: list[Instr], results) -> list[Instr]:
+    """``t = x + c1; u = t + c2`` with t read only by u becomes ``u = x + (c1 + c2)`` (also
+    with subtractions of constants): the constant offsets of a chain's placements summed
+    once at build time instead of one addition each per tick."""
+    g = _Graph.of(body, results)
+    order = [ins.out for ins in body]
+    gone: set[int] = set()
+    for w in order:
+        term = _const_term(g, g.defs[w])
+        if term is None:
+            continue
+        x, c = term
+        inner = _const_term(g, g.defs[x])
+        if inner is None or g.uses[x] != 1:
+            continue
+        x2, c2 = inner
+        total = c + c2
+        ins = g.defs[w]
+        for a in ins.args:
+            g.uses[a] -= 1
+        gone.add(x)
+        g.uses[x2] += 1
+        k = g.constant(abs(total))
+        g.uses[k] += 1
+        g.rewrite(ins, op="binop", symbol="+" if total >= 0 else "-", args=(x2, k))
+    new_body = g.new_consts + [g.defs[w] for w in order if w not in gone]
+    return _drop_dead(new_body, results)
+
+
+def _shared_reciprocals(body: list[Instr], results) -> list[Instr]:
+    """Divisions ``x_k / d`` by one denominator d, two or more of them: one reciprocal
+    ``r = 1/d`` placed before the first, and each division a product ``x_k * r``
+    (a multiply instead of a division on the critical path of, e.g., E = -J1^-1 J2)."""
+    dens = Counter(ins.args[1] for ins in body if ins.op == "binop" and ins.symbol == "/")
+    shared = {d for d, k in dens.items() if k >= 2}
+    if not shared:
+        return body
+    slot = max((ins.out for ins in body), default=-1) + 1
+    recip: dict[int, int] = {}
+    out: list[Instr] = []
+    for ins in body:
+        if ins.op == "binop" and ins.symbol == "/" and ins.args[1] in shared:
+            d = ins.args[1]
+            if d not in recip:
+                recip[d] = slot
+                out.append(Instr("inv", slot, (d,), "1/"))
+                slot += 1
+            ins = ins._replace(symbol="*", args=(ins.args[0], recip[d]))
+        out.append(ins)
+    return out

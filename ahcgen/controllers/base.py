@@ -194,7 +194,7 @@ def split_products(cm: ConstrainedModel, name: str, doc: str, inputs: list[tuple
     names = ("W1", "W2")
     outputs += [(nm, w) for nm, w in zip(names, W) if not isinstance(w, str)]
     outputs += list(force_outputs)
-    kernel = make_kernel(name, doc, inputs, outputs, matrices=names)
+    kernel = make_kernel(name, doc, inputs, outputs, matrices=names, reassociate=True)
     p1, p2 = theta_sizes
     products = (
         Product("W1", (nd, p1), tuple(dep), False, (0, p1), "t1" if t is not None else None,

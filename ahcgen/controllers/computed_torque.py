@@ -21,7 +21,8 @@ def computed_torque_controller(cm: ConstrainedModel, reg: Regressors) -> Control
     y = ca.SX.zeros(p1 + p2)  # no adaptation
     signals, gains = ce.signals, ce.gains
     kernel = make_kernel("computed_torque", "Computed-torque hybrid controller, (3.4)-(3.6) with a fixed "
-                         "theta: tau, and y = 0 (no adaptation).", list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
+                         "theta: tau, and y = 0 (no adaptation).", list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()],
+                         reassociate=True)
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, x.ddq2r, E)), ("regressor", (W1, W1t, W2t)),
               ("feedback", feedback), ("force", (tau, y, *x.force_results())))
     small, products = None, ()

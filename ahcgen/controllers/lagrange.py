@@ -82,7 +82,8 @@ def lagrange_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     signals, gains = ce.signals, ce.gains
     kernel = make_kernel("lagrange", "Lagrange adaptive hybrid controller (3.4)-(3.7): tau and "
                          "y = -w(q2, dq2, dq2r, ddq2r) s, so that d/dt theta_hat = Gamma^-1 y.",
-                         list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
+                         list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()],
+                         reassociate=True)
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, x.ddq2r, E)), ("regressor", (W1, W1t, W2t)),
               ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y, *x.force_results())))
     small, products = None, ()

@@ -49,7 +49,7 @@ def newton_euler_controller(cm: ConstrainedModel, reg=None) -> Controller:
     kernel = make_kernel("newton_euler", "Newton-Euler adaptive hybrid controller C1)-C3) "
                          f"(3.14)-(3.18): tau and y = -w (n x {block}), d/dt m_hat_i = Gamma_i^-1 y_i.",
                          list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()],
-                         matrices=("y",))
+                         matrices=("y",), reassociate=True)
     stages = (("kinematics", (x.q2_err, x.dq2r, x.ddq2r, q_c, E, dqr, ddqr, dq_full)),
               ("recursion", (tau_r,)), ("adaptation", (y,)), ("force", (tau, y, *x.force_results())))
     return Controller("newton_euler", kernel, tuple(nm for nm, _ in signals), tuple(nm for nm, _ in gains),

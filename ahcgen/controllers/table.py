@@ -38,7 +38,8 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     gains = tuple((k, g[k]) for k in TABLE.gains) + x.force_gains
     kernel = make_kernel("table", "Desired-compensation controller (3.11)-(3.13) on one table row: "
                          "tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.",
-                         list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()])
+                         list(signals + gains), [("tau", tau), ("y", y), *x.force_outputs()],
+                         reassociate=True)
     # the regressor stage is only the products with the loaded rows: W1, W2 are loads
     stages = (("kinematics", (x.q2_err, x.dq2r, x.s, E)), ("regressor", (W1t, W2t)),
               ("adaptation", (y,)), ("feedback", feedback), ("force", (tau, y, *x.force_results())))

@@ -28,7 +28,8 @@ def _packed_counts(inputs, exprs) -> dict[str, int]:
     from ..kernel import make_kernel
 
     packed = ca.vertcat(*[ca.vec(ca.densify(e)) for e in exprs])
-    return total(make_kernel("prefix", "", inputs, [("o", packed)]).op_counts())
+    # the controllers' own rewrites (make_kernel reassociate), so the stages sum to the kernel
+    return total(make_kernel("prefix", "", inputs, [("o", packed)], reassociate=True).op_counts())
 
 
 def stage_split(controller, kernel: dict[str, int]) -> tuple[dict[str, dict[str, int]], bool]:
