@@ -114,6 +114,7 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
     body = _drop_dead(body, results)
     body, results = _fold_negations(body, results)
     if reassociate:
+        body = _fold_constant_chains(body, results)
         body = _shared_reciprocals(body, results)
     return Kernel(name, doc, tuple(Port(n, _shape(x) if x.is_dense() else (x.nnz(), 1)) for n, x in inputs),
                   tuple(Port(n, _shape(x), n in matrices or _shape(x)[1] > 1) for n, x in outputs), tuple(body),
