@@ -100,10 +100,9 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
     """CSE the outputs and copy casadi's instruction list.  Inputs are SX symbol vectors or
     matrices (row-major element order in the generated code); outputs any SX matrices;
     outputs named in ``matrices`` are matrices even with one column (e.g. a (1, 1) E).
-    ``reassociate`` (the controllers' ticks) adds the two rewrites that change a result in
-    its last bits, not bit for bit casadi's evaluation: one reciprocal per shared
-    denominator (_shared_reciprocals) and chains of constant additions folded
-    (_fold_constant_chains); docs/performance.md, "Reciprocals and constant chains"."""
+    ``reassociate`` (the controllers' ticks) adds a rewrite that changes a result in its
+    last bits, not bit for bit casadi's evaluation: chains of constant additions folded
+    (_fold_constant_chains; docs/performance.md, "Constant chains")."""
     # row-major flattening; a sparse input (a diagonal gain) is the vector of its nonzeros
     in_sx = [ca.vec(x.T) if x.is_dense() else ca.vertcat(*x.nonzeros()) for _, x in inputs]
     out_sx = [ca.vec(ca.densify(x).T) for _, x in outputs]
@@ -115,7 +114,6 @@ def make_kernel(name: str, doc: str, inputs: list[tuple[str, ca.SX]],
     body, results = _fold_negations(body, results)
     if reassociate:
         body = _fold_constant_chains(body, results)
-        body = _shared_reciprocals(body, results)
     return Kernel(name, doc, tuple(Port(n, _shape(x) if x.is_dense() else (x.nnz(), 1)) for n, x in inputs),
                   tuple(Port(n, _shape(x), n in matrices or _shape(x)[1] > 1) for n, x in outputs), tuple(body),
                   tuple(tuple(r) for r in results))
@@ -310,9 +308,9 @@ def _fold_negations(body: list[Instr], results):
 
 
 # ---------------------------------------------------------------------------------------
-# Reassociations (docs/performance.md, "Reciprocals and constant chains"): each changes a
-# value by at most a rounding or two, so only the controllers' ticks ask for them
-# (make_kernel's ``reassociate``); the printers and counters read the result as any body.
+# Reassociation (docs/performance.md, "Constant chains"): changes a value by a rounding or
+# two, so only the controllers' ticks ask for it (make_kernel's ``reassociate``); the
+# printers and counters read the result as any body.
 
 def _const_term(g: _Graph, ins: Instr) -> tuple[int, float] | None:
     """(x, c) with ins = x + c, for ``x + c``, ``c + x`` and ``x - c`` (c a constant), else None."""
@@ -353,26 +351,3 @@ def _fold_constant_chains(body: list[Instr], results) -> list[Instr]:
         g.rewrite(ins, op="binop", symbol="+" if total >= 0 else "-", args=(x2, k))
     new_body = g.new_consts + [g.defs[w] for w in order if w not in gone]
     return _drop_dead(new_body, results)
-
-
-def _shared_reciprocals(body: list[Instr], results) -> list[Instr]:
-    """Divisions ``x_k / d`` by one denominator d, two or more of them: one reciprocal
-    ``r = 1/d`` placed before the first, and each division a product ``x_k * r``
-    (a multiply instead of a division on the critical path of, e.g., E = -J1^-1 J2)."""
-    dens = Counter(ins.args[1] for ins in body if ins.op == "binop" and ins.symbol == "/")
-    shared = {d for d, k in dens.items() if k >= 2}
-    if not shared:
-        return body
-    slot = max((ins.out for ins in body), default=-1) + 1
-    recip: dict[int, int] = {}
-    out: list[Instr] = []
-    for ins in body:
-        if ins.op == "binop" and ins.symbol == "/" and ins.args[1] in shared:
-            d = ins.args[1]
-            if d not in recip:
-                recip[d] = slot
-                out.append(Instr("inv", slot, (d,), "1/"))
-                slot += 1
-            ins = ins._replace(symbol="*", args=(ins.args[0], recip[d]))
-        out.append(ins)
-    return out
