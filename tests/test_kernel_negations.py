@@ -132,3 +132,29 @@ def test_multiply_adds_are_the_same_doubles_unfused():
     assert sum("K_MULADD(" in ln for ln in lines) == 2
     assert not any(ln.startswith(tuple(f"w{s} =" for s in products)) for ln in lines)
     assert c_statements(k, ["x"], ["o"]) == c_statements(k, ["x"], ["o"], muladd=None)
+
+
+def test_constant_chains_fold_only_when_asked():
+    """make_kernel(reassociate=True), the controllers' ticks (docs/performance.md, "Constant
+    chains"): x + c1 + c2 - c3 is one addition of the summed constant, a partial sum read
+    elsewhere stays; without it the kernel is casadi's instruction for instruction."""
+    x = ca.SX.sym("x", 2)
+    chain = ((x[0] + 0.1) + 0.25) - 0.7
+    shared = x[1] + 0.3  # read by two outputs: not folded into either
+    outs = ca.vertcat(chain, shared + 0.5, shared * x[0])
+
+    def adds(k):
+        return sum(ins.op == "binop" and ins.symbol in "+-" for ins in k.body)
+
+    exact = make_kernel("t", "", [("x", x)], [("y", outs)])
+    folded = make_kernel("t", "", [("x", x)], [("y", outs)], reassociate=True)
+    assert adds(exact) == 5 and adds(folded) == 3
+    f = ca.Function("f", [x], [outs])
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        v = rng.normal(size=2)
+        want = np.asarray(f(v)).ravel()
+        assert np.array_equal(run(exact, [v])[0], want)
+        got = run(folded, [v])[0]
+        assert got[0] == v[0] + (0.25 + 0.1 - 0.7)  # the constants summed once, at build time
+        assert np.array_equal(got[1:], want[1:]) and abs(got[0] - want[0]) <= 4e-16 * (1 + abs(want[0]))

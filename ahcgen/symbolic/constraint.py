@@ -10,8 +10,9 @@
 Everything downstream (reduced model, regressors, base parameters, controllers, tables,
 flops) reads only this interface: ``config`` (the symbol the model is a function of),
 ``q`` (the full joint positions as a function of it), ``E``, ``F``, ``force_map`` (lambda =
-force_map f), ``config_of`` (the configuration from a measured q), the form's own model
-kernels, and the numerics that place states on the constraint.
+force_map f) and ``force_map2`` (E' force_map), ``config_of`` (the configuration from a
+measured q), the form's own model kernels, and the numerics that place states on the
+constraint.
 """
 from __future__ import annotations
 
