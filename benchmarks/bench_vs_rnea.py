@@ -41,8 +41,6 @@ FLAGS = ["-O3", "-march=native"]
 CXX_DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
                "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DNDEBUG"]
 DEFAULT_EXAMPLES = ["planar3", "scara4", "ur6", "ur6_plane", "panda"]
-#: a surface example -> the explicit example of the same arm (the surface/explicit ratio)
-EXPLICIT_OF = {"ur6_plane": "ur6"}
 ESTIMATE = {"newton_euler": "m_hat"}
 
 
@@ -117,25 +115,6 @@ def machine() -> list[str]:
     return [f"{k}: {info[k]}" for k in keep if k in info]
 
 
-def surface_ratios(rows: list[list[str]], ops: dict) -> None:
-    """Per kernel, the surface tick over the explicit tick of the same arm (EXPLICIT_OF), both
-    in this run: median and minimum time, and operations (docs/surfaces.md, "Cost")."""
-    t = {(r[0], r[1]): (float(r[2]), float(r[3])) for r in rows}
-    pairs = [(s, e) for s, e in EXPLICIT_OF.items() if any(k[0] == s for k in t) and any(k[0] == e for k in t)]
-    for surf, expl in pairs:
-        print(f"Surface / explicit: {surf} / {expl}, same run")
-        print("| kernel | ns/call | min | operations |")
-        print("|---|---|---|---|")
-        for (ex, case), (med, lo) in t.items():
-            if ex != surf or case.startswith("pin_") or (expl, case) not in t:
-                continue
-            emed, elo = t[(expl, case)]
-            o_s, o_e = ops[surf].get(case), ops[expl].get(case)
-            nops = f"{o_s / o_e:.2f} x" if o_s and o_e else ""
-            print(f"| {case} | {med / emed:.2f} x | {lo / elo:.2f} x | {nops} |")
-        print()
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--reps", type=int, default=11)
@@ -203,6 +182,29 @@ def main() -> None:
     surface_ratios(rows, ops)
     print("machine: " + "; ".join(machine()))
     print(f"compilers: {_version(cc)}; {_version(cxx)}")
+
+
+#: a surface example -> the explicit example of the same arm (the surface/explicit ratio)
+EXPLICIT_OF = {"ur6_plane": "ur6"}
+
+
+def surface_ratios(rows: list[list[str]], ops: dict) -> None:
+    """Per kernel, the surface tick over the explicit tick of the same arm (EXPLICIT_OF), both
+    in this run: median and minimum time, and operations (docs/surfaces.md, "Cost")."""
+    t = {(r[0], r[1]): (float(r[2]), float(r[3])) for r in rows}
+    pairs = [(s, e) for s, e in EXPLICIT_OF.items() if any(k[0] == s for k in t) and any(k[0] == e for k in t)]
+    for surf, expl in pairs:
+        print(f"Surface / explicit: {surf} / {expl}, same run")
+        print("| kernel | ns/call | min | operations |")
+        print("|---|---|---|---|")
+        for (ex, case), (med, lo) in t.items():
+            if ex != surf or case.startswith("pin_") or (expl, case) not in t:
+                continue
+            emed, elo = t[(expl, case)]
+            o_s, o_e = ops[surf].get(case), ops[expl].get(case)
+            nops = f"{o_s / o_e:.2f} x" if o_s and o_e else ""
+            print(f"| {case} | {med / emed:.2f} x | {lo / elo:.2f} x | {nops} |")
+        print()
 
 
 if __name__ == "__main__":
