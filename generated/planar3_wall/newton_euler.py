@@ -355,12 +355,12 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w314 = w312 - w313
     w315 = w311 * w314
     w316 = w315 - w312
-    w317 = w116 * w316
-    w318 = w117 * w317
-    w319 = w310 + w318
-    w320 = w128 * w317
-    w321 = w289 + w320
-    w322 = w272 + w317
+    w317 = w109 * w316
+    w318 = w310 + w317
+    w319 = w127 * w316
+    w320 = w289 + w319
+    w321 = w116 * w316
+    w322 = w272 + w321
     w323 = 0.0
     w324 = w21 * w14
     w325 = -w324
@@ -423,7 +423,7 @@ def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, m_hat, kr, rho, Kf):
     w387 = w386 - w383
     w389 = w365 * w223
     w390 = -w389
-    return _np.array([w319, w321, w322]), _np.array([[w323, w325, w326, w323, w323, w323, w323, w323, w323, w328], [w344, w350, w356, w323, w323, w323, w323, w323, w323, w359], [w375, w381, w387, w323, w323, w323, w323, w323, w323, w390]])
+    return _np.array([w318, w320, w322]), _np.array([[w323, w325, w326, w323, w323, w323, w323, w323, w323, w328], [w344, w350, w356, w323, w323, w323, w323, w323, w323, w359], [w375, w381, w387, w323, w323, w323, w323, w323, w323, w390]])
 #: step()'s array arguments and their shapes (validated by _runtime.step_inputs in both backends),
 #: in the order of the C backend's packed row (planar3_wall_newton_euler_step_batch in c/planar3_wall_newton_euler.h), and the
 #: outputs' shapes and places in the output row
