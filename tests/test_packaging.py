@@ -107,7 +107,11 @@ def test_a_package_is_exactly_its_backends_manifests():
     static = {str(p.relative_to(STATIC_DIR)) for p in STATIC_DIR.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
     placeholders = {a.path for a in artefacts if a.template} & (static - {"__init__.py"})  # generated, not copied
     assert placeholders == {"_build_info.py", "_table_layout.py"}
-    assert {a.static for a in artefacts if a.static} == static - {"__init__.py"} - placeholders
+    conditional = {"_surface.py", "_task.py"}  # only with a surface constraint, a task trajectory
+    assert {a.static for a in artefacts if a.static} == static - {"__init__.py"} - placeholders - conditional
+    panda = ROOT / "generated" / "panda"  # a surface package ships the surface's helpers verbatim
+    assert (panda / "_surface.py").read_bytes() == (STATIC_DIR / "_surface.py").read_bytes()
+    assert not (golden / "_surface.py").exists() and not (panda / "_task.py").exists()
     for a in artefacts:
         if a.static is not None:
             assert (golden / a.path).read_bytes() == (STATIC_DIR / a.static).read_bytes(), a.path

@@ -50,6 +50,8 @@ class PythonBackend:
                 Artefact("model.py", "model.py.jinja", context),
                 *motion,
                 Artefact("_runtime.py", static="_runtime.py"),
+                *([Artefact("_surface.py", static="_surface.py")] if spec.constraint.surface is not None else []),
+                *([Artefact("_task.py", static="_task.py")] if spec.trajectory.task is not None else []),
                 *python_controller_artefacts(spec, d.controllers)]
 
 

@@ -22,6 +22,8 @@ from .render import Artefact, produce
 #: steps' regressor products
 SINCOS_HEADER = "ahc_sincos.h"
 PRODUCTS_HEADER = "ahc_products.h"
+#: opening table.bin (a regular file only), included by <name>_table.c
+FILE_HEADER = "ahc_file.h"
 #: the static helpers of the CPython extension (ahcgen/package_runtime/pyext/)
 PYEXT_HEADER = "pyext/ahc_pyext.h"
 #: the example keeps the table in a static buffer up to this size, else it skips the table
@@ -35,7 +37,8 @@ def c_source_names(build) -> tuple[list[str], list[str]]:
     prefixes = [c_prefix(build.spec, c) for c in build.controllers.values()]
     sources = sorted([f"{p}.c" for p in prefixes] + [f"{name}_table.c", f"{name}_constraint.c"])
     headers = sorted([f"{p}.h" for p in prefixes] + [f"{name}_table.h", f"{name}_common.h",
-                                                     f"{name}_constraint.h", SINCOS_HEADER, PRODUCTS_HEADER])
+                                                     f"{name}_constraint.h", SINCOS_HEADER, PRODUCTS_HEADER,
+                                                     FILE_HEADER])
     return sources, headers
 
 
@@ -124,6 +127,7 @@ def c_support_artefacts(build) -> list[Artefact]:
         Artefact("_cbackend.py", static="_cbackend.py"),
         Artefact(f"c/{SINCOS_HEADER}", static=f"c/{SINCOS_HEADER}"),
         Artefact(f"c/{PRODUCTS_HEADER}", static=f"c/{PRODUCTS_HEADER}"),
+        Artefact(f"c/{FILE_HEADER}", static=f"c/{FILE_HEADER}"),
         Artefact(PYEXT_HEADER, static=PYEXT_HEADER),
         Artefact(f"pyext/{name}_pyext.c", "c/pyext.c.jinja", extension_context(build)),
         Artefact("c/Makefile", "c/Makefile.jinja", make),

@@ -27468,8 +27468,8 @@ CONTACT_POINT = _np.array([0.0, 0.0, 0.0])
 GUESS = _np.array([-2.44])
 
 
-class ProjectionError(ArithmeticError):
-    """Newton on q1 (q2 fixed) did not reach the surface: no solution near the given q."""
+from ._surface import ProjectionError  # noqa: E402  (raised by project)
+from . import _surface  # noqa: E402  (the projection and the wrench, shared by every surface package)
 
 
 def project(q, tol=PROJECT_TOL, max_iter=PROJECT_MAX_ITER):
@@ -27477,39 +27477,7 @@ def project(q, tol=PROJECT_TOL, max_iter=PROJECT_MAX_ITER):
     q1 <- q1 - J1(q)^-1 phi(q) until max |phi| <= tol.  Raises ProjectionError when it does
     not converge within max_iter steps or leaves the region where J1 is invertible (never
     returns a configuration off the surface)."""
-    q = _np.array(q, dtype=float).reshape(-1)
-    if q.shape != (7,):
-        raise ValueError("q must have 7 entries, got %d" % q.size)
-    if not _np.isfinite(q).all():
-        raise ValueError("q is not finite: %r" % (q,))
-    dep = list(DEPENDENT)
-    residual = float("nan")
-    for k in range(int(max_iter) + 1):
-        try:
-            phi, step = newton_step(q)
-        except (ZeroDivisionError, ValueError, OverflowError):  # J1 singular, out of a domain
-            break
-        residual = float(_np.abs(phi).max())
-        if not (_np.isfinite(phi).all() and _np.isfinite(step).all()):
-            break
-        if residual <= tol:
-            return _polished(q, dep, residual, step)
-        if k < max_iter:
-            q[dep] -= step
-    raise ProjectionError("project: no point of the surface near q (|phi| = %.3g after %d Newton steps; "
-                          "J1 singular or the surface out of reach)" % (residual, k))
-
-
-def _polished(q, dep, residual, step):
-    """One more Newton step once converged (quadratic convergence takes |phi| from tol to
-    rounding level), kept only if it does not make |phi| larger."""
-    p = q.copy()
-    p[dep] -= step
-    try:
-        better = float(_np.abs(newton_step(p)[0]).max()) <= residual
-    except (ZeroDivisionError, ValueError, OverflowError):
-        better = False
-    return p if better else q
+    return _surface.project(q, newton_step, DEPENDENT, 7, tol, max_iter)
 
 
 def force_from_wrench(q, wrench, frame="contact"):
@@ -27519,11 +27487,4 @@ def force_from_wrench(q, wrench, frame="contact"):
     (frame="base").  For a point contact the torque carries no force information and is
     ignored; f solves N f = force in the least-squares sense, N = [grad phi_i(p)] (so
     f = n' force for one unit-gradient surface)."""
-    w = _np.asarray(wrench, dtype=float).reshape(-1)
-    if w.size not in (3, 6):
-        raise ValueError("wrench must have 3 (force) or 6 (force, torque) entries, got %d" % w.size)
-    if frame not in ("contact", "base"):
-        raise ValueError("frame must be 'contact' or 'base', got %r" % (frame,))
-    normals, rotation = surface_frames(q)
-    force = rotation @ w[:3] if frame == "contact" else w[:3]
-    return _np.linalg.lstsq(normals, force, rcond=None)[0]
+    return _surface.force_from_wrench(surface_frames(q), wrench, frame)

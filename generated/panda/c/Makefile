@@ -15,7 +15,7 @@ AR ?= ar
 
 LIB = libpanda.a
 SRCS = panda_computed_torque.c panda_constraint.c panda_lagrange.c panda_newton_euler.c panda_table.c panda_table_controller.c
-HDRS = ahc_products.h ahc_sincos.h panda_common.h panda_computed_torque.h panda_constraint.h panda_lagrange.h panda_newton_euler.h panda_table.h panda_table_controller.h
+HDRS = ahc_file.h ahc_products.h ahc_sincos.h panda_common.h panda_computed_torque.h panda_constraint.h panda_lagrange.h panda_newton_euler.h panda_table.h panda_table_controller.h
 OBJS = $(SRCS:.c=.o)
 
 .PHONY: all clean run

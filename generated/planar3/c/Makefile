@@ -15,7 +15,7 @@ AR ?= ar
 
 LIB = libplanar3.a
 SRCS = planar3_computed_torque.c planar3_constraint.c planar3_lagrange.c planar3_newton_euler.c planar3_table.c planar3_table_controller.c
-HDRS = ahc_products.h ahc_sincos.h planar3_common.h planar3_computed_torque.h planar3_constraint.h planar3_lagrange.h planar3_newton_euler.h planar3_table.h planar3_table_controller.h
+HDRS = ahc_file.h ahc_products.h ahc_sincos.h planar3_common.h planar3_computed_torque.h planar3_constraint.h planar3_lagrange.h planar3_newton_euler.h planar3_table.h planar3_table_controller.h
 OBJS = $(SRCS:.c=.o)
 
 .PHONY: all clean run

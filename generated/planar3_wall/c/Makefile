@@ -15,7 +15,7 @@ AR ?= ar
 
 LIB = libplanar3_wall.a
 SRCS = planar3_wall_computed_torque.c planar3_wall_constraint.c planar3_wall_lagrange.c planar3_wall_newton_euler.c planar3_wall_table.c planar3_wall_table_controller.c
-HDRS = ahc_products.h ahc_sincos.h planar3_wall_common.h planar3_wall_computed_torque.h planar3_wall_constraint.h planar3_wall_lagrange.h planar3_wall_newton_euler.h planar3_wall_table.h planar3_wall_table_controller.h
+HDRS = ahc_file.h ahc_products.h ahc_sincos.h planar3_wall_common.h planar3_wall_computed_torque.h planar3_wall_constraint.h planar3_wall_lagrange.h planar3_wall_newton_euler.h planar3_wall_table.h planar3_wall_table_controller.h
 OBJS = $(SRCS:.c=.o)
 
 .PHONY: all clean run

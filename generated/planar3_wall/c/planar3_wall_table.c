@@ -2,15 +2,7 @@
 /* Loader of table.bin for robot planar3_wall; see planar3_wall_table.h.  Format version 1
  * (little-endian; header fields at fixed offsets, decoded byte by byte, so the loader does
  * not depend on the host's byte order or struct layout). */
-#if defined(__unix__) || defined(__APPLE__)
-#ifndef _POSIX_C_SOURCE
-#define _POSIX_C_SOURCE 200112L /* open, fstat, fdopen under -std=c99 */
-#endif
-#define PLANAR3_WALL_TABLE_POSIX 1
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-#endif
+#include "ahc_file.h" /* first: it selects POSIX before the system headers */
 #include "planar3_wall_table.h"
 
 #include <stdint.h>
@@ -152,27 +144,6 @@ static int planar3_wall_read_header(FILE *f, unsigned char h[PLANAR3_WALL_TABLE_
     return PLANAR3_WALL_OK;
 }
 
-/* fopen(path, "rb") of a regular file only: a FIFO or a device is refused at once (NULL)
- * instead of blocking the caller until a writer appears or reading without end */
-static FILE *planar3_wall_open_regular(const char *path)
-{
-#ifdef PLANAR3_WALL_TABLE_POSIX
-    struct stat st;
-    FILE *f;
-    int fd = open(path, O_RDONLY | O_NONBLOCK);
-    if (fd < 0) return NULL;
-    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-        close(fd);
-        return NULL;
-    }
-    f = fdopen(fd, "rb");
-    if (f == NULL) close(fd);
-    return f;
-#else
-    return fopen(path, "rb");
-#endif
-}
-
 int planar3_wall_table_bytes(const char *path, size_t *bytes_needed)
 {
     unsigned char h[PLANAR3_WALL_TABLE_HEADER_SIZE];
@@ -181,7 +152,7 @@ int planar3_wall_table_bytes(const char *path, size_t *bytes_needed)
 
     if (path == NULL || bytes_needed == NULL) return PLANAR3_WALL_ERR_NULL;
     *bytes_needed = 0;
-    f = planar3_wall_open_regular(path);
+    f = ahc_open_regular(path);
     if (f == NULL) return PLANAR3_WALL_ERR_IO;
     status = planar3_wall_read_header(f, h);
     fclose(f);
@@ -207,7 +178,7 @@ int planar3_wall_table_load(const char *path, double *buffer, size_t buffer_byte
     }
     if (path == NULL || buffer == NULL || table == NULL) return PLANAR3_WALL_ERR_NULL;
     if (buffer_bytes < data_bytes) return PLANAR3_WALL_ERR_BUFFER;
-    f = planar3_wall_open_regular(path);
+    f = ahc_open_regular(path);
     if (f == NULL) return PLANAR3_WALL_ERR_IO;
     status = planar3_wall_read_header(f, h);
     if (status != PLANAR3_WALL_OK) goto done;

@@ -49,6 +49,7 @@ install(TARGETS scara4 EXPORT scara4_ahcTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES
+  ahc_file.h
   ahc_products.h
   ahc_sincos.h
   scara4_common.h

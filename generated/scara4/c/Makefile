@@ -15,7 +15,7 @@ AR ?= ar
 
 LIB = libscara4.a
 SRCS = scara4_computed_torque.c scara4_constraint.c scara4_lagrange.c scara4_newton_euler.c scara4_table.c scara4_table_controller.c
-HDRS = ahc_products.h ahc_sincos.h scara4_common.h scara4_computed_torque.h scara4_constraint.h scara4_lagrange.h scara4_newton_euler.h scara4_table.h scara4_table_controller.h
+HDRS = ahc_file.h ahc_products.h ahc_sincos.h scara4_common.h scara4_computed_torque.h scara4_constraint.h scara4_lagrange.h scara4_newton_euler.h scara4_table.h scara4_table_controller.h
 OBJS = $(SRCS:.c=.o)
 
 .PHONY: all clean run

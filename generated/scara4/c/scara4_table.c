@@ -2,15 +2,7 @@
 /* Loader of table.bin for robot scara4; see scara4_table.h.  Format version 1
  * (little-endian; header fields at fixed offsets, decoded byte by byte, so the loader does
  * not depend on the host's byte order or struct layout). */
-#if defined(__unix__) || defined(__APPLE__)
-#ifndef _POSIX_C_SOURCE
-#define _POSIX_C_SOURCE 200112L /* open, fstat, fdopen under -std=c99 */
-#endif
-#define SCARA4_TABLE_POSIX 1
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-#endif
+#include "ahc_file.h" /* first: it selects POSIX before the system headers */
 #include "scara4_table.h"
 
 #include <stdint.h>
@@ -152,27 +144,6 @@ static int scara4_read_header(FILE *f, unsigned char h[SCARA4_TABLE_HEADER_SIZE]
     return SCARA4_OK;
 }
 
-/* fopen(path, "rb") of a regular file only: a FIFO or a device is refused at once (NULL)
- * instead of blocking the caller until a writer appears or reading without end */
-static FILE *scara4_open_regular(const char *path)
-{
-#ifdef SCARA4_TABLE_POSIX
-    struct stat st;
-    FILE *f;
-    int fd = open(path, O_RDONLY | O_NONBLOCK);
-    if (fd < 0) return NULL;
-    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-        close(fd);
-        return NULL;
-    }
-    f = fdopen(fd, "rb");
-    if (f == NULL) close(fd);
-    return f;
-#else
-    return fopen(path, "rb");
-#endif
-}
-
 int scara4_table_bytes(const char *path, size_t *bytes_needed)
 {
     unsigned char h[SCARA4_TABLE_HEADER_SIZE];
@@ -181,7 +152,7 @@ int scara4_table_bytes(const char *path, size_t *bytes_needed)
 
     if (path == NULL || bytes_needed == NULL) return SCARA4_ERR_NULL;
     *bytes_needed = 0;
-    f = scara4_open_regular(path);
+    f = ahc_open_regular(path);
     if (f == NULL) return SCARA4_ERR_IO;
     status = scara4_read_header(f, h);
     fclose(f);
@@ -207,7 +178,7 @@ int scara4_table_load(const char *path, double *buffer, size_t buffer_bytes, sca
     }
     if (path == NULL || buffer == NULL || table == NULL) return SCARA4_ERR_NULL;
     if (buffer_bytes < data_bytes) return SCARA4_ERR_BUFFER;
-    f = scara4_open_regular(path);
+    f = ahc_open_regular(path);
     if (f == NULL) return SCARA4_ERR_IO;
     status = scara4_read_header(f, h);
     if (status != SCARA4_OK) goto done;

@@ -49,6 +49,7 @@ install(TARGETS ur6 EXPORT ur6_ahcTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES
+  ahc_file.h
   ahc_products.h
   ahc_sincos.h
   ur6_common.h

@@ -15,7 +15,7 @@ AR ?= ar
 
 LIB = libur6.a
 SRCS = ur6_computed_torque.c ur6_constraint.c ur6_lagrange.c ur6_newton_euler.c ur6_table.c ur6_table_controller.c
-HDRS = ahc_products.h ahc_sincos.h ur6_common.h ur6_computed_torque.h ur6_constraint.h ur6_lagrange.h ur6_newton_euler.h ur6_table.h ur6_table_controller.h
+HDRS = ahc_file.h ahc_products.h ahc_sincos.h ur6_common.h ur6_computed_torque.h ur6_constraint.h ur6_lagrange.h ur6_newton_euler.h ur6_table.h ur6_table_controller.h
 OBJS = $(SRCS:.c=.o)
 
 .PHONY: all clean run
