@@ -227,20 +227,31 @@ def test_valid_bases_load(tmp_path):
 
 
 # ---- the same cases through the CLI --------------------------------------------------------
-def _run_cli(directory: Path) -> CliResult:
-    return run_cli("build", "robot.yaml", "-o", "out", cwd=directory, timeout=120, in_process=False)
+#: the cases run as a real process (a hang ends in the time-out, not in pytest; a real exit
+#: code and stderr); the others run the same command in process (click's runner: the same
+#: exit code and stderr line, without ~1 s of interpreter start-up each)
+SUBPROCESS_IDS = {"missing_name", "yaml_syntax_error", "urdf_malformed_xml", "expr_import",
+                  "expr_tower_power", "expr_huge_exponent"}
+assert SUBPROCESS_IDS <= CLI_IDS
+
+
+def _run_cli(directory: Path, in_process: bool = False) -> CliResult:
+    return run_cli("build", "robot.yaml", "-o", "out", cwd=directory, timeout=120, in_process=in_process)
 
 
 @pytest.fixture(scope="module")
 def cli_results(tmp_path_factory):
-    """Run every case's CLI subprocess concurrently, once for the module."""
+    """Run every case's command once for the module: the subprocesses concurrently, then the
+    others in process one after the other."""
     root = tmp_path_factory.mktemp("cli_cases")
     dirs = {}
     for case_id, document, _, _ in CLI_CASES:
         dirs[case_id] = root / case_id
         write_case(dirs[case_id], document)
+    spawned = [c for c in dirs if c in SUBPROCESS_IDS]
     with ThreadPoolExecutor(max_workers=max(2, (os.cpu_count() or 2) * 2)) as pool:
-        results = dict(zip(dirs, pool.map(_run_cli, dirs.values())))
+        results = dict(zip(spawned, pool.map(_run_cli, [dirs[c] for c in spawned])))
+    results.update({c: _run_cli(d, in_process=True) for c, d in dirs.items() if c not in SUBPROCESS_IDS})
     return dirs, results
 
 
