@@ -208,6 +208,20 @@ def test_load_robot_names_the_joint(tmp_path, urdf, joint):
     assert "\n" not in str(info.value)
 
 
+def test_a_mimic_joint_on_the_chain_is_refused_and_a_locked_one_accepted(tmp_path):
+    """A URDF <mimic> couples a joint to another: built as an independent joint it would give
+    a wrong model, so a moving one on the chain is refused, naming both joints."""
+    mimic = BRANCH3.replace('<axis xyz="0 1 0"/>\n  </joint>', '<axis xyz="0 1 0"/><mimic joint="j1" multiplier="2"/>\n  </joint>', 1)
+    assert mimic != BRANCH3 and "<mimic" in mimic
+    with pytest.raises(InputError) as info:
+        load_robot(write(tmp_path / "moving", doc(), mimic))
+    assert info.value.key == "kinematics.urdf.file"
+    assert "'j2' mimics 'j1'" in info.value.problem and "\n" not in str(info.value)
+    locked = doc(**{"lock": {"j2": 0.1}, "constraint.dependent": ["j3"], "constraint.omega": {"j3": "0.3*j1"},
+                    "trajectory.q2d": {"j1": "sin(t)"}, "trajectory.lambda_d": {"j3": "2"}})
+    assert load_robot(write(tmp_path / "locked", locked, mimic)).joint_names == ("j1", "j3")
+
+
 def test_two_roots_refused():
     text = BRANCH3.replace(END, '<link name="floating_alone"/>' + END)
     with pytest.raises(TreeError, match="floating_alone"):

@@ -120,10 +120,22 @@ def urdf_joint_types(text: str) -> dict[str, str]:
     return {j.get("name"): j.get("type") for j in ET.fromstring(text).iter("joint") if j.get("name")}
 
 
+def urdf_mimics(text: str) -> dict[str, str]:
+    """URDF joint name -> the joint its ``<mimic joint=...>`` follows (joints with a mimic only)."""
+    import xml.etree.ElementTree as ET
+
+    out = {}
+    for j in ET.fromstring(text).iter("joint"):
+        m = j.find("mimic")
+        if j.get("name") and m is not None:
+            out[j.get("name")] = m.get("joint") or "?"
+    return out
+
+
 def one_line(text: str, limit: int = 200) -> str:
     flat = " ".join(text.split())
     return flat if len(flat) <= limit else flat[: limit - 3] + "..."
 
 
-__all__ = ["UrdfError", "read_urdf_text", "check_numbers", "urdf_joint_types", "one_line", "MAX_URDF_BYTES",
+__all__ = ["UrdfError", "read_urdf_text", "check_numbers", "urdf_joint_types", "urdf_mimics", "one_line", "MAX_URDF_BYTES",
            "MAX_AXIS", "MIN_AXIS", "AXISLESS", "INERTIA_ROUNDING", "MIN_INERTIA_ROUNDING"]

@@ -12,6 +12,7 @@ from ahcgen.description.schema import Joint
 from ahcgen.description.sections.joint_names import check_joint_names
 from ahcgen.description.urdf import (UrdfError, chain_frames, check_mass_matrix, check_numbers, read_urdf_text,
                                      urdf_chain_from_text, urdf_joint_types)
+from ahcgen.description.urdf_text import urdf_mimics
 
 KEY = "kinematics.urdf"
 
@@ -39,7 +40,17 @@ def read_urdf_chain(r: Reader, value, locked: Mapping[str, float]) -> tuple[tupl
                                  f"limit of {MAX_JOINTS} joints (lock some: robot.yaml lock)")
     names = [j.name for j in joints]
     check_joint_names(r, names, [join(KEY, "file")] * len(names))
+    check_no_mimic(r, names, urdf_mimics(text))
     return joints, frames, limits, text
+
+
+def check_no_mimic(r: Reader, moving: list[str], mimics: Mapping[str, str]) -> None:
+    """A moving joint of the chain that mimics another (URDF ``<mimic>``) is coupled to it,
+    not independent: the model would be wrong, so it is refused (a locked one is fine)."""
+    for name in moving:
+        if name in mimics:
+            r.fail(join(KEY, "file"), f"joint {name!r} mimics {mimics[name]!r} (<mimic>): coupled joints are "
+                                      "not modelled; lock it (robot.yaml lock) or end the chain before it")
 
 
 def check_urdf_locks(r: Reader, types: dict[str, str], locked: Mapping[str, float],
@@ -69,4 +80,4 @@ def check_urdf_inertia(r: Reader, joints: tuple[Joint, ...]) -> None:
         r.fail(join(KEY, exc.field), exc.problem)
 
 
-__all__ = ["read_urdf_chain", "check_urdf_locks", "check_urdf_inertia"]
+__all__ = ["read_urdf_chain", "check_no_mimic", "check_urdf_locks", "check_urdf_inertia"]
