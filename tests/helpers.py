@@ -209,6 +209,51 @@ def run_cli(*args, env: Mapping[str, str | None] | None = None, cwd: Path | None
     return CliResult(r.exit_code, r.stdout, r.stderr, r.output)
 
 
+#: the child of run_cli_batch: every job through click's runner, one after the other, every
+#: warning shown (the filter "always", printed to the job's stderr as a real process would),
+#: an unexpected exception as its traceback on stderr and exit code 1
+_BATCH = r"""
+import json, os, sys, traceback, warnings
+from click.testing import CliRunner
+from ahcgen.cli import main
+jobs = json.load(open(sys.argv[1]))
+out = []
+for args, cwd, env in jobs:
+    here = os.getcwd()
+    os.chdir(cwd)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("always")
+            r = CliRunner().invoke(main, args, env=env, catch_exceptions=True)
+    finally:
+        os.chdir(here)
+    stderr, code = r.stderr, r.exit_code
+    if r.exception is not None and not isinstance(r.exception, SystemExit):
+        stderr += "Traceback (most recent call last):\n" + "".join(traceback.format_exception(r.exception))
+        code = 1
+    out.append([code, r.stdout, stderr])
+json.dump(out, open(sys.argv[2], "w"))
+"""
+
+
+def run_cli_batch(jobs, timeout: float = 900) -> list[CliResult]:
+    """Each ``(args, cwd, env)`` of JOBS through ``ahcgen``'s command line, one after the other
+    in ONE fresh interpreter with this checkout on PYTHONPATH: a process apart from pytest (a
+    crash or a hang ends the batch, loudly, and pytest's warning capture does not hide a
+    warning from stderr), without the ~1 s interpreter start-up and imports of each job.
+    ``env`` is laid over the child's environment for that job (None unsets)."""
+    import json
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec, result = Path(tmp) / "jobs.json", Path(tmp) / "results.json"
+        spec.write_text(json.dumps([[[str(a) for a in args], str(cwd), dict(env or {})] for args, cwd, env in jobs]))
+        r = subprocess.run([sys.executable, "-c", _BATCH, str(spec), str(result)], env=cli_env(),
+                           capture_output=True, text=True, timeout=timeout)
+        assert r.returncode == 0 and result.is_file(), f"the CLI batch died ({r.returncode}): {r.stderr[-3000:]}"
+        return [CliResult(code, out, err, out + err) for code, out, err in json.loads(result.read_text())]
+
+
 def one_line_error(result: CliResult, *needles: str) -> str:
     """Assert exit code 2 and exactly one line on stderr containing every needle; the line."""
     lines = result.stderr.strip().splitlines()

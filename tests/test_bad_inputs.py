@@ -10,14 +10,13 @@ from __future__ import annotations
 import copy
 import os
 import shutil
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from helpers import DATA, EXAMPLES, ROOT, CliResult, run_cli
+from helpers import DATA, EXAMPLES, ROOT, CliResult, run_cli, run_cli_batch
 
 from ahcgen.description.load import load_robot
 from ahcgen.errors import InputError
@@ -227,32 +226,17 @@ def test_valid_bases_load(tmp_path):
 
 
 # ---- the same cases through the CLI --------------------------------------------------------
-#: the cases run as a real process (a hang ends in the time-out, not in pytest; a real exit
-#: code and stderr); the others run the same command in process (click's runner: the same
-#: exit code and stderr line, without ~1 s of interpreter start-up each)
-SUBPROCESS_IDS = {"missing_name", "yaml_syntax_error", "urdf_malformed_xml", "expr_import",
-                  "expr_tower_power", "expr_huge_exponent"}
-assert SUBPROCESS_IDS <= CLI_IDS
-
-
-def _run_cli(directory: Path, in_process: bool = False) -> CliResult:
-    return run_cli("build", "robot.yaml", "-o", "out", cwd=directory, timeout=120, in_process=in_process)
-
-
 @pytest.fixture(scope="module")
 def cli_results(tmp_path_factory):
-    """Run every case's command once for the module: the subprocesses concurrently, then the
-    others in process one after the other."""
+    """Every case's command once for the module, in one process apart from pytest
+    (helpers.run_cli_batch: a hang or a crash ends the batch, not the session)."""
     root = tmp_path_factory.mktemp("cli_cases")
     dirs = {}
     for case_id, document, _, _ in CLI_CASES:
         dirs[case_id] = root / case_id
         write_case(dirs[case_id], document)
-    spawned = [c for c in dirs if c in SUBPROCESS_IDS]
-    with ThreadPoolExecutor(max_workers=max(2, (os.cpu_count() or 2) * 2)) as pool:
-        results = dict(zip(spawned, pool.map(_run_cli, [dirs[c] for c in spawned])))
-    results.update({c: _run_cli(d, in_process=True) for c, d in dirs.items() if c not in SUBPROCESS_IDS})
-    return dirs, results
+    results = run_cli_batch([(["build", "robot.yaml", "-o", "out"], d, None) for d in dirs.values()])
+    return dirs, dict(zip(dirs, results))
 
 
 @pytest.mark.skipif(not CLI_EXISTS, reason="ahcgen/cli.py not written yet")
@@ -320,32 +304,24 @@ def _fuzz_text(old: str, new: str) -> str:
     return PLANAR3.replace(old, new)
 
 
-def _run_build(directory: Path, *extra: str, env: dict | None = None) -> tuple[CliResult, float]:
-    import time
-
-    start = time.monotonic()
-    result = run_cli("build", "robot.yaml", "-o", "out", *extra, cwd=directory, env=env, timeout=180,
-                     in_process=False)  # a hang fails here
-    return result, time.monotonic() - start
-
-
 @pytest.fixture(scope="module")
 def fuzz_results(tmp_path_factory):
+    """Every finding's build once, in one process apart from pytest (a hang ends in the
+    batch's time-out)."""
     root = tmp_path_factory.mktemp("fuzz_cases")
     dirs = {}
     for case_id, old, new, _, _ in FUZZ:
         dirs[case_id] = root / case_id
         dirs[case_id].mkdir()
         (dirs[case_id] / "robot.yaml").write_text(_fuzz_text(old, new), encoding="utf-8")
-    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
-        results = dict(zip(dirs, pool.map(_run_build, dirs.values())))
-    return dirs, results
+    results = run_cli_batch([(["build", "robot.yaml", "-o", "out"], d, None) for d in dirs.values()])
+    return dirs, {k: (r, None) for k, r in zip(dirs, results)}
 
 
 @pytest.mark.parametrize("case_id, old, new, key, word", FUZZ, ids=FUZZ_IDS)
 def test_fuzz_finding_is_one_line_exit_2(fuzz_results, case_id, old, new, key, word):
     dirs, results = fuzz_results
-    (result, _), directory = results[case_id], dirs[case_id]  # a hang ends in _run_build's timeout
+    (result, _), directory = results[case_id], dirs[case_id]  # a hang ends in the batch's time-out
     assert result.returncode == 2, result.stderr[-3000:]
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr[-3000:]
@@ -378,10 +354,6 @@ def test_urdf_numbers_are_checked(tmp_path, case_id, old, new, word):
 
 
 # ---- command-line options checked before the run ---------------------------------------------
-def _cli_run(args, cwd: Path, env: dict | None = None) -> CliResult:
-    return run_cli(*args, cwd=cwd, env=env, timeout=180, in_process=False)  # a hang fails here
-
-
 PLANAR3_YAML = str(EXAMPLES["planar3"])
 SIM = ["simulate", PLANAR3_YAML, "--controller", "lagrange", "--duration", "0.01"]
 OPTION_CASES = [
@@ -415,9 +387,8 @@ def option_results(tmp_path_factory):
         d.mkdir()
         (d / "afile").write_text("not a folder")
         jobs[case_id] = (args, d, env)
-    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
-        futures = {k: pool.submit(_cli_run, a, d, e) for k, (a, d, e) in jobs.items()}
-        return {k: (f.result(), jobs[k][1]) for k, f in futures.items()}
+    results = run_cli_batch(list(jobs.values()))  # one process apart from pytest for them all
+    return {k: (r, jobs[k][1]) for k, r in zip(jobs, results)}
 
 
 @pytest.mark.parametrize("case_id, args, env, key, word", OPTION_CASES, ids=[c[0] for c in OPTION_CASES])
@@ -472,7 +443,7 @@ def test_refused_input_leaves_previous_output_untouched(tmp_path):
     out.mkdir(parents=True)
     (out / "keep.txt").write_text("previous build")
     (tmp_path / "robot.yaml").write_text(_fuzz_text("dt: 0.001", "dt: 1.0e-320"))
-    result, _ = _run_build(tmp_path)
+    result = run_cli("build", "robot.yaml", "-o", "out", cwd=tmp_path, timeout=180, in_process=False)
     assert result.returncode == 2 and "ticks" in result.stderr
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["planar3"]
     assert (out / "keep.txt").read_text() == "previous build"

@@ -23,7 +23,7 @@ from ahcgen.description.load import MAX_JOINTS, load_robot
 from ahcgen.description.urdf_tree import TreeError, check_tree
 from ahcgen.errors import InputError
 
-from helpers import DATA, CliResult, edited, run_cli, write_variant
+from helpers import DATA, CliResult, edited, run_cli, run_cli_batch, write_variant
 
 BRANCH3 = (DATA / "branch3.urdf").read_text()
 END = "</robot>"
@@ -140,11 +140,6 @@ CLI_IDS = [c[0] for c in CLI_CASES]
 assert len(set(CLI_IDS)) == len(CLI_IDS)
 
 
-def _run_case(case):
-    _, _, _, args, _, _, directory = case
-    return cli(["build", "robot.yaml", *(args or ["-o", "out"])], directory)
-
-
 @pytest.fixture(scope="module")
 def cli_results(tmp_path_factory):
     root = tmp_path_factory.mktemp("hardening")
@@ -153,8 +148,8 @@ def cli_results(tmp_path_factory):
         directory = root / case_id
         write(directory, document, urdf)
         cases.append((case_id, document, urdf, args, key, word, directory))
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        results = dict(zip(CLI_IDS, pool.map(_run_case, cases)))
+    jobs = [(["build", "robot.yaml", *(c[3] or ["-o", "out"])], c[-1], None) for c in cases]
+    results = dict(zip(CLI_IDS, run_cli_batch(jobs)))  # one process apart from pytest for them all
     return {c[0]: c[-1] for c in cases}, results
 
 
