@@ -45,7 +45,8 @@ START_SECONDS = 0.1
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory):
+def packages(tmp_path_factory, monkeypatch_module):
+    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("startcache")))  # a cache of its own (docs/testing.md, "The session build cache (tests/conftest.py)")
     cache = {}
 
     def get(name):
