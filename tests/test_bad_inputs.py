@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 
-from helpers import DATA, EXAMPLES, ROOT, CliResult, run_cli, run_cli_batch
+from helpers import DATA, EXAMPLES, ROOT, run_cli, run_cli_batch
 
 from ahcgen.description.load import load_robot
 from ahcgen.errors import InputError

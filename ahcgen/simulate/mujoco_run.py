@@ -27,15 +27,21 @@ import numpy as np
 
 from ahcgen.errors import InputError
 
+from .adapter import ControllerAdapter
+from .failures import Diagnosis, SimulationFailure, check_limits
+from .identifiable import identifiable_basis
 from .mujoco_plant import TOOL_RADIUS, MujocoPlant, start_state, surfaces_of
 from .ordering import robot_order_X
+from .recorder import Recorder, Result, Row, series_names
+from .setup import tick_count
+from .summary import summarize
 
 
 def simulate_mujoco(spec, pkg, opts, csv_path=None, progress: bool | None = None, identifiable: bool = True):
     """The closed loop on the MuJoCo plant; a Result, or SimulationFailure with the partial
     Result (the same contract as ``run.simulate``)."""
-    from .failures import SimulationFailure
-    from .run import _progress_bar
+    from .run import _progress_bar  # run imports this module when asked for the MuJoCo plant
+
 
     opts.validate(spec.source)
     surfaces_of(spec)
@@ -76,11 +82,6 @@ class _MujocoLoop:
     trajectory, the recorder, the sensed force's feedback path, and the contact flags."""
 
     def __init__(self, spec, pkg, opts, csv_path, identifiable: bool):
-        from .adapter import ControllerAdapter
-        from .failures import Diagnosis
-        from .identifiable import identifiable_basis
-        from .recorder import Recorder, series_names
-        from .setup import tick_count
 
         self.spec, self.opts, self.md = spec, opts, pkg.model
         setup0 = time.perf_counter()
@@ -120,8 +121,6 @@ class _MujocoLoop:
 
     def tick(self, k, tau, est, z):
         """Sense, step the controller, record tick k, check the limits; (tau, dest, dz)."""
-        from .failures import check_limits
-        from .recorder import Row
 
         ctrl, md, ind, opts = self.ctrl, self.md, self.ind, self.opts
         des = ctrl.desired(k)
@@ -153,8 +152,6 @@ class _MujocoLoop:
 
     def result(self, complete: bool):
         """The Result so far: simulate's summary, the soft contact's, the contact flags."""
-        from .recorder import Result
-        from .summary import summarize
 
         arrays = self.rec.arrays()
         opts, spec, dt = self.opts, self.spec, self.dt
