@@ -5,13 +5,13 @@ time, once per control tick k = 0..N-1 (t_k = k dt, N = spec.trajectory.n_ticks)
 stored in ``generated/<name>/table.bin``.  The generated readers (``tablefile.py`` for
 Python, ``c/<name>_table.[ch]`` for C) refuse a table that is not the one of their build.
 
-Binary format, version 1 (this docstring and the constants below are its only definition;
-the templates receive every constant through their render context).  All numbers are
+Binary format, version 2 (this docstring, the constants below and ahcgen/table_layout.py are
+its only definition; the templates receive every constant through their render context).  All numbers are
 little-endian; no alignment padding inside the header (every field is naturally aligned).
 
     offset  size  field
          0     8  magic          b"AHCGTBL\\0"
-         8     4  version        u32, = 1
+         8     4  version        u32, = 2
         12     4  header_size    u32, = 128
         16    32  robot          robot name, ASCII, NUL padded (names longer than 32 refused)
         48    32  input_sha256   raw sha256 digest = bytes.fromhex(spec.input_hash)
@@ -21,17 +21,21 @@ little-endian; no alignment padding inside the header (every field is naturally 
         92     4  p2             u32, columns of W2 (base parameters theta2)
         96     8  dt             f64, tick period in seconds (t_k = k dt)
        104     8  n_ticks        u64, N
-       112     8  row_doubles    u64, R = 3m + (n-m) + (n-m) p1 + m p2
+       112     8  row_doubles    u64, R = 3m + (n-m) + |W1| + |W2| (the stored entries)
        120     8  (zero)         padding up to header_size
        128  8NR   rows           N rows of R float64:
                                    [q2d (m), dq2d (m), ddq2d (m), lam_d (n-m),
-                                    W1 ((n-m) x p1, row-major), W2 (m x p2, row-major)]
+                                    W1 ((n-m) x p1), W2 (m x p2)], each W row by row,
+                                    row r from its column starts[r] to the last
+                                    (ahcgen/table_layout.py: the columns before are
+                                    zero at every configuration)
     128+8NR    4  crc32          u32, zlib.crc32 of header + rows (every byte before it)
     132+8NR    4  end magic      b"TEND"
 
 W1_k = w1(q2d, dq2d, dq2d, ddq2d)(t_k) and W2_k = w2(...)(t_k): the base-parameter
 regressors of (3.1)-(3.2) at the desired state with v = dq2d, u = ddq2d.  The same input
-gives the same bytes (no timestamps; the evaluation is deterministic).
+gives the same bytes (no timestamps; the evaluation is deterministic).  Version 1 stored
+the blocks whole (the zeros too); version 2 readers refuse it (rebuild the package).
 """
 from __future__ import annotations
 
@@ -51,9 +55,10 @@ import numpy as np
 
 from .codegen.outdir import crash_point
 from .errors import InputError
+from .table_layout import ROW_BLOCKS, TableLayout, layout_of, table_layout
 
 MAGIC = b"AHCGTBL\0"
-VERSION = 1
+VERSION = 2
 HEADER_SIZE = 128
 NAME_SIZE = 32
 END_MAGIC = b"TEND"
@@ -80,25 +85,10 @@ HEADER_OFFSETS = {name: struct.calcsize("<" + "".join(c for _, c in HEADER_FIELD
 TRAILER_FORMAT = "<I4s"  # crc32, end magic
 TRAILER = struct.Struct(TRAILER_FORMAT)
 TRAILER_SIZE = TRAILER.size
-ROW_BLOCKS = ("q2d", "dq2d", "ddq2d", "lam_d", "W1", "W2")
 CRC32_POLY = 0xEDB88320  # reflected IEEE 802.3 polynomial, as zlib
 
 assert HEADER.size <= HEADER_SIZE and TRAILER_SIZE == 8
 assert all(HEADER_OFFSETS[f] % struct.calcsize(c) == 0 for f, c in HEADER_FIELDS if not c.endswith("s"))
-
-
-def row_layout(n: int, m: int, p1: int, p2: int) -> dict[str, tuple[int, int]]:
-    """block -> (offset, size) inside a row, in doubles; plus ``row_doubles``."""
-    sizes = {"q2d": m, "dq2d": m, "ddq2d": m, "lam_d": n - m, "W1": (n - m) * p1, "W2": m * p2}
-    out, off = {}, 0
-    for b in ROW_BLOCKS:
-        out[b] = (off, sizes[b])
-        off += sizes[b]
-    return out
-
-
-def row_doubles(n: int, m: int, p1: int, p2: int) -> int:
-    return 3 * m + (n - m) + (n - m) * p1 + m * p2
 
 
 def crc32_table() -> list[int]:
@@ -148,9 +138,10 @@ class _RowEvaluator:
         self.spec, self.cm = spec, cm
         self.n, self.m, self.p1, self.p2 = _dims(build)
         self.N, self.dt = spec.trajectory.n_ticks, float(spec.trajectory.dt)
-        self.R = row_doubles(self.n, self.m, self.p1, self.p2)
-        # one output per tick: [vec(W1 row-major); vec(W2 row-major)]
-        out = ca.vertcat(ca.vec(reg.w1.T), ca.vec(reg.w2.T))
+        self.layout = layout_of(self.n, self.m, reg.w1, reg.w2)
+        self.R = self.layout.row_doubles
+        # one output per tick: the stored entries of W1, then of W2 (ahcgen/table_layout.py)
+        out = ca.vertcat(self.layout.W1.stored(reg.w1), self.layout.W2.stored(reg.w2))
         self.w = ca.Function("w_rows", [cm.config, cm.dq2, cm.v, cm.u], [out])
         self._maps: dict[int, tuple] = {}
         self._config = None
@@ -205,7 +196,7 @@ class _RowEvaluator:
         """(k0, rows) for every block, in order; then the non-finite check over them all
         (InputError naming the first bad tick, see evaluate_table)."""
         step = chunk_ticks(self.R)
-        layout = row_layout(self.n, self.m, self.p1, self.p2)
+        layout = self.layout.blocks()
         first, count = None, 0
         for k0 in range(0, self.N, step):
             rows = self.block(k0, min(self.N, k0 + step))
@@ -233,16 +224,14 @@ def evaluate_table(build) -> dict[str, np.ndarray]:
     Raises InputError (file = the robot.yaml, key ``trajectory``) if any value is NaN or
     infinite, i.e. the trajectory leaves the region where the constraint is defined."""
     ev = _RowEvaluator(build)
-    n, m, p1, p2, N = ev.n, ev.m, ev.p1, ev.p2, ev.N
+    n, m, N = ev.n, ev.m, ev.N
     rows = np.empty((N, ev.R))
     for k0, block in ev.blocks():
         rows[k0:k0 + len(block)] = block
-    layout = row_layout(n, m, p1, p2)
-    shapes = {"q2d": (m,), "dq2d": (m,), "ddq2d": (m,), "lam_d": (n - m,), "W1": (n - m, p1), "W2": (m, p2)}
     out = {"t": np.arange(N, dtype=float) * ev.dt}
-    for key in ROW_BLOCKS:
-        off, size = layout[key]
-        out[key] = np.ascontiguousarray(rows[:, off:off + size]).reshape((N,) + shapes[key])
+    for key, (off, size) in ev.layout.blocks().items():
+        part = rows[:, off:off + size]
+        out[key] = ev.layout.block(key).unpack(part) if key in ("W1", "W2") else np.ascontiguousarray(part)
     return out
 
 
@@ -252,21 +241,22 @@ def _header(build) -> bytes:
     values = {"magic": MAGIC, "version": VERSION, "header_size": HEADER_SIZE,
               "robot": _robot_field(spec), "input_sha256": bytes.fromhex(spec.input_hash),
               "n": n, "m": m, "p1": p1, "p2": p2, "dt": float(spec.trajectory.dt),
-              "n_ticks": spec.trajectory.n_ticks, "row_doubles": row_doubles(n, m, p1, p2)}
+              "n_ticks": spec.trajectory.n_ticks, "row_doubles": table_layout(build).row_doubles}
     return HEADER.pack(*(values[f] for f, _ in HEADER_FIELDS)).ljust(HEADER_SIZE, b"\0")
 
 
 def table_bytes(build, arrays: dict[str, np.ndarray] | None = None) -> bytes:
-    """The contents of table.bin (format v1, see the module docstring), in memory."""
+    """The contents of table.bin (format v2, see the module docstring), in memory."""
     if arrays is None:
         out = io.BytesIO()
         write_table(build, out)
         return out.getvalue()
-    n, m, p1, p2 = _dims(build)
+    layout = table_layout(build)
     N = build.spec.trajectory.n_ticks
     header = _header(build)
-    rows = np.concatenate([arrays[b].reshape(N, -1) for b in ROW_BLOCKS], axis=1)
-    assert rows.shape == (N, row_doubles(n, m, p1, p2))
+    rows = np.concatenate([layout.block(b).pack(arrays[b]) if b in ("W1", "W2") else arrays[b].reshape(N, -1)
+                           for b in ROW_BLOCKS], axis=1)
+    assert rows.shape == (N, layout.row_doubles)
     data = np.ascontiguousarray(rows, dtype="<f8").tobytes()
     crc = zlib.crc32(data, zlib.crc32(header))
     return header + data + TRAILER.pack(crc, END_MAGIC)
@@ -375,4 +365,4 @@ def table_files(build) -> dict[str, bytes]:
 __all__ = ["evaluate_table", "table_bytes", "table_files", "reader_files", "write_table", "stream_table",
            "TableFile", "chunk_ticks", "MAGIC", "VERSION",
            "HEADER_SIZE", "HEADER_FIELDS", "HEADER_OFFSETS", "END_MAGIC", "TRAILER_SIZE",
-           "row_layout", "row_doubles"]
+           "ROW_BLOCKS", "table_layout"]

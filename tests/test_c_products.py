@@ -120,9 +120,12 @@ def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
         assert step.count("ahc_products(") == 2 and '#include "ahc_products.h"' in text  # one call per block
         calls = re.findall(r"ahc_products\(([^;]*)\);", step)
         assert all(("NULL, dot, NULL" in a) == (ctrl == "computed_torque") for a in calls), calls
+        # the table's rows are stored from their first non-zero columns (ahcgen/table_layout.py),
+        # a kernel's W whole
+        assert [a.split(", ")[3] for a in calls] == (["start"] * 2 if ctrl == "table" else ["NULL"] * 2), calls
         header = (STATIC_DIR / "c" / "ahc_products.h").read_text()
         helper = header[header.index("static void ahc_products("):]
-        assert "_mm256_fmadd_pd(w4, th4, acc[r])" in helper and "dot[r] += W[r * P + j] * th[j];" in helper
+        assert "_mm256_fmadd_pd(w4, th4, acc[r])" in helper and "dot[r] + w * th[j] : w * th[j];" in helper
         # the kernel writes tau_pre, no tau and no y
         kernel = text[text.index(f"static void {prefix}_kernel("):text.index(f"void {prefix}_gains_default")]
         assert "tau_pre[0] = " in kernel and not re.search(r"\b(tau|y)\[\d+\] = ", kernel)
@@ -146,7 +149,15 @@ def test_cross_check_counts_the_loops(name, monkeypatch):
         v = check[ctrl]
         assert v["c_products"]["total"] > 0 and v["c_total"] == v["graph_total"], ctrl
         assert v["c_kernel"] == d.controllers[ctrl].product_kernel.op_counts(), ctrl
-    assert check["table"]["product_zeros"]["total"] == check["table"]["product_rest"]["total"] == 0
+    # the table's loops multiply the zeros they store: a row is stored from its first non-zero
+    # column rounded down to a multiple of 4, and W2 has zeros inside its rows too (c_total ==
+    # graph_total above: the step's arithmetic less these is the full kernel's)
+    assert check["table"]["product_rest"]["total"] == 0
+    reg, table = d.regressors, d.controllers["table"]
+    stored_zeros = sum(1 for pr, w in zip(table.products, (reg.w1, reg.w2)) for i in range(w.shape[0])
+                       for j in range(pr.starts[i], w.shape[1]) if w[i, j].is_zero())
+    assert check["table"]["product_zeros"]["mul"] == 2 * stored_zeros
+    assert stored_zeros > 0
     assert check["lagrange"]["product_zeros"]["total"] > 0  # W2's zeros, multiplied by the loops
 
 

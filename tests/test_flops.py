@@ -187,13 +187,13 @@ def test_deterministic_across_processes():
 #: totals per formulation
 DOCS_EXAMPLES = {
     "planar3": {"lagrange": ((110, 164, 3, 10, 287, None), (34, 195, 42, 4, 12)),
-                "table": ((55, 77, 1, 5, 138, 26), (28, 39, 47, 10, 14)),
+                "table": ((49, 71, 1, 5, 126, 23), (28, 33, 41, 10, 14)),
                 "newton_euler": ((117, 177, 3, 10, 307, None), (70, 138, 91, 8))},
     "scara4": {"lagrange": ((106, 136, 0, 8, 250, None), (28, 163, 41, 6, 12)),
-               "table": ((64, 75, 0, 2, 141, 29), (19, 40, 52, 15, 15)),
+               "table": ((54, 65, 0, 2, 121, 24), (19, 30, 42, 15, 15)),
                "newton_euler": ((136, 195, 0, 8, 339, None), (53, 163, 124, -1))},
     "ur6": {"lagrange": ((868, 1096, 0, 10, 1974, None), (38, 1621, 291, 10, 14)),
-            "table": ((376, 468, 0, 1, 845, 205), (23, 382, 394, 25, 21)),
+            "table": ((270, 362, 0, 1, 633, 152), (23, 276, 288, 25, 21)),
             "newton_euler": ((731, 935, 0, 10, 1676, None), (45, 976, 649, 6))},
 }
 #: docs/flops.md: the split is exact except for the three scara4 formulations and ur6 lagrange
@@ -283,10 +283,10 @@ def small_sweep():
 
 #: docs/flops.md, "Totals per tick", n = 2..6: (lagrange, table, newton_euler)
 DOCS_SWEEP = {
-    "spatial": {2: (274, 77, 339), 3: (675, 201, 700), 4: (1168, 381, 1060), 5: (1756, 617, 1421),
-                6: (2439, 909, 1781)},
-    "planar": {2: (120, 57, 146), 3: (241, 129, 262), 4: (388, 225, 378), 5: (561, 345, 494),
-               6: (760, 489, 610)},
+    "spatial": {2: (274, 77, 339), 3: (675, 173, 700), 4: (1168, 297, 1060), 5: (1756, 449, 1421),
+                6: (2439, 629, 1781)},
+    "planar": {2: (120, 57, 146), 3: (241, 105, 262), 4: (388, 165, 378), 5: (561, 237, 494),
+               6: (760, 321, 610)},
 }
 
 
@@ -316,8 +316,8 @@ def test_sweep_fit(small_sweep):
     fits = flops.fit(small_sweep)
     assert fits["spatial"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [360.5, -381.833]}
     assert fits["planar"]["newton_euler"]["polynomial"] == {"degree": 1, "coefficients": [116.0, -86.0]}
-    expected = {"spatial": {"lagrange": 1.816, "table": 2.145, "newton_euler": 1.281},
-                "planar": {"lagrange": 1.658, "table": 1.915, "newton_euler": 1.181}}
+    expected = {"spatial": {"lagrange": 1.816, "table": 1.851, "newton_euler": 1.281},
+                "planar": {"lagrange": 1.658, "table": 1.641, "newton_euler": 1.181}}
     for family, exps in expected.items():
         fi = fits[family]
         assert {f: fi[f]["exponent"] for f in flops.SWEEP_FORMULATIONS} == exps, family
@@ -349,12 +349,12 @@ def test_format_sweep(small_sweep):
     lines = flops.format_sweep(small_sweep, flops.fit(small_sweep)).splitlines()
     assert lines[1].split() == ["n"] + list(flops.SWEEP_FORMULATIONS) * 2
     assert lines[2].split() == ["2", "274", "77", "339", "120", "57", "146"]
-    assert lines[6].split() == ["6", "2439", "909", "1781", "760", "489", "610"]
+    assert lines[6].split() == ["6", "2439", "629", "1781", "760", "321", "610"]
     assert lines[8:] == [
-        "spatial: growth exponent (log-log slope, n >= 4): lagrange 1.82, table 2.15, newton_euler 1.28",
+        "spatial: growth exponent (log-log slope, n >= 4): lagrange 1.82, table 1.85, newton_euler 1.28",
         "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +360.5 n^1 -381.833",
         "  crossover: newton_euler < lagrange from n = 4",
-        "planar: growth exponent (log-log slope, n >= 4): lagrange 1.66, table 1.92, newton_euler 1.18",
+        "planar: growth exponent (log-log slope, n >= 4): lagrange 1.66, table 1.64, newton_euler 1.18",
         "  newton_euler: degree-1 polynomial fits the upper half to 0.5 %: +116 n^1 -86",
         "  crossover: newton_euler < lagrange from n = 4",
     ]

@@ -21,7 +21,7 @@ def scara4(built):
 
 def test_blocks_of_any_size_give_the_same_bytes(scara4, monkeypatch):
     whole = tables.table_bytes(scara4, tables.evaluate_table(scara4))
-    R = tables.row_doubles(*tables._dims(scara4))
+    R = tables.table_layout(scara4).row_doubles
     for ticks in (1, 7, 333):  # blocks of 1, 7 and 333 ticks (the last one shorter)
         monkeypatch.setattr(tables, "CHUNK_BYTES", 8 * R * ticks)
         assert tables.chunk_ticks(R) == ticks
@@ -76,7 +76,7 @@ def test_temporary_table_is_removed_with_the_build(tmp_path):
 
 def test_non_finite_rows_are_reported_across_blocks(scara4, monkeypatch):
     """The first bad tick and the count over all blocks, as the in-memory evaluation did."""
-    R = tables.row_doubles(*tables._dims(scara4))
+    R = tables.table_layout(scara4).row_doubles
     monkeypatch.setattr(tables, "CHUNK_BYTES", 8 * R * 5)
     real = tables._RowEvaluator.block
 

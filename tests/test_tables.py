@@ -168,10 +168,23 @@ def test_file_structure(robot, name):
     b, data = r.build, r.data
     n, m, p1, p2 = tables._dims(b)
     N = b.spec.trajectory.n_ticks
-    R = 3 * m + (n - m) + (n - m) * p1 + m * p2
+    # each row of W1, W2 stored from its first column that is not zero, rounded down to a
+    # multiple of 4 (docs/performance.md, "Skyline table rows"), read off the model's own
+    # regressor functions along the trajectory
+    model = r.pkg.model
+    ticks = np.linspace(0, N - 1, 40).astype(int)
+    stored = 0
+    for w in (model.w1, model.w2):
+        W = np.array([np.atleast_2d(w(*(lambda d: (d[0], d[1], d[1], d[2]))(model.desired(k * b.spec.trajectory.dt))))
+                      for k in ticks])
+        for row in np.abs(W).max(axis=0):
+            first = int(np.argmax(row != 0)) if row.any() else row.size
+            stored += row.size - (first - first % 4 if first < row.size else row.size)
+    R = 3 * m + (n - m) + stored
+    assert R < 3 * m + (n - m) + (n - m) * p1 + m * p2 or name == "planar3"  # a staircase: fewer than the whole blocks
     assert len(data) == 128 + 8 * N * R + 8
     h = dict(zip([f for f, _ in tables.HEADER_FIELDS], tables.HEADER.unpack_from(data)))
-    assert h["magic"] == b"AHCGTBL\0" and h["version"] == 1 and h["header_size"] == 128
+    assert h["magic"] == b"AHCGTBL\0" and h["version"] == 2 and h["header_size"] == 128
     assert h["robot"] == name.encode().ljust(32, b"\0")
     assert h["input_sha256"] == bytes.fromhex(b.spec.input_hash)
     assert (h["n"], h["m"], h["p1"], h["p2"], h["n_ticks"], h["row_doubles"]) == (n, m, p1, p2, N, R)
@@ -321,7 +334,8 @@ def bad_tables(data: bytes):
     yield "bit flipped in the crc", flip(data, size - 6, 2), "checksum mismatch", OK, ERR_CHECKSUM
     yield "wrong magic", b"XHCGTBL\0" + data[8:], "not an ahcgen table file", ERR_FORMAT, ERR_FORMAT
     yield "not a table", b"hello world\n" * 20, "not an ahcgen table file", ERR_FORMAT, ERR_FORMAT
-    yield "version 2", patched(data, 8, struct.pack("<I", 2)), "format version 2", ERR_FORMAT, ERR_FORMAT
+    yield "version 1", patched(data, 8, struct.pack("<I", 1)), "format version 1", ERR_FORMAT, ERR_FORMAT  # whole W blocks
+    yield "version 3", patched(data, 8, struct.pack("<I", 3)), "format version 3", ERR_FORMAT, ERR_FORMAT
     yield "header size 64", patched(data, 12, struct.pack("<I", 64)), "header size 64", ERR_FORMAT, ERR_FORMAT
     yield "wrong end magic", data[:-4] + b"TENX", "no end marker", OK, ERR_FORMAT
     yield "other robot name", patched(data, 16, b"planar4"), "belongs to robot 'planar4'", ERR_MISMATCH, ERR_MISMATCH
@@ -342,7 +356,7 @@ def assert_refused(r, path, message, c_bytes, c_load):
         assert out["load"][1] == 0  # the table is zeroed on failure
 
 
-N_BAD = 23
+N_BAD = 24
 
 
 @pytest.mark.parametrize("case", range(N_BAD))
@@ -394,7 +408,9 @@ def test_ur6_table_size_and_time(robot):
     n, m, p1, p2 = tables._dims(r.build)
     assert (n, m, p1, p2) == (6, 5, 14, 36)
     assert r.build.spec.trajectory.n_ticks == 10001
-    assert len(r.data) == 128 + 8 * 10001 * (15 + 1 + 14 + 180) + 8 < 50e6
+    # a row: q2d, dq2d, ddq2d (15), lam_d (1), W1 (1 x 14, whole), W2 (5 x 36) stored from the
+    # columns 0, 0, 8, 12, 28 (the first non-zero columns 0, 1, 8, 15, 29 rounded down to 4)
+    assert len(r.data) == 128 + 8 * 10001 * (15 + 1 + 14 + (36 + 36 + 28 + 24 + 8)) + 8 < 50e6
     tab = r.tf.load_table(r.table_path)
     k = 7777
     q2d, dq2d, ddq2d, _ = r.pkg.model.desired(k * tab.dt)

@@ -13,7 +13,7 @@ import numpy as np
 from ..fixed_order import matmul as mm
 
 from ..symbolic import friction as fr
-from ..tables import row_doubles
+from ..table_layout import table_layout
 from .controllers import c_outputs, c_prefix, c_signals, definition
 from .printers import literal
 from .render import Artefact, produce
@@ -90,9 +90,7 @@ def main_context(build) -> dict:
                             "title": d.title, "call": call, "uses_table": d.uses_table,
                             "estimate_name": d.estimate_out, "estimate_init": f"{d.estimate}0",
                             "integral": "z" in c.signals})
-    n, m = spec.n, spec.m
-    p1, p2 = len(build.regressors.base1.columns), len(build.regressors.base2.columns)
-    row = row_doubles(n, m, p1, p2)
+    row = table_layout(build).row_doubles
     table_bytes = int(spec.trajectory.n_ticks) * row * 8
     return {"name": spec.name, "NAME": spec.name.upper(), "ticks": EXAMPLE_TICKS,
             "dt": literal(float(spec.trajectory.dt)), "arrays": arrays, "controllers": controllers,

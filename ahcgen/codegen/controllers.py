@@ -222,18 +222,24 @@ def _product_context(spec: RobotSpec, c: Controller, d: ControllerDef) -> list[d
                else f"k_{pr.matrix}")
         out.append({"matrix": pr.matrix, "rows": list(pr.rows), "r": r, "p": p,
                     "src": src, "sign": "-" if pr.subtract else "+", "theta0": pr.theta[0],
-                    "t": None if pr.t is None else f"k_{pr.t}", "y0": None if pr.y is None else pr.y[0]})
+                    "t": None if pr.t is None else f"k_{pr.t}", "y0": None if pr.y is None else pr.y[0],
+                    "starts": list(pr.starts) if pr.starts is not None else None, "stored": pr.stored()})
     return out
 
 
-def product_block_counts(r: int, p: int, adaptive: bool) -> dict[str, int]:
-    """Arithmetic of one product block W (r x p) in the portable loops of <prefix>_products:
-    tau = W theta -/+ tau_pre costs r p mul and r p add (p - 1 per row, the sums started at
-    the first products, and 1 with tau_pre); y = W' t (if ``adaptive``) r p mul and (r - 1) p add."""
-    mul, add = r * p, r * p
+def product_block_counts(r: int, p: int, adaptive: bool, starts: tuple[int, ...] | None = None) -> dict[str, int]:
+    """Arithmetic of one product block W (r x p, row i stored from column ``starts[i]``, all
+    of it if None) in the portable loops of ahc_products: tau = W theta -/+ tau_pre costs one
+    mul per stored entry and as many adds (one less per row, the sums started at the first
+    products, and 1 with tau_pre); y = W' t (if ``adaptive``) one mul per stored entry and one
+    add less per column that any row stores.  Dense: r p mul and r p add, then r p mul and
+    (r - 1) p add."""
+    starts = (0,) * r if starts is None else tuple(starts)
+    stored = sum(p - s for s in starts)
+    mul, add = stored, sum(p - s - 1 for s in starts if s < p) + r
     if adaptive:
-        mul += r * p
-        add += (r - 1) * p
+        mul += stored
+        add += stored - sum(1 for j in range(p) if any(s <= j for s in starts))
     return {"add": add, "mul": mul, "div": 0, "fun": 0, "total": add + mul}
 
 
@@ -244,7 +250,7 @@ def product_loop_counts(products) -> dict[str, int]:
         r, p = pr.shape
         if r == 0 or p == 0:
             continue
-        for k, v in product_block_counts(r, p, pr.y is not None).items():
+        for k, v in product_block_counts(r, p, pr.y is not None, pr.starts).items():
             out[k] += v
     return out
 

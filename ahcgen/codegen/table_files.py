@@ -8,7 +8,7 @@ import struct
 
 from ..tables import (END_MAGIC, HEADER_FIELDS, HEADER_FORMAT, HEADER_OFFSETS, HEADER_SIZE, MAGIC, NAME_SIZE,
                       ROW_BLOCKS, TRAILER_FORMAT, TRAILER_SIZE, VERSION, _dims, _robot_field, crc32_table,
-                      row_doubles, row_layout)
+                      table_layout)
 from .render import Artefact
 
 
@@ -17,7 +17,7 @@ def render_context(build) -> dict:
     spec = build.spec
     n, m, p1, p2 = _dims(build)
     _robot_field(spec)
-    layout = row_layout(n, m, p1, p2)
+    rows = table_layout(build)
     dt = float(spec.trajectory.dt)
     return {
         "name": spec.name, "NAME": spec.name.upper(),
@@ -26,8 +26,9 @@ def render_context(build) -> dict:
         "dt": repr(dt), "dt_hex": dt.hex(),
         "dt_bits": struct.unpack("<Q", struct.pack("<d", dt))[0],
         "n_ticks": spec.trajectory.n_ticks,
-        "row_doubles": row_doubles(n, m, p1, p2),
-        "layout": layout,
+        "row_doubles": rows.row_doubles,
+        "layout": rows.blocks(),
+        "starts": {"W1": rows.W1.starts, "W2": rows.W2.starts},
         "row_blocks": ROW_BLOCKS,
         "magic": MAGIC, "magic_repr": repr(MAGIC), "magic_c": ", ".join(f"0x{b:02x}" for b in MAGIC),
         "end_magic_repr": repr(END_MAGIC), "end_magic_c": ", ".join(f"0x{b:02x}" for b in END_MAGIC),

@@ -77,6 +77,18 @@ class Product:
     theta: tuple[int, int]  # slice of the estimate
     t: str | None = None  # product-kernel output multiplied by W' into y (None: no adaptation)
     y: tuple[int, int] | None = None  # slice of y
+    #: W stored row by row, row i from column starts[i] (a table block: ahcgen/table_layout.py);
+    #: None: dense, row-major
+    starts: tuple[int, ...] | None = None
+    #: a table input's entries that are the constant 0 in the full kernel (row by row, r x p),
+    #: which the loops still multiply where they are stored; None: not known (a kernel output,
+    #: whose zeros product_extra_counts reads off the product kernel)
+    zeros: tuple[tuple[bool, ...], ...] | None = None
+
+    def stored(self) -> int:
+        """Entries of W the loops read."""
+        r, p = self.shape
+        return r * p if self.starts is None else sum(p - s for s in self.starts)
 
 
 @dataclass(frozen=True)
@@ -180,12 +192,15 @@ def on_model(cm: ConstrainedModel, exprs: list[ca.SX], x: Measured, v: ca.SX, u:
 
 def split_products(cm: ConstrainedModel, name: str, doc: str, inputs: list[tuple[str, ca.SX]],
                    pre: tuple[ca.SX, ca.SX], W: tuple[ca.SX | str, ca.SX | str], theta_sizes: tuple[int, int],
-                   t: tuple[ca.SX, ca.SX] | None, force_outputs) -> tuple[Kernel, tuple[Product, ...]]:
+                   t: tuple[ca.SX, ca.SX] | None, force_outputs,
+                   starts: tuple = (None, None), zeros: tuple = (None, None),
+                   ) -> tuple[Kernel, tuple[Product, ...]]:
     """The product-free kernel and the product blocks of a controller whose torque is
     tau1 = W1 theta1 + pre1 (3.5), (3.11) and tau2 = W2 theta2 - pre2 (3.6), (3.12), and whose
     adaptation (if ``t``) is y = [W1' t1; W2' t2] (3.7), (3.13).  An entry of ``W`` is either
     the SX matrix the kernel computes (an output of the same name) or the name of a table
-    input (the loops read the loaded row)."""
+    input (the loops read the loaded row, stored from the columns ``starts``, with the
+    constant zeros ``zeros`` of the full kernel: see Product)."""
     nd, m = cm.spec.n - cm.spec.m, cm.spec.m
     dep, ind = cm.spec.constraint.dependent, cm.spec.constraint.independent
     outputs = [("tau_pre", assemble(cm.spec, pre[0], pre[1]))]
@@ -198,8 +213,8 @@ def split_products(cm: ConstrainedModel, name: str, doc: str, inputs: list[tuple
     p1, p2 = theta_sizes
     products = (
         Product("W1", (nd, p1), tuple(dep), False, (0, p1), "t1" if t is not None else None,
-                (0, p1) if t is not None else None),
+                (0, p1) if t is not None else None, starts[0], zeros[0]),
         Product("W2", (m, p2), tuple(ind), True, (p1, p1 + p2), "t2" if t is not None else None,
-                (p1, p1 + p2) if t is not None else None),
+                (p1, p1 + p2) if t is not None else None, starts[1], zeros[1]),
     )
     return kernel, products

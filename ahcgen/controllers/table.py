@@ -7,6 +7,7 @@ import casadi as ca
 from ..kernel import make_kernel
 from ..symbolic.constraint import assemble
 from ..symbolic.reduced import ConstrainedModel
+from ..table_layout import layout_of
 from . import base
 from .base import Controller, ControllerDef, gain_symbols, measured, on_model, split_products
 from .model import Regressors, coulomb_online, coulomb_positions
@@ -17,7 +18,11 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     p1, p2 = reg.w1.shape[1], reg.w2.shape[1]
     q2d, dq2d, ddq2d, lam_d = (ca.SX.sym(nm, k) for nm, k in
                                (("q2d", m), ("dq2d", m), ("ddq2d", m), ("lam_d", nd)))
-    W1, W2 = ca.SX.sym("W1", nd, p1), ca.SX.sym("W2", m, p2)  # one table row, tick k
+    # one table row, tick k: the stored entries of W1, W2 (ahcgen/table_layout.py), and the
+    # blocks they make, the regressor's structural zeros as zeros (neither read nor counted)
+    layout = layout_of(cm.spec.n, m, reg.w1, reg.w2)
+    W1s, W2s = ca.SX.sym("W1", layout.W1.size), ca.SX.sym("W2", layout.W2.size)
+    W1, W2 = layout.W1.expand(W1s, reg.w1), layout.W2.expand(W2s, reg.w2)
     theta = ca.SX.sym("theta", p1 + p2)
     g = gain_symbols(cm)
     x = measured(cm, q2d, dq2d, ddq2d, lam_d, g)
@@ -34,7 +39,7 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
     tau2 = W2t - x.EK - feedback[0] - feedback[1] - feedback[2]  # (3.12)
     tau = assemble(cm.spec, tau1, tau2)
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("theta", theta), *x.force_signals(),
-               ("q2d", q2d), ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1), ("W2", W2))
+               ("q2d", q2d), ("dq2d", dq2d), ("ddq2d", ddq2d), ("lam_d", lam_d), ("W1", W1s), ("W2", W2s))
     gains = tuple((k, g[k]) for k in TABLE.gains) + x.force_gains
     kernel = make_kernel("table", "Desired-compensation controller (3.11)-(3.13) on one table row: "
                          "tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.",
@@ -54,7 +59,9 @@ def table_controller(cm: ConstrainedModel, reg: Regressors) -> Controller:
         small, products = split_products(
             cm, "table", kernel.doc + " Without the products with the row (looped in the C step).",
             list(signals + gains), (x.K, pre2), ("W1", "W2"), (p1, p2),
-            (ca.mtimes(E, ns), ns), x.force_outputs())
+            (ca.mtimes(E, ns), ns), x.force_outputs(), starts=(layout.W1.starts, layout.W2.starts),
+            zeros=tuple(tuple(tuple(W[i, j].is_zero() for j in range(W.shape[1])) for i in range(W.shape[0]))
+                        for W in (W1, W2)))
     return Controller("table", kernel, tuple(n for n, _ in signals), tuple(n for n, _ in gains),
                       (p1 + p2,), signals + gains, stages, small, products)
 

@@ -12,7 +12,9 @@ _NUM = r"-?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?"
 #: a store to an output element: tau[3] = w12;  W2[7] = 0.0;
 _STORE = re.compile(rf"^\s*[A-Za-z_]\w*\[\d+\]\s*=\s*(?:w\d+|{_NUM});\s*$")
 #: the comment heading a product block of the step (docs/performance.md, "Regressor products with SIMD")
-_PRODUCT = re.compile(r"/\* product (\w+) \((\d+) x (\d+)\): tau = \w+ theta [-+] tau_pre[^;*]*(; y = \w+' t)?")
+_PRODUCT = re.compile(r"/\* product (\w+) \((\d+) x (\d+)\): tau = \w+ theta [-+] tau_pre[^;*]*(; y = \w+' t)?"
+                      r"[^\n]*\n\s*\{\n\s*static const int rows\[\d+\] = \{[^}]*\};\n"
+                      r"(?:\s*static const int start\[\d+\] = \{ ([\d, ]+) \};)?")
 
 
 def classify_c_expression(rhs: str) -> str | None:
@@ -88,9 +90,9 @@ def c_kernel_counts(text: str, prefix: str) -> dict[str, int]:
 
 def c_product_counts(text: str, prefix: str) -> dict[str, int]:
     """Arithmetic of the regressor products of ``<prefix>_step`` from their dimensions in the
-    C text: per block ``W`` (r x p), tau = W theta -/+ tau_pre costs r p mul and r p add
-    (p - 1 per row from the sums started at the first products, 1 with tau_pre), and
-    y = W' t r p mul and (r - 1) p add: the portable loops of ``ahc_products`` (c/ahc_products.h) exactly.
+    C text: per block ``W`` (r x p, stored from the columns of its ``start`` array, if any),
+    :func:`ahcgen.codegen.controllers.product_block_counts`: the portable loops of
+    ``ahc_products`` (c/ahc_products.h) exactly.
     The SIMD path does the same multiplications, in fused multiply-adds, with its four lane
     sums started at zero: 4 more additions per row of W theta (p >= 4), 1 more per column of y
     in the four-column steps (docs/flops.md).
@@ -100,15 +102,16 @@ def c_product_counts(text: str, prefix: str) -> dict[str, int]:
     body = _function_body(text, f"int {prefix}_step(")
     c = zero()
     blocks = _PRODUCT.findall(body)
-    for _, r, p, adapt in blocks:  # the dimensions read off the C text
-        c = plus(c, product_block_counts(int(r), int(p), bool(adapt)))
+    for _, r, p, adapt, starts in blocks:  # the dimensions (and where rows are stored from) read off the C text
+        first = tuple(int(v) for v in starts.split(",")) if starts else None
+        c = plus(c, product_block_counts(int(r), int(p), bool(adapt), first))
     if blocks:  # the loops themselves (the static c/ahc_products.h), not only their comments
         from ..codegen.c_files import PRODUCTS_HEADER
         from ..codegen.render import STATIC_DIR
 
         assert f'#include "{PRODUCTS_HEADER}"' in text
         helper = _function_body((STATIC_DIR / "c" / PRODUCTS_HEADER).read_text(), "static void ahc_products(")
-        assert "dot[r] += W[r * P + j] * th[j];" in helper and "yj += W[r * P + j] * t[r];" in helper
+        assert "dot[r] + w * th[j] : w * th[j];" in helper and "yj = counted++ ? yj + w * t[r] : w * t[r];" in helper
         assert len(re.findall(r"\bahc_products\(", body)) == len(blocks)
     return total(c)
 
@@ -117,9 +120,10 @@ def product_extra_counts(c) -> tuple[dict[str, int], dict[str, int]]:
     """What the C step's loops and product-free kernel execute beyond the full kernel
     (``Controller.kernel``, which ``ahcgen flops`` counts), from the graphs, in two parts:
 
-    * ``zeros``: the loops multiply every entry of W, also the ones that are the constant 0
-      in the kernel (the graph skips them): per such entry one mul and one add in W theta,
-      and in y = W' t one mul and one add, one add less for a column of zeros only;
+    * ``zeros``: the loops multiply every stored entry of W, also the ones that are the
+      constant 0 in the full kernel (the graph skips them): per such entry one mul and one
+      add in W theta, and in y = W' t one mul and one add, one add less for a column whose
+      stored entries are all zeros;
     * ``rest``: the remainder, W entries the full kernel never forms on their own (a
       negation or doubling casadi folded into the product with theta) and CSE that finds
       other sharing without the products.  0 for the table controller (W is its input)."""
@@ -133,17 +137,23 @@ def product_extra_counts(c) -> tuple[dict[str, int], dict[str, int]]:
     z = zero()
     for pr in c.products:
         r, p = pr.shape
-        if pr.matrix not in outs:
-            continue  # a table input: no structural zeros known
-        res = k.results[outs[pr.matrix]]
-        zero_at = [[res[i * p + j] is None or (defs[res[i * p + j]].op == "const" and defs[res[i * p + j]].value == 0.0)
-                    for j in range(p)] for i in range(r)]
-        nz = sum(map(sum, zero_at))
+        starts = pr.starts if pr.starts is not None else (0,) * r
+        if pr.zeros is not None:  # a table input: its zeros are given
+            zero_at = [list(row) for row in pr.zeros]
+        elif pr.matrix in outs:
+            res = k.results[outs[pr.matrix]]
+            zero_at = [[res[i * p + j] is None or (defs[res[i * p + j]].op == "const" and defs[res[i * p + j]].value == 0.0)
+                        for j in range(p)] for i in range(r)]
+        else:
+            continue  # a table input whose zeros are not known
+        touched = [[zero_at[i][j] and j >= starts[i] for j in range(p)] for i in range(r)]
+        nz = sum(map(sum, touched))
         z["mul"] += nz
         z["add"] += nz
         if pr.y is not None:
             z["mul"] += nz
-            z["add"] += nz - sum(1 for j in range(p) if all(zero_at[i][j] for i in range(r)))
+            z["add"] += nz - sum(1 for j in range(p) if any(j >= starts[i] for i in range(r))
+                                 and all(zero_at[i][j] for i in range(r) if j >= starts[i]))
     step = plus(k.op_counts(), product_loop_counts(c.products))
     rest = minus(minus(step, c.kernel.op_counts()), z)
     return total(z), rest

@@ -11,8 +11,10 @@ DT = 0.001
 ROW_DOUBLES = 3
 #: block -> (offset, size) inside a row, in doubles
 ROW_LAYOUT = {"q2d": [0, 1], "dq2d": [1, 1], "ddq2d": [2, 1], "lam_d": [3, 0], "W1": [3, 0], "W2": [3, 0]}
+#: block -> the column where each of its rows is stored from
+ROW_STARTS = {"W1": [], "W2": []}
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 MAGIC = b"AHCGTBL\x00"
 END_MAGIC = b"TEND"
 HEADER_SIZE = 128

@@ -27,7 +27,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, sigma):
     """Desired-compensation controller (3.11)-(3.13) on one table row: tau and y = -[W1' E(q2) s; W2' s], d/dt theta_hat = Gamma^-1 y.
 
-    operations per call: 55 add, 65 mul, 1 div, 5 fun (126 total)
+    operations per call: 49 add, 59 mul, 1 div, 5 fun (114 total)
     """
     q = _flat(q, 3, "q")
     dq = _flat(dq, 3, "dq")
@@ -135,97 +135,82 @@ def _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, kr, Kv, Kp, Kf, 
     w88 = w82 * w87
     w89 = w88 * w76
     w90 = w81 - w89
-    w91 = W2[9]
-    w92 = w91 * w1
-    w93 = W2[10]
-    w94 = w93 * w4
+    w91 = W2[12]
+    w92 = w91 * w12
+    w93 = W2[13]
+    w94 = w93 * w16
     w95 = w92 + w94
-    w96 = W2[11]
-    w97 = w96 * w8
+    w96 = W2[14]
+    w97 = w96 * w20
     w98 = w95 + w97
-    w99 = W2[12]
-    w100 = w99 * w12
+    w99 = W2[15]
+    w100 = w99 * w24
     w101 = w98 + w100
-    w102 = W2[13]
-    w103 = w102 * w16
+    w102 = W2[16]
+    w103 = w102 * w28
     w104 = w101 + w103
-    w105 = W2[14]
-    w106 = w105 * w20
+    w105 = W2[17]
+    w106 = w105 * w32
     w107 = w104 + w106
-    w108 = W2[15]
-    w109 = w108 * w24
-    w110 = w107 + w109
-    w111 = W2[16]
-    w112 = w111 * w28
-    w113 = w110 + w112
-    w114 = W2[17]
-    w115 = w114 * w32
-    w116 = w113 + w115
-    w117 = w52 * w54
-    w118 = w35 - w117
-    w119 = w118 * w65
-    w120 = w116 - w119
-    w121 = Kv[1]
-    w122 = dq[1]
-    w123 = dq2d[1]
-    w124 = w71 * w85
-    w125 = w123 - w124
-    w126 = w122 - w125
-    w127 = w121 * w126
-    w128 = w120 - w127
-    w129 = Kp[1]
-    w130 = w129 * w85
-    w131 = w128 - w130
-    w132 = w88 * w126
-    w133 = w131 - w132
-    w134 = W1[0]
-    w135 = theta[0]
-    w136 = w134 * w135
-    w137 = W1[1]
-    w138 = theta[1]
-    w139 = w137 * w138
-    w140 = w136 + w139
-    w141 = W1[2]
-    w142 = theta[2]
-    w143 = w141 * w142
-    w144 = w140 + w143
-    w145 = w144 + w65
-    w146 = w75 - w69
-    w147 = w59 * w146
-    w148 = w125 - w122
-    w149 = w118 * w148
-    w150 = w147 + w149
-    w151 = w134 * w150
-    w152 = w137 * w150
-    w153 = w141 * w150
-    w154 = w0 * w146
-    w155 = w91 * w148
+    w108 = w52 * w54
+    w109 = w35 - w108
+    w110 = w109 * w65
+    w111 = w107 - w110
+    w112 = Kv[1]
+    w113 = dq[1]
+    w114 = dq2d[1]
+    w115 = w71 * w85
+    w116 = w114 - w115
+    w117 = w113 - w116
+    w118 = w112 * w117
+    w119 = w111 - w118
+    w120 = Kp[1]
+    w121 = w120 * w85
+    w122 = w119 - w121
+    w123 = w88 * w117
+    w124 = w122 - w123
+    w125 = W1[0]
+    w126 = theta[0]
+    w127 = w125 * w126
+    w128 = W1[1]
+    w129 = theta[1]
+    w130 = w128 * w129
+    w131 = w127 + w130
+    w132 = W1[2]
+    w133 = theta[2]
+    w134 = w132 * w133
+    w135 = w131 + w134
+    w136 = w135 + w65
+    w137 = w75 - w69
+    w138 = w59 * w137
+    w139 = w116 - w113
+    w140 = w109 * w139
+    w141 = w138 + w140
+    w142 = w125 * w141
+    w143 = w128 * w141
+    w144 = w132 * w141
+    w145 = w0 * w137
+    w146 = w3 * w137
+    w147 = w7 * w137
+    w148 = w11 * w137
+    w149 = w91 * w139
+    w150 = w148 + w149
+    w151 = w15 * w137
+    w152 = w93 * w139
+    w153 = w151 + w152
+    w154 = w19 * w137
+    w155 = w96 * w139
     w156 = w154 + w155
-    w157 = w3 * w146
-    w158 = w93 * w148
+    w157 = w23 * w137
+    w158 = w99 * w139
     w159 = w157 + w158
-    w160 = w7 * w146
-    w161 = w96 * w148
+    w160 = w27 * w137
+    w161 = w102 * w139
     w162 = w160 + w161
-    w163 = w11 * w146
-    w164 = w99 * w148
+    w163 = w31 * w137
+    w164 = w105 * w139
     w165 = w163 + w164
-    w166 = w15 * w146
-    w167 = w102 * w148
-    w168 = w166 + w167
-    w169 = w19 * w146
-    w170 = w105 * w148
-    w171 = w169 + w170
-    w172 = w23 * w146
-    w173 = w108 * w148
-    w174 = w172 + w173
-    w175 = w27 * w146
-    w176 = w111 * w148
-    w177 = w175 + w176
-    w178 = w31 * w146
-    w179 = w114 * w148
-    w180 = w178 + w179
-    return _np.array([w90, w133, w145]), _np.array([w151, w152, w153, w156, w159, w162, w165, w168, w171, w174, w177, w180])
+    return _np.array([w90, w124, w136]), _np.array([w142, w143, w144, w145, w146, w147, w150, w153, w156, w159, w162, w165])
 #: step()'s array arguments and their shapes (validated by _runtime.step_inputs in both backends),
 #: in the order of the C backend's packed row (planar3_table_controller_step_batch in c/planar3_table_controller.h), and the
 #: outputs' shapes and places in the output row
@@ -325,7 +310,7 @@ class TableController:
 
     def _step_python(self, where, k, q, dq, lam, theta):
         """The Python backend's step on validated inputs (step_inputs) and tick."""
-        q2d, dq2d, ddq2d, lam_d, W1, W2 = self.table.row(k)
+        q2d, dq2d, ddq2d, lam_d, W1, W2 = self.table.stored_row(k)
         try:
             tau, y = _kernel(q, dq, lam, theta, q2d, dq2d, ddq2d, lam_d, W1, W2, *self._gains)
         except (ArithmeticError, ValueError):  # math's domain error, an overflow: no finite result

@@ -7,8 +7,10 @@ constants and the build's identity are the generated ``_table_layout.py``.
     q2d, dq2d, ddq2d, lam_d, W1, W2 = table.row(k)
 
 The file is read into memory once (a copy, as the C backend's: a table truncated or
-rewritten on disk while a controller runs cannot touch it); every array is a read-only
-view into that copy.  A path that is not a regular file (a FIFO, a device) is refused
+rewritten on disk while a controller runs cannot touch it); q2d, dq2d, ddq2d, lam_d are
+read-only views into that copy.  The file stores each row of W1, W2 from its first column
+that can be non-zero (ROW_STARTS); W1, W2 are the whole matrices, zeros included, unpacked
+on first access, and row(k) unpacks one tick.  A path that is not a regular file (a FIFO, a device) is refused
 without blocking.  A file that is not
 the table of this build (another robot, dimensions, dt, trajectory), truncated or
 corrupted is refused with a TableError.  Needs only numpy.
@@ -25,7 +27,7 @@ import numpy as _np
 try:
     from ._table_layout import (DT, END_MAGIC, FORMAT_VERSION, HEADER_FIELDS, HEADER_FORMAT,  # noqa: F401
                                 HEADER_SIZE, INPUT_SHA256, MAGIC, N_INDEPENDENT, N_JOINTS, N_THETA1, N_THETA2,
-                                N_TICKS, ROBOT, ROW_DOUBLES, ROW_LAYOUT, TRAILER_FORMAT, TRAILER_SIZE)
+                                N_TICKS, ROBOT, ROW_DOUBLES, ROW_LAYOUT, ROW_STARTS, TRAILER_FORMAT, TRAILER_SIZE)
 except ImportError:  # this file loaded on its own, outside its package: the constants of the file beside it
     import importlib.util as _util
 
@@ -124,8 +126,7 @@ class Table:
         self.dq2d = block["dq2d"]
         self.ddq2d = block["ddq2d"]
         self.lam_d = block["lam_d"]
-        self.W1 = block["W1"].reshape(N, N_JOINTS - N_INDEPENDENT, N_THETA1)
-        self.W2 = block["W2"].reshape(N, N_INDEPENDENT, N_THETA2)
+        self._stored = {"W1": block["W1"], "W2": block["W2"]}
         self.t = _np.arange(N, dtype=float) * self.dt
 
     def __len__(self):
@@ -137,6 +138,27 @@ class Table:
     @property
     def duration(self):
         return (self.n_ticks - 1) * self.dt
+
+    @functools.cached_property
+    def W1(self):
+        """(N, n-m, p1), read-only."""
+        return self._unpack("W1", self._stored["W1"], N_JOINTS - N_INDEPENDENT, N_THETA1)
+
+    @functools.cached_property
+    def W2(self):
+        """(N, m, p2), read-only."""
+        return self._unpack("W2", self._stored["W2"], N_INDEPENDENT, N_THETA2)
+
+    @staticmethod
+    def _unpack(name, stored, rows, cols):
+        """The dense blocks (..., rows, cols) of the stored entries (..., size) of block NAME."""
+        out = _np.zeros(stored.shape[:-1] + (rows, cols))
+        off = 0
+        for r, s in enumerate(ROW_STARTS[name]):
+            out[..., r, s:] = stored[..., off:off + cols - s]
+            off += cols - s
+        out.flags.writeable = False
+        return out
 
     @functools.cached_property
     def Wd(self):
@@ -155,13 +177,25 @@ class Table:
 
     def row(self, k):
         """(q2d, dq2d, ddq2d, lam_d, W1, W2) at tick k, 0 <= k < n_ticks (never clamped)."""
+        k = self._tick(k)
+        W1 = self._unpack("W1", self._stored["W1"][k], N_JOINTS - N_INDEPENDENT, N_THETA1)
+        W2 = self._unpack("W2", self._stored["W2"][k], N_INDEPENDENT, N_THETA2)
+        return self.q2d[k], self.dq2d[k], self.ddq2d[k], self.lam_d[k], W1, W2
+
+    def stored_row(self, k):
+        """(q2d, dq2d, ddq2d, lam_d, W1, W2) at tick k as the file stores them (W1, W2 the
+        stored entries only, what the generated controllers read): views, no copy."""
+        k = self._tick(k)
+        return self.q2d[k], self.dq2d[k], self.ddq2d[k], self.lam_d[k], self._stored["W1"][k], self._stored["W2"][k]
+
+    def _tick(self, k):
         try:
             k = operator.index(k)
         except TypeError:
             raise TypeError("tick must be an integer, got %s" % type(k).__name__) from None
         if not 0 <= k < self.n_ticks:
             raise TickRangeError("%s: tick %d outside the table [0, %d)" % (self.path, k, self.n_ticks))
-        return self.q2d[k], self.dq2d[k], self.ddq2d[k], self.lam_d[k], self.W1[k], self.W2[k]
+        return k
 
 
 def load_table(path=None):

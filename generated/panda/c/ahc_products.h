@@ -18,15 +18,27 @@
 #define AHC_PRODUCTS_SIMD 0
 #endif
 
-/* The regressor products of one block W (R x P, row-major, R <= AHC_PRODUCT_ROWS):
+/* The regressor products of one block W (R x P, R <= AHC_PRODUCT_ROWS):
  * dot[r] = W[r, :] th and, when t is not NULL, y = W' t (docs/performance.md, "Regressor
- * products with SIMD").  Where the compiler targets AVX2 with FMA (-march=native on most
- * x86-64 machines) four columns at a time in fused multiply-adds, each entry of W loaded once
- * for both products; elsewhere plain loops in the same order of columns. */
-static void ahc_products(const double *W, int R, int P, const double *th, const double *t,
+ * products with SIMD").  W is stored row by row, row r from its column start[r] to the last
+ * (the entries before are zeros, neither stored nor read: a table row, docs/performance.md,
+ * "Skyline table rows"); start NULL: every row whole, W row-major.  The starts are multiples
+ * of 4, so the SIMD path adds each column in the lane it has over the whole matrix.  Where the
+ * compiler targets AVX2 with FMA (-march=native on most x86-64 machines) four columns at a
+ * time in fused multiply-adds, each stored entry loaded once for both products; elsewhere
+ * plain loops in the same order of columns.  Either way the sums are those of the whole
+ * matrix with its zero terms left out: the same doubles. */
+static void ahc_products(const double *W, int R, int P, const int *start, const double *th, const double *t,
                                double *dot, double *y)
 {
     int r, j = 0;
+    int first[AHC_PRODUCT_ROWS], base[AHC_PRODUCT_ROWS];  /* row r: entry (r, j) is W[base[r] + j], j >= first[r] */
+    for (r = 0, j = 0; r < R; ++r) {
+        first[r] = start != NULL ? start[r] : 0;
+        base[r] = j - first[r];
+        j += P - first[r];
+    }
+    j = 0;
 #if AHC_PRODUCTS_SIMD
     __m256d acc[AHC_PRODUCT_ROWS];
     for (r = 0; r < R; ++r) acc[r] = _mm256_setzero_pd();
@@ -34,7 +46,8 @@ static void ahc_products(const double *W, int R, int P, const double *th, const 
         const __m256d th4 = _mm256_loadu_pd(th + j);
         __m256d y4 = _mm256_setzero_pd();
         for (r = 0; r < R; ++r) {
-            const __m256d w4 = _mm256_loadu_pd(W + r * P + j);
+            if (j < first[r]) continue;
+            const __m256d w4 = _mm256_loadu_pd(W + base[r] + j);
             acc[r] = _mm256_fmadd_pd(w4, th4, acc[r]);
             if (t != NULL) y4 = _mm256_fmadd_pd(w4, _mm256_set1_pd(t[r]), y4);
         }
@@ -46,20 +59,23 @@ static void ahc_products(const double *W, int R, int P, const double *th, const 
         dot[r] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
     }
 #else
-    for (r = 0; r < R; ++r) dot[r] = W[r * P] * th[0];
-    if (t != NULL) {
-        y[0] = W[0] * t[0];
-        for (r = 1; r < R; ++r) y[0] += W[r * P] * t[r];
-    }
-    j = 1;
+    for (r = 0; r < R; ++r) dot[r] = 0.0;
 #endif
-    for (; j < P; ++j) {
-        for (r = 0; r < R; ++r) dot[r] += W[r * P + j] * th[j];
-        if (t != NULL) {
-            double yj = W[j] * t[0];
-            for (r = 1; r < R; ++r) yj += W[r * P + j] * t[r];
-            y[j] = yj;
+    for (; j < P; ++j) {  /* the columns after the last four (all of them without SIMD) */
+        double yj = 0.0;
+        int counted = 0;  /* rows that stored column j so far */
+        for (r = 0; r < R; ++r) {
+            double w;
+            if (j < first[r]) continue;
+            w = W[base[r] + j];
+#if AHC_PRODUCTS_SIMD
+            dot[r] += w * th[j];
+#else
+            dot[r] = j > first[r] ? dot[r] + w * th[j] : w * th[j];
+#endif
+            if (t != NULL) yj = counted++ ? yj + w * t[r] : w * t[r];
         }
+        if (t != NULL) y[j] = yj;
     }
 }
 

@@ -95,7 +95,7 @@ static const double m_hat0[70] = {
     -0.0012555365982728983, 0.0066839679673609455,
 };
 
-/* the rows of the table, 24402440 bytes (PANDA_TABLE_DATA_BYTES) */
+/* the rows of the table, 17041704 bytes (PANDA_TABLE_DATA_BYTES) */
 static double table_buffer[PANDA_TABLE_N_TICKS * PANDA_TABLE_ROW_DOUBLES];
 
 static void print_vector(const char *label, const double *x, int size)

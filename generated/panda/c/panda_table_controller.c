@@ -26,7 +26,7 @@
 #define PANDA_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
 
-/* operations per call: 573 add, 655 mul, 4 div, 10 fun (1242 total: the kernel's 169 and the regressor product loops' 1073), before Gamma^-1 y */
+/* operations per call: 389 add, 471 mul, 4 div, 10 fun (874 total: the kernel's 169 and the regressor product loops' 705), before Gamma^-1 y */
 static void panda_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
     (void)q;
@@ -356,15 +356,17 @@ int panda_table_controller_step(const panda_table_controller_gains *gains,
     /* product W1 (1 x 28): tau = W1 theta + tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W1' t (3.7), (3.13) */
     {
         static const int rows[1] = { 3 };
+        static const int start[1] = { 0 };  /* stored from these columns (28 of 28 entries) */
         double dot[1];
-        ahc_products(row + PANDA_TABLE_W1, 1, 28, theta + 0, k_t1, dot, y + 0);
+        ahc_products(row + PANDA_TABLE_W1, 1, 28, start, theta + 0, k_t1, dot, y + 0);
         for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
     }
     /* product W2 (6 x 43): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
     {
         static const int rows[6] = { 0, 1, 2, 4, 5, 6 };
+        static const int start[6] = { 0, 0, 8, 20, 28, 36 };  /* stored from these columns (166 of 258 entries) */
         double dot[6];
-        ahc_products(row + PANDA_TABLE_W2, 6, 43, theta + 28, k_t2, dot, y + 28);
+        ahc_products(row + PANDA_TABLE_W2, 6, 43, start, theta + 28, k_t2, dot, y + 28);
         for (i = 0; i < 6; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
     }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have PANDA_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see panda_common.h). No allocation: the caller owns all memory.
- * operations per call: 573 add, 655 mul, 4 div, 10 fun (1242 total: the kernel's 169 and the regressor product loops' 1073), before Gamma^-1 y
+ * operations per call: 389 add, 471 mul, 4 div, 10 fun (874 total: the kernel's 169 and the regressor product loops' 705), before Gamma^-1 y
  */
 #ifndef PANDA_TABLE_CONTROLLER_H
 #define PANDA_TABLE_CONTROLLER_H

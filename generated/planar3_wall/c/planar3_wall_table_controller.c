@@ -226,15 +226,17 @@ int planar3_wall_table_controller_step(const planar3_wall_table_controller_gains
     /* product W1 (1 x 3): tau = W1 theta + tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W1' t (3.7), (3.13) */
     {
         static const int rows[1] = { 2 };
+        static const int start[1] = { 0 };  /* stored from these columns (3 of 3 entries) */
         double dot[1];
-        ahc_products(row + PLANAR3_WALL_TABLE_W1, 1, 3, theta + 0, k_t1, dot, y + 0);
+        ahc_products(row + PLANAR3_WALL_TABLE_W1, 1, 3, start, theta + 0, k_t1, dot, y + 0);
         for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
     }
     /* product W2 (2 x 9): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
     {
         static const int rows[2] = { 0, 1 };
+        static const int start[2] = { 0, 0 };  /* stored from these columns (18 of 18 entries) */
         double dot[2];
-        ahc_products(row + PLANAR3_WALL_TABLE_W2, 2, 9, theta + 3, k_t2, dot, y + 3);
+        ahc_products(row + PLANAR3_WALL_TABLE_W2, 2, 9, start, theta + 3, k_t2, dot, y + 3);
         for (i = 0; i < 2; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
     }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */

@@ -66,7 +66,7 @@ static const double m_hat0[40] = {
     0.003958000000000001, 0.0, 0.0, 0.00125,
 };
 
-/* the rows of the table, 2560256 bytes (SCARA4_TABLE_DATA_BYTES) */
+/* the rows of the table, 2240224 bytes (SCARA4_TABLE_DATA_BYTES) */
 static double table_buffer[SCARA4_TABLE_N_TICKS * SCARA4_TABLE_ROW_DOUBLES];
 
 static void print_vector(const char *label, const double *x, int size)

@@ -26,7 +26,7 @@
 #define SCARA4_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
 
-/* operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total: the kernel's 53 and the regressor product loops' 80), before Gamma^-1 y */
+/* operations per call: 56 add, 59 mul, 0 div, 2 fun (117 total: the kernel's 53 and the regressor product loops' 64), before Gamma^-1 y */
 static void scara4_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
     (void)q;
@@ -213,15 +213,17 @@ int scara4_table_controller_step(const scara4_table_controller_gains *gains,
     /* product W1 (1 x 1): tau = W1 theta + tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W1' t (3.7), (3.13) */
     {
         static const int rows[1] = { 2 };
+        static const int start[1] = { 0 };  /* stored from these columns (1 of 1 entries) */
         double dot[1];
-        ahc_products(row + SCARA4_TABLE_W1, 1, 1, theta + 0, k_t1, dot, y + 0);
+        ahc_products(row + SCARA4_TABLE_W1, 1, 1, start, theta + 0, k_t1, dot, y + 0);
         for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
     }
     /* product W2 (3 x 7): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
     {
         static const int rows[3] = { 0, 1, 3 };
+        static const int start[3] = { 0, 0, 4 };  /* stored from these columns (17 of 21 entries) */
         double dot[3];
-        ahc_products(row + SCARA4_TABLE_W2, 3, 7, theta + 1, k_t2, dot, y + 1);
+        ahc_products(row + SCARA4_TABLE_W2, 3, 7, start, theta + 1, k_t2, dot, y + 1);
         for (i = 0; i < 3; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
     }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */

@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have SCARA4_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see scara4_common.h). No allocation: the caller owns all memory.
- * operations per call: 64 add, 67 mul, 0 div, 2 fun (133 total: the kernel's 53 and the regressor product loops' 80), before Gamma^-1 y
+ * operations per call: 56 add, 59 mul, 0 div, 2 fun (117 total: the kernel's 53 and the regressor product loops' 64), before Gamma^-1 y
  */
 #ifndef SCARA4_TABLE_CONTROLLER_H
 #define SCARA4_TABLE_CONTROLLER_H

@@ -87,7 +87,7 @@ static const double m_hat0[60] = {
     0.000132, 0.0, 0.0, 0.00016626,
 };
 
-/* the rows of the table, 16801680 bytes (UR6_TABLE_DATA_BYTES) */
+/* the rows of the table, 12961296 bytes (UR6_TABLE_DATA_BYTES) */
 static double table_buffer[UR6_TABLE_N_TICKS * UR6_TABLE_ROW_DOUBLES];
 
 static void print_vector(const char *label, const double *x, int size)

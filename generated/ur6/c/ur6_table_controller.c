@@ -25,7 +25,7 @@
 #define UR6_TABLE_CONTROLLER_MULADD(a, b, c) ((a) * (b) + (c))
 #endif
 
-/* operations per call: 376 add, 418 mul, 0 div, 1 fun (795 total: the kernel's 69 and the regressor product loops' 726), before Gamma^-1 y */
+/* operations per call: 280 add, 322 mul, 0 div, 1 fun (603 total: the kernel's 69 and the regressor product loops' 534), before Gamma^-1 y */
 static void ur6_table_controller_kernel(const double *q, const double *dq, const double *lam, const double *theta, const double *q2d, const double *dq2d, const double *ddq2d, const double *lam_d, const double *W1, const double *W2, const double *kr, const double *Kv, const double *Kp, const double *Kf, const double *sigma, double *tau_pre, double *t1, double *t2)
 {
     (void)q;
@@ -249,15 +249,17 @@ int ur6_table_controller_step(const ur6_table_controller_gains *gains,
     /* product W1 (1 x 14): tau = W1 theta + tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W1' t (3.7), (3.13) */
     {
         static const int rows[1] = { 4 };
+        static const int start[1] = { 0 };  /* stored from these columns (14 of 14 entries) */
         double dot[1];
-        ahc_products(row + UR6_TABLE_W1, 1, 14, theta + 0, k_t1, dot, y + 0);
+        ahc_products(row + UR6_TABLE_W1, 1, 14, start, theta + 0, k_t1, dot, y + 0);
         for (i = 0; i < 1; ++i) tau[rows[i]] = dot[i] + k_tau_pre[rows[i]];
     }
     /* product W2 (5 x 36): tau = W2 theta - tau_pre (3.5)-(3.6), (3.11)-(3.12); y = W2' t (3.7), (3.13) */
     {
         static const int rows[5] = { 0, 1, 2, 3, 5 };
+        static const int start[5] = { 0, 0, 8, 12, 28 };  /* stored from these columns (132 of 180 entries) */
         double dot[5];
-        ahc_products(row + UR6_TABLE_W2, 5, 36, theta + 14, k_t2, dot, y + 14);
+        ahc_products(row + UR6_TABLE_W2, 5, 36, start, theta + 14, k_t2, dot, y + 14);
         for (i = 0; i < 5; ++i) tau[rows[i]] = dot[i] - k_tau_pre[rows[i]];
     }
     /* d/dt estimate = Gamma^-1 y, Gamma block-diagonal (3.7), (3.13), C2) */

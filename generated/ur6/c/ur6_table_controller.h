@@ -6,7 +6,7 @@
  * Conventions: every array is double, row-major; q, dq, tau have UR6_N_JOINTS entries
  * in the robot's joint order; q2-sized signals are the independent joints, lam-sized ones
  * the dependent joints (see ur6_common.h). No allocation: the caller owns all memory.
- * operations per call: 376 add, 418 mul, 0 div, 1 fun (795 total: the kernel's 69 and the regressor product loops' 726), before Gamma^-1 y
+ * operations per call: 280 add, 322 mul, 0 div, 1 fun (603 total: the kernel's 69 and the regressor product loops' 534), before Gamma^-1 y
  */
 #ifndef UR6_TABLE_CONTROLLER_H
 #define UR6_TABLE_CONTROLLER_H
