@@ -461,3 +461,28 @@ def test_lambda_d_as_a_list_on_a_joint_space_surface(tmp_path):
     doc["trajectory"]["lambda_d"] = ["5", "6"]
     r = ahcgen("build", "-q", write_variant(tmp_path, doc), "-o", tmp_path / "out")
     assert r.returncode == 2 and "trajectory.lambda_d" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_task_costs_nothing_per_tick(tmp_path):
+    """Issue 25's task-space goal: the controllers of a task build are the same code as those
+    of a joint-space trajectory on the same surface (the task is solved off line into the
+    desired samples and the table; no tick reads it), byte for byte with the robot's name
+    taken out, so a task costs nothing per tick beyond the table row."""
+    from ahcgen.codegen.controllers import c_prefix, controller_files
+    from ahcgen.derivation import derive
+    from ahcgen.description.load import load_robot
+
+    joint = edited(PLANAR_TASK, {"name": "planar3_joint", "trajectory": {
+        "q2d": {"q1": "0.6 + 0.05*sin(t)", "q2": "-0.9 + 0.05*sin(0.5*t)"}, "lambda_d": {"q3": "5 + sin(t)"},
+        "duration": 4.0, "dt": 0.001}, "constraint.surface.guess": {"q3": 1.3}})
+    texts = []
+    for doc in (PLANAR_TASK, joint):
+        spec = load_robot(write_variant(tmp_path / doc["name"], doc))
+        d = derive(spec)
+        files = controller_files(spec, d.regressors, d.controllers, d.force)
+        texts.append({c: files[f"c/{c_prefix(spec, d.controllers[c])}.c"].decode()
+                      .replace(spec.name.upper(), "R").replace(spec.name, "r") for c in d.controllers})
+    task, plain = texts
+    assert set(task) == set(plain) == {"lagrange", "table", "newton_euler", "computed_torque"}
+    for c in task:
+        assert task[c] == plain[c], c
