@@ -207,6 +207,45 @@ def test_status_errors_propagate(robot, monkeypatch):
         assert type(a) is Raised and a == c and issubclass(a[0], IndexError) and "outside the table" in a[1], (a, c)
 
 
+def test_two_builds_of_one_robot_keep_their_own_extension(robot, tmp_path, monkeypatch):
+    """Two builds of planar3 (the paper's force law and the integral one) and a copy of each
+    in another folder, loaded in one process in the order paper, integral, paper copy,
+    integral copy: each package's step runs its own build's C.  Under the plain module name
+    _planar3_ext the paper copy was handed the integral build's module (CPython re-imports
+    an extension file it has seen by refilling sys.modules[name], the other build's module
+    by then), whose lagrange() takes z: "lagrange() takes 10 arguments (9 given)"."""
+    import shutil
+
+    from ahcgen import load
+
+    dirs = {}
+    for key in ("planar3", "planar3_integral"):
+        _, pkg = robot(key)
+        src = pkg.__path__[0]
+        copy = tmp_path / key / "planar3"
+        shutil.copytree(src, copy)
+        dirs[key] = (src, copy)
+    order = [dirs["planar3"][0], dirs["planar3_integral"][0], dirs["planar3"][1], dirs["planar3_integral"][1]]
+    loaded = [load(d) for d in order]
+    exts = [p._cbackend.extension() for p in loaded]
+    assert exts[0] is exts[2] and exts[1] is exts[3] and exts[0] is not exts[1]  # one module per file
+    for d, pkg in zip(order, loaded):
+        integral = "Ki" in pkg.model.DEFAULT_GAINS
+        b, _ = robot("planar3_integral" if integral else "planar3")
+        for cls_name in ("LagrangeController", "TableController"):
+            ext, _, py = controllers(pkg, cls_name, monkeypatch)
+            for args in states(b, pkg, cls_name, 2, seed=11):
+                got, want = ext.step(*args), py.step(*args)
+                assert len(got) == len(want) == (3 if integral else 2), (d, cls_name)
+                assert all(rel_err(g, w) < 1e-12 for g, w in zip(got, want)), (d, cls_name)
+        # a C status still raises the wrapper's own error through each package's module
+        c = pkg.LagrangeController(backend="c")
+        args = list(states(b, pkg, "LagrangeController", 1, seed=12)[0])
+        args[2] = np.full_like(args[2], np.nan)
+        with pytest.raises(ArithmeticError, match="is not finite"):
+            c.step(*args)
+
+
 def test_gains_are_checked_as_before(robot, monkeypatch):
     """The constructor refuses bad gains on both C paths alike (before any C call)."""
     _, pkg = robot("planar3")
@@ -286,7 +325,9 @@ def test_extension_is_cached_beside_the_library(robot, cache):
     fresh = importlib.reload(backend)  # a new process's view: the cache, not the compiler
     assert fresh.extension_path() == path and path.stat().st_mtime_ns == stamp
     mod = fresh.extension()
-    assert mod.__name__ == "_planar3_ext" and mod.__file__ == str(path)
+    # imported under a name unique to its file, whose last part is the module's own
+    assert mod.__name__.endswith("._planar3_ext") and mod.__name__.startswith("_ahcgen_ext_")
+    assert mod.__file__ == str(path)
     assert {"lagrange", "table", "newton_euler", "computed_torque", "Status"} <= set(dir(mod))
 
 

@@ -2,8 +2,9 @@
 cosines, four at a time"): the controllers' kernels compute the sines and cosines whose arguments are ready
 together in one call of it.  The oracle is libm through Python's ``math`` module:
 
-* the portable build (the C backend's default flags) calls libm lane by lane, so it equals
-  ``math.sin`` and ``math.cos`` bit for bit, NaN for NaN;
+* the portable build (the C backend's default flags) reduces and evaluates the same
+  polynomials one lane at a time in plain double arithmetic: within 2 ulp of libm on
+  |x| <= 1e5, and libm's exactly for an argument outside that range, NaN or infinite;
 * the AVX2/FMA build (-march=native, where the machine has it) reduces by pi/2 and evaluates
   Cephes' polynomials: within 2 ulp of libm on |x| <= 1e5, and four lanes of which one is
   outside that range, or NaN, or infinite, are libm's exactly.
@@ -89,15 +90,34 @@ def _points(seed=4):
                            [1e5, -1e5, np.nextafter(1e5, 0)]])
 
 
-def test_portable_build_is_libm_bit_for_bit(run):
-    x = np.concatenate([_points(), [math.nan, math.inf, -math.inf, 1e5 + 1, 1e300]])
+def _ulps(got, want):
+    return np.abs(got - want) / np.spacing(np.abs(want))
+
+
+@pytest.mark.parametrize("lanes", [1, 4])
+def test_portable_build_within_two_ulp_of_libm(run, lanes):
+    x = _points()
+    s, c = run(x, (), lanes)
+    ls, lc = _libm(x)
+    worst = max(_ulps(s, ls).max(), _ulps(c, lc).max())
+    assert worst <= 2.0, f"sin/cos differ from libm by {worst:.2f} ulp"
+    # and it is the polynomial, not libm: somewhere it rounds differently
+    assert not (np.array_equal(s, ls) and np.array_equal(c, lc))
+
+
+def test_portable_build_leaves_out_of_range_arguments_to_libm(run):
+    x = np.array([math.nan, math.inf, -math.inf, 1e5 * (1 + 1e-12), -3e7, 1e300, 1e5 + 1])
     s, c = run(x, ())
     ls, lc = _libm(x)
     assert np.array_equal(s, ls, equal_nan=True) and np.array_equal(c, lc, equal_nan=True)
 
 
-def _ulps(got, want):
-    return np.abs(got - want) / np.spacing(np.abs(want))
+def test_without_ieee_doubles_the_portable_build_is_libm(run):
+    """Under -ffast-math (the rounding of k needs IEEE sums) every lane is libm's."""
+    x = _points()[:20000]
+    s, c = run(x, ("-ffast-math",))
+    ls, lc = _libm(x)
+    assert np.array_equal(s, ls) and np.array_equal(c, lc)
 
 
 @pytest.mark.skipif(not native_has_avx2_fma(), reason="the compiler does not target AVX2 with FMA here")

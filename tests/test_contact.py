@@ -40,8 +40,7 @@ CASES = {
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("contactcache")))  # a cache of its own (docs/testing.md, "The session build cache (tests/conftest.py)")
+def packages():
     cache = {}
 
     def get(name, law):

@@ -20,9 +20,8 @@ from ahcgen.simulate import Options, simulate
 
 
 @pytest.fixture(scope="module")
-def integral(tmp_path_factory, monkeypatch_module):
+def integral(tmp_path_factory):
     """name -> (Build, package) of an example built with force_law: integral."""
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("integralcache")))  # a cache of its own (docs/testing.md, "The session build cache (tests/conftest.py)")
     get = package_builder(tmp_path_factory.mktemp("integral"), ALL_EXAMPLES)
     return lambda name: get(f"{name}_integral")
 

@@ -321,10 +321,8 @@ def test_no_auto_no_change():
 
 
 @pytest.fixture(scope="module")
-def panda_auto(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("gainscache")))  # a cache of its own (docs/testing.md, "The session build cache (tests/conftest.py)")
+def panda_auto():
     from ahcgen.simulate.setup import prepare
-
 
     return prepare(PANDA, backend="c")
 

@@ -33,8 +33,7 @@ from ahcgen.simulate.setup import prepare  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("mjcache")))  # a cache of its own (docs/testing.md, "The session build cache (tests/conftest.py)")
+def packages():
     cache = {}
 
     def get(name):

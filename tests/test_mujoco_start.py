@@ -45,8 +45,7 @@ START_SECONDS = 0.1
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("startcache")))  # a cache of its own (docs/testing.md, "The session build cache (tests/conftest.py)")
+def packages():
     cache = {}
 
     def get(name):

@@ -33,8 +33,7 @@ def scaled_gamma(pkg, floor=1e-3):
 
 
 @pytest.fixture(scope="module")
-def packages(tmp_path_factory, monkeypatch_module):
-    monkeypatch_module.setenv("AHCGEN_CACHE", str(tmp_path_factory.mktemp("simcache")))  # a cache of its own (docs/testing.md, "The session build cache (tests/conftest.py)")
+def packages():
     cache = {}
 
     def get(name):

@@ -35,6 +35,7 @@ import os
 import shlex
 import shutil
 import subprocess
+import sys
 import sysconfig
 import tempfile
 import threading
@@ -301,6 +302,30 @@ def extension_path():
     return target
 
 
+def _extension_name(path):
+    """The import name of the extension file PATH: ``_ahcgen_ext_<digest of PATH>._<NAME>_ext``.
+    Its last part is the module's own name (Python calls PyInit__<NAME>_ext); the rest is
+    unique to the file.  Under the plain name _<NAME>_ext, two builds of one robot (another
+    force law, say) would share one module object: CPython re-imports a single-phase
+    extension it has seen from the same file by refilling sys.modules[name], which may
+    be the other build's module, and hands that back (tests/test_c_extension.py)."""
+    return "_ahcgen_ext_%s.%s" % (hashlib.sha256(str(path).encode()).hexdigest()[:16], EXT_MODULE)
+
+
+def _import_extension(path):
+    """The extension module of file PATH, imported once per process and file: packages
+    whose extension is the same file (copies of one build) share its module."""
+    name = _extension_name(path)
+    module = sys.modules.get(name)
+    if module is None:
+        loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+        spec = importlib.util.spec_from_file_location(name, str(path), loader=loader)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        sys.modules[name] = module
+    return module
+
+
 def extension():
     """The extension module _<NAME>_ext, built and loaded once per process; None where it
     is disabled ($AHCGEN_C_EXTENSION=0), Python's headers are missing, or it failed to build
@@ -312,12 +337,7 @@ def extension():
         if _EXTENSION is None:
             _EXTENSION = False
             try:
-                path = extension_path()
-                loader = importlib.machinery.ExtensionFileLoader(EXT_MODULE, str(path))
-                spec = importlib.util.spec_from_file_location(EXT_MODULE, str(path), loader=loader)
-                module = importlib.util.module_from_spec(spec)
-                spec.loader.exec_module(module)
-                _EXTENSION = module
+                _EXTENSION = _import_extension(extension_path())
             except (RuntimeError, OSError, ImportError) as exc:
                 _EXTENSION_ERROR = str(exc)
                 # said once per process: the controllers still work, through ctypes

@@ -10,12 +10,64 @@
 #ifndef AHC_SINCOS_H
 #define AHC_SINCOS_H
 
+#include <float.h>
 #include <math.h>
 #if defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
 #define AHC_SINCOS_SIMD 1
 #else
 #define AHC_SINCOS_SIMD 0
+#endif
+/* Without AVX2 and FMA, one lane at a time by the same reduction and polynomials in plain
+ * double arithmetic, where doubles are evaluated as doubles (FLT_EVAL_METHOD 0: x86-64's
+ * SSE2, aarch64) and not under -ffast-math (the rounding of k below needs IEEE sums). */
+#if !AHC_SINCOS_SIMD && defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0 && !defined(__FAST_MATH__)
+#define AHC_SINCOS_SCALAR 1
+#else
+#define AHC_SINCOS_SCALAR 0
+#endif
+
+#if AHC_SINCOS_SCALAR
+/* *s = sin x, *c = cos x for |x| <= 1e5 (libm elsewhere, NaN and infinities too):
+ * x = k pi/2 + r, k the nearest integer to x 2/pi (adding and subtracting 1.5 2^52 rounds to
+ * it), pi/2 in three parts of which the first two have 33 bits, so that k times each is exact
+ * for |k| < 2^20 and the first two subtractions are exact near a multiple of pi/2 (fdlibm's
+ * medium reduction); then the polynomials of the AVX2 path, unfused (docs/performance.md,
+ * "Sines and cosines, four at a time"). */
+static void ahc_sincos_one(double x, double *s, double *c)
+{
+    double k, r, z, ps, pc, sr, cr;
+    long q;
+    if (!(fabs(x) <= 1e5)) {
+        *s = sin(x);
+        *c = cos(x);
+        return;
+    }
+    k = (x * 0.63661977236758134308 + 6755399441055744.0) - 6755399441055744.0;
+    q = (long)k;
+    r = x - k * 1.57079632673412561417e+00;
+    r = r - k * 6.07710050630396597660e-11;
+    r = r - k * 2.02226624879595063154e-21;
+    z = r * r;
+    ps = 1.58962301576546568060e-10 * z - 2.50507477628578072866e-8;
+    ps = ps * z + 2.75573136213857245213e-6;
+    ps = ps * z - 1.98412698295895385996e-4;
+    ps = ps * z + 8.33333333332211858878e-3;
+    ps = ps * z - 1.66666666666666307295e-1;
+    sr = (r * z) * ps + r;  /* sin r = r + r z S(z) */
+    pc = -1.13585365213876817300e-11 * z + 2.08757008419747316778e-9;
+    pc = pc * z - 2.75573141792967388112e-7;
+    pc = pc * z + 2.48015872888517045348e-5;
+    pc = pc * z - 1.38888888888730564116e-3;
+    pc = pc * z + 4.16666666666665929218e-2;
+    cr = (z * z) * pc + (1.0 - 0.5 * z);  /* cos r = 1 - z/2 + z^2 C(z) */
+    switch (q & 3) {  /* (sin, cos) x = (s, c), (c, -s), (-s, -c), (-c, s) of r */
+    case 0: *s = sr; *c = cr; break;
+    case 1: *s = cr; *c = -sr; break;
+    case 2: *s = -sr; *c = -cr; break;
+    default: *s = -cr; *c = sr; break;
+    }
+}
 #endif
 
 /* s[i] = sin(x[i]), c[i] = cos(x[i]) for i < count; x, s, c hold count rounded up to a
@@ -24,7 +76,8 @@
  * in three parts, each step one fused multiply-add), Cephes' minimax polynomials of sin and
  * cos on r, and the quadrant k mod 4 choosing and negating them; within 2 ulp of libm for
  * |x| <= 1e5 (tests/test_c_sincos.py).  Four lanes of which any is not within that range
- * (also NaN and infinities) are computed by libm, as is everything elsewhere. */
+ * (also NaN and infinities) are computed by libm.  Elsewhere one lane at a time by
+ * ahc_sincos_one (within 2 ulp of libm too), or by libm where it cannot be used. */
 static void ahc_sincos(const double *x, double *s, double *c, int count)
 {
     int i = 0;
@@ -70,8 +123,12 @@ static void ahc_sincos(const double *x, double *s, double *c, int count)
     }
 #endif
     for (; i < count; ++i) {
+#if AHC_SINCOS_SCALAR
+        ahc_sincos_one(x[i], s + i, c + i);
+#else
         s[i] = sin(x[i]);
         c[i] = cos(x[i]);
+#endif
     }
 }
 
