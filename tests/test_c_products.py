@@ -125,7 +125,7 @@ def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
         assert [a.split(", ")[3] for a in calls] == (["start"] * 2 if ctrl == "table" else ["NULL"] * 2), calls
         header = (STATIC_DIR / "c" / "ahc_products.h").read_text()
         helper = header[header.index("static void ahc_products("):]
-        assert "_mm256_fmadd_pd(w4, th4, acc[r])" in helper and "dot[r] + w * th[j] : w * th[j];" in helper
+        assert "_mm256_fmadd_pd(w4, th4, acc[r])" in helper and "dot[r] += W[b + j] * th[j];" in helper
         # the kernel writes tau_pre, no tau and no y
         kernel = text[text.index(f"static void {prefix}_kernel("):text.index(f"void {prefix}_gains_default")]
         assert "tau_pre[0] = " in kernel and not re.search(r"\b(tau|y)\[\d+\] = ", kernel)

@@ -8,7 +8,8 @@ Checked from outside the layout's own reasoning:
   on a URDF nobody here wrote (example-robot-data's Kinova Gen2 writing on a whiteboard,
   examples/kinova);
 - ``ahc_products`` over the stored entries gives the same doubles, bit for bit, as over the
-  whole rows with their zeros, through the portable loops and through the AVX2/FMA path;
+  whole rows with their zeros, through the portable loops and through the AVX2/FMA path,
+  and the portable loops the same as plain sums over the whole matrix;
 - pack and unpack are inverse, and the stored part of each row is contiguous."""
 from __future__ import annotations
 
@@ -31,7 +32,8 @@ from ahcgen.table_layout import ALIGN, BlockLayout, block_layout, layout_of
 ROBOTS = {**ALL_EXAMPLES, "kinova": ROOT / "examples" / "kinova" / "kinova_whiteboard.yaml"}
 
 
-@pytest.fixture(scope="module", params=["planar3", "ur6", "panda", "planar3_wall", "kinova"])
+@pytest.fixture(scope="module", params=["planar3", "ur6", "panda", "planar3_wall",
+                                        pytest.param("kinova", marks=pytest.mark.slow)])
 def derived(request):
     spec = load_robot(ROBOTS[request.param])
     return request.param, derive(spec)
@@ -119,6 +121,20 @@ int main(void)
         for (j = 0; j < P; ++j) bad += memcmp(&y1[j], &y2[j], sizeof(double)) != 0 && y1[j] != y2[j];
         ahc_products(S, R, P, start, th, NULL, dot2, NULL);
         for (r = 0; r < R; ++r) bad += dot1[r] != dot2[r];
+#if !AHC_PRODUCTS_SIMD
+        /* the portable loops against the plain sums over the whole matrix, in column order
+         * and in row order: the same doubles (the zero terms add nothing) */
+        for (r = 0; r < R; ++r) {
+            double a = W[r * P] * th[0];
+            for (j = 1; j < P; ++j) a += W[r * P + j] * th[j];
+            bad += a != dot2[r];
+        }
+        for (j = 0; j < P; ++j) {
+            double a = W[j] * t[0];
+            for (r = 1; r < R; ++r) a += W[r * P + j] * t[r];
+            bad += a != y2[j];
+        }
+#endif
     }
     printf("%d\n", bad);
     return 0;

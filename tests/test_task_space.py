@@ -463,6 +463,7 @@ def test_lambda_d_as_a_list_on_a_joint_space_surface(tmp_path):
     assert r.returncode == 2 and "trajectory.lambda_d" in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_a_task_costs_nothing_per_tick(tmp_path):
     """Issue 25's task-space goal: the controllers of a task build are the same code as those
     of a joint-space trajectory on the same surface (the task is solved off line into the

@@ -111,7 +111,7 @@ def c_product_counts(text: str, prefix: str) -> dict[str, int]:
 
         assert f'#include "{PRODUCTS_HEADER}"' in text
         helper = _function_body((STATIC_DIR / "c" / PRODUCTS_HEADER).read_text(), "static void ahc_products(")
-        assert "dot[r] + w * th[j] : w * th[j];" in helper and "yj = counted++ ? yj + w * t[r] : w * t[r];" in helper
+        assert "dot[r] = W[b + f] * th[f];" in helper and "y[j] += W[b + j] * tr;" in helper
         assert len(re.findall(r"\bahc_products\(", body)) == len(blocks)
     return total(c)
 

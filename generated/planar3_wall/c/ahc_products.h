@@ -58,25 +58,44 @@ static void ahc_products(const double *W, int R, int P, const int *start, const 
         _mm256_storeu_pd(lane, acc[r]);
         dot[r] = (lane[0] + lane[1]) + (lane[2] + lane[3]);
     }
-#else
-    for (r = 0; r < R; ++r) dot[r] = 0.0;
-#endif
-    for (; j < P; ++j) {  /* the columns after the last four (all of them without SIMD) */
+    for (; j < P; ++j) {  /* the columns after the last four */
         double yj = 0.0;
         int counted = 0;  /* rows that stored column j so far */
         for (r = 0; r < R; ++r) {
             double w;
             if (j < first[r]) continue;
             w = W[base[r] + j];
-#if AHC_PRODUCTS_SIMD
             dot[r] += w * th[j];
-#else
-            dot[r] = j > first[r] ? dot[r] + w * th[j] : w * th[j];
-#endif
             if (t != NULL) yj = counted++ ? yj + w * t[r] : w * t[r];
         }
         if (t != NULL) y[j] = yj;
     }
+#else
+    /* Row by row, each loop over one row's stored columns: dot[r] summed in column order from
+     * its first product, and y = W' t summed over the rows in their order, each column's sum
+     * started at the first row that stores it (the columns >= lo hold a sum already: the
+     * stored columns of the rows so far are one range).  The same sums as column by column. */
+    {
+        int lo = P;
+        for (r = 0; r < R; ++r) {
+            const int f = first[r], b = base[r];
+            if (f >= P) {
+                dot[r] = 0.0;
+                continue;
+            }
+            dot[r] = W[b + f] * th[f];
+            for (j = f + 1; j < P; ++j) dot[r] += W[b + j] * th[j];
+            if (t != NULL) {
+                const double tr = t[r];
+                for (j = f; j < lo; ++j) y[j] = W[b + j] * tr;
+                for (j = f > lo ? f : lo; j < P; ++j) y[j] += W[b + j] * tr;
+            }
+            if (f < lo) lo = f;
+        }
+        if (t != NULL)
+            for (j = 0; j < lo; ++j) y[j] = 0.0;  /* columns no row stores */
+    }
+#endif
 }
 
 #endif /* AHC_PRODUCTS_H */
