@@ -55,7 +55,7 @@ import numpy as np
 
 from .codegen.outdir import crash_point
 from .errors import InputError
-from .table_layout import ROW_BLOCKS, TableLayout, layout_of, table_layout
+from .table_layout import ROW_BLOCKS, table_layout
 
 MAGIC = b"AHCGTBL\0"
 VERSION = 2
@@ -138,7 +138,7 @@ class _RowEvaluator:
         self.spec, self.cm = spec, cm
         self.n, self.m, self.p1, self.p2 = _dims(build)
         self.N, self.dt = spec.trajectory.n_ticks, float(spec.trajectory.dt)
-        self.layout = layout_of(self.n, self.m, reg.w1, reg.w2)
+        self.layout = table_layout(build)
         self.R = self.layout.row_doubles
         # one output per tick: the stored entries of W1, then of W2 (ahcgen/table_layout.py)
         out = ca.vertcat(self.layout.W1.stored(reg.w1), self.layout.W2.stored(reg.w2))
