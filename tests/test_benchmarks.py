@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -92,3 +93,22 @@ def test_grouped_newton_euler_count_is_exact(built):
     assert r["d_tau"] < 1e-10 and r["d_w"] < 1e-10, r
     assert 0 < r["base"] < r["standard"] == 30
     assert r["ops_grouped"] < r["ops_standard"]
+
+
+@pytest.mark.skipif(not (harness._has("llvm-mca") and harness._has("gcc")), reason="needs gcc and llvm-mca")
+def test_mca_floor_reads_a_kernel(tmp_path):
+    """benchmarks/mca_floor.py cuts one kernel's assembly out of the golden planar3 C and
+    reads llvm-mca's figures: the cut is the whole kernel (its return and its stores to the
+    outputs are in it, the prologue's stack alignment first) and the throughput floor is
+    below the simulated call."""
+    import mca_floor
+
+    src = ROOT / "generated" / "planar3" / "c" / "planar3_newton_euler.c"
+    body = mca_floor.kernel_assembly(src, "planar3_newton_euler_kernel", tmp_path)
+    ops = [line.split()[0] for line in body]
+    assert "ret" in ops and ops[0] in ("leaq", "pushq", "subq", "andq", "movq"), body[:3]
+    stores = [line for line in body if re.search(r"vmovsd\s+%xmm\d+, -?\d*\(%r(?!sp|bp)", line)]
+    assert len(stores) >= 3, "the kernel's stores to tau and y"
+    r = mca_floor.mca(body, "znver3", tmp_path)
+    assert r["Instructions"] == len(body)
+    assert 0 < r["Block RThroughput"] < r["Total Cycles"]
