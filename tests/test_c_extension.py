@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import array
 import importlib
+import json
+import subprocess
+import sys
 import warnings
 
 import numpy as np
 import pytest
 
-from helpers import ALL_EXAMPLES, package_builder, rel_err
+from helpers import ALL_EXAMPLES, cli_env, package_builder, rel_err
 
 from ahcgen.codegen.c_files import initial_state
 
@@ -354,3 +357,48 @@ def test_concurrent_first_builds_are_safe(robot, tmp_path):
     assert len(paths) == 1 and paths.pop().endswith(".so")
     files = sorted(p.name for p in (tmp_path / "cache").rglob("*") if p.is_file())
     assert len(files) == 2 and files[1] == "libplanar3.so" and files[0].startswith("_planar3_ext."), files
+
+
+def test_two_builds_in_one_global_symbol_scope_call_their_own_c(robot, tmp_path):
+    """With the extensions loaded RTLD_GLOBAL (sys.setdlopenflags, as some embedding
+    programs do), the paper-law and the integral-law builds of planar3 define the same C
+    symbols (planar3_lagrange_step, ...); each extension must still call its own C, which
+    the links' -Bsymbolic makes them do (without it the integral build's extension called
+    the paper build's step, loaded first).  Run in a child process: the flag is per process."""
+    packages = {key: robot(key) for key in ("planar3", "planar3_integral")}
+    cases = []
+    for key, (b, pkg) in packages.items():
+        args = states(b, pkg, "LagrangeController", 2, seed=21)
+        cases.append({"dir": pkg.__path__[0], "args": [[np.asarray(a).tolist() for a in s] for s in args]})
+    script = tmp_path / "global_scope.py"
+    script.write_text(CHILD)
+    (tmp_path / "cases.json").write_text(json.dumps(cases))
+    proc = subprocess.run([sys.executable, str(script), str(tmp_path / "cases.json")], capture_output=True,
+                          text=True, timeout=600, env=cli_env())
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    worst = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert len(worst) == 2 and all(w < 1e-12 for w in worst), worst
+
+
+CHILD = r"""
+import json, os, sys
+import numpy as np
+sys.setdlopenflags(os.RTLD_GLOBAL | os.RTLD_NOW)
+from ahcgen import load
+cases = json.load(open(sys.argv[1]))
+pkgs = [load(c["dir"]) for c in cases]  # both extensions loaded before either is called
+worst = []
+for c, pkg in zip(cases, pkgs):
+    assert pkg._cbackend.extension(), pkg._cbackend._EXTENSION_ERROR
+    ext, py = pkg.LagrangeController(backend="c"), pkg.LagrangeController(backend="python")
+    err = 0.0
+    for s in c["args"]:
+        args = [np.asarray(a) if isinstance(a, list) else a for a in s]
+        got, want = ext.step(*args), py.step(*args)
+        assert len(got) == len(want), (len(got), len(want))
+        for g, w in zip(got, want):
+            g, w = np.asarray(g, float), np.asarray(w, float)
+            err = max(err, float(np.max(np.abs(g - w)) / max(1.0, float(np.max(np.abs(w))))))
+    worst.append(err)
+print(json.dumps(worst))
+"""

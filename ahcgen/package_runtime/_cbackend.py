@@ -8,7 +8,9 @@ ctypes.  What varies per robot (NAME, SOURCES) is read from the generated ``_bui
 The shared library is built from every c/*.c of this package except the example main.c
 (one compiler process per source, in parallel, then one link),
 with ``$CC`` (default ``gcc``) ``-std=c99 -O2 -fPIC -shared`` plus the flags in
-``$AHCGEN_CFLAGS``, and cached in ``$AHCGEN_CACHE`` (default ``~/.cache/ahcgen``) under
+``$AHCGEN_CFLAGS``, linked on ELF systems with ``-Wl,-Bsymbolic`` (a library's calls to its
+own functions bind to its own definitions, even when another build of the same robot,
+with the same symbol names, was loaded into the process's global scope first), and cached in ``$AHCGEN_CACHE`` (default ``~/.cache/ahcgen``) under
 ``<sha256 of the sources, compiler and flags>/lib<NAME>.so``.  The compiler writes to a
 temporary name in that directory which is then renamed into place, so concurrent processes
 are safe; each process loads the library once.
@@ -62,6 +64,11 @@ NAME, SOURCES = _read_build_info()
 
 BASE_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
 LIBS = ("-lm",)
+#: the links' own flags: on ELF, -Bsymbolic binds a library's and an extension's calls to
+#: their own definitions (two builds of one robot define the same extern symbols, and a
+#: process that loads extensions RTLD_GLOBAL, sys.setdlopenflags, would otherwise bind the
+#: second build's calls to the first's functions)
+LINK_FLAGS = ("-Wl,-Bsymbolic",) if sys.platform.startswith(("linux", "freebsd")) else ()
 
 _HERE = Path(__file__).resolve().parent
 _LOCK = threading.Lock()
@@ -139,7 +146,7 @@ def _digest(cc, cflags):
         h.update(b"file\0%s\0%d\0" % (path.name.encode(), len(data)))
         h.update(data)
     h.update(b"cc\0" + "\0".join(cc).encode() + b"\0" + _compiler_identity(cc).encode())
-    h.update(b"\0flags\0" + "\0".join(cflags + list(LIBS)).encode())
+    h.update(b"\0flags\0" + "\0".join(cflags + list(LINK_FLAGS) + list(LIBS)).encode())
     return h.hexdigest()
 
 
@@ -208,7 +215,7 @@ def library_path():
     try:
         tmp = os.path.join(work, "lib%s.so" % NAME)
         objects = _objects(cc, cflags, work)
-        _run_all([cc + cflags + objects + ["-o", tmp] + list(LIBS)], cc)
+        _run_all([cc + cflags + objects + ["-o", tmp] + list(LINK_FLAGS) + list(LIBS)], cc)
         if extension_enabled():  # the extension from the same objects, while they are here
             try:
                 ext = _extension_target(target_dir)
@@ -280,7 +287,7 @@ def _link_extension(cc, cflags, work, objects, target):
     _run_all([cc + compile_flags + ["-I" + python_include(), "-I" + _numpy_include(), "-I" + str(_HERE / "c"),
                                     "-c", str(_HERE / EXT_SOURCE), "-o", obj]], cc)
     tmp = os.path.join(work, EXT_MODULE + ".so")
-    _run_all([cc + cflags + objects + [obj, "-o", tmp] + list(LIBS)], cc)
+    _run_all([cc + cflags + objects + [obj, "-o", tmp] + list(LINK_FLAGS) + list(LIBS)], cc)
     target.parent.mkdir(parents=True, exist_ok=True)
     os.replace(tmp, target)  # atomic, as the library
 
