@@ -6,6 +6,7 @@ benchmarks/bench_ticks.py's C harness is rendered, compiled and run for a few ti
 benchmarks/bench_vs_rnea.py's per-example cases and its driver are rendered and compiled
 (linking them needs Pinocchio's C++ object, about 90 s to compile, so that step stays in
 the benchmark).  Both broke once silently when a step argument was added; this catches it.
+benchmarks/mca_floor.py's cut of a kernel's assembly is checked where llvm-mca is installed.
 """
 from __future__ import annotations
 
