@@ -21,7 +21,7 @@ kernel:
 
 The kernels take the shipped examples' generated C when it is checked in
 (``generated/<name>/c``) and a fresh build otherwise (ur6_plane).  docs/performance.md,
-"The throughput floor", has a run and what it says."""
+"What the laws cost", has a run and what it says."""
 from __future__ import annotations
 
 import re
