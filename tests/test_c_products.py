@@ -109,7 +109,9 @@ def test_generated_c_has_the_product_loops(name, looped, monkeypatch):
         prefix = c_prefix(spec, c)
         text = files[f"c/{prefix}.c"].decode()
         step = text[text.index(f"int {prefix}_step("):]
-        if (name == "planar3_friction" and ctrl == "table") or (not looped and ctrl != "table"):
+        # the computed-torque tick that takes W theta by the recursion has no W to loop over
+        by_recursion = ctrl == "computed_torque" and c.stages[1][0] == "recursion"
+        if (name == "planar3_friction" and ctrl == "table") or (not looped and ctrl != "table") or by_recursion:
             assert c.product_kernel is None and "/* product " not in step
             assert re.search(rf"{prefix}_kernel\([^;]*tau, y\);", step)
             continue

@@ -116,6 +116,25 @@ def test_lagrange_matches_independent_implementation(built, name):
 
 
 @pytest.mark.parametrize("name", CASES)
+def test_computed_torque_is_the_lagrange_torque(built, name):
+    """The computed-torque tick, in the form the build kept (controllers/computed_torque.py:
+    W theta by the regressor, or by the recursion with theta at the base columns), gives the
+    torque (3.4)-(3.6) of the Lagrange tick at the same theta and gains (checked against
+    Pinocchio above), and no adaptation.  ur6 keeps the recursion, so that form is run."""
+    S = Setup(built, name, seed=3)
+    p = S.model.N_THETA1 + S.model.N_THETA2
+    for _ in range(10):
+        g = S.gains()
+        ct, lg = S.pkg.ComputedTorqueController(**g), S.pkg.LagrangeController(Gamma=1.0, **g)
+        args, theta = S.state(), S.rng.normal(size=p)  # non-physical estimates
+        (tau, dtheta), (tau_ref, _) = ct.step(*args, theta), lg.step(*args, theta)
+        assert rel_err(tau, tau_ref) < 1e-12
+        assert not np.any(dtheta)
+    form = S.b.controllers["computed_torque"].stages[1][0]
+    assert form == "recursion" if name == "ur6" else form in ("regressor", "recursion"), form
+
+
+@pytest.mark.parametrize("name", CASES)
 def test_table_controller_matches_independent_implementation(built, name):
     S = Setup(built, name, seed=1)
     md = S.model

@@ -403,3 +403,25 @@ def test_surface_controllers_c_equals_python(built, name):
             (tau_p, d_p), (tau_c, d_c) = py.step(*args), cc.step(*args)
             assert rel_err(tau_c, tau_p) < 1e-12, c.name
             assert rel_err(d_c, d_p) < 1e-12, c.name
+
+
+@pytest.mark.parametrize("name", ["planar3_wall", "ur6_plane", "panda"])
+def test_surface_computed_torque_is_the_lagrange_torque(built, name):
+    """On a surface too the computed-torque tick (the form the build kept: the Panda's is the
+    recursion with theta at the base columns, ur6_plane's the regressor) gives the Lagrange
+    tick's torque (3.4)-(3.6) at the same theta, the regressors being Pinocchio's
+    (test_reduced_dynamics_and_regressors_match_pinocchio)."""
+    b, pkg = built(name)
+    model = pkg.model
+    rng = np.random.default_rng(13)
+    p = model.N_THETA1 + model.N_THETA2
+    ct, lg = pkg.ComputedTorqueController(backend="python"), pkg.LagrangeController(backend="python")
+    for q, dq2, _, _ in surface_states(pkg, count=6, seed=7):
+        dq = full(model, q, dq2, dq2, dq2)[0]
+        des = model.desired(rng.uniform(0, model.DURATION))
+        args = (q, dq, rng.uniform(1, 20, size=len(model.DEPENDENT)), *des[:3], des[3], rng.normal(size=p))
+        (tau, dtheta), (tau_ref, _) = ct.step(*args), lg.step(*args)
+        assert rel_err(tau, tau_ref) < 1e-12
+        assert not np.any(dtheta)
+    form = b.controllers["computed_torque"].stages[1][0]
+    assert form == {"panda": "recursion", "ur6_plane": "regressor"}.get(name, form), form

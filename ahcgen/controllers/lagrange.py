@@ -47,14 +47,19 @@ def certainty_equivalence(cm: ConstrainedModel, reg: Regressors, gain_names: tup
     W1t, W2t = ca.mtimes(W1, theta[:p1]), ca.mtimes(W2, theta[p1:])
     y = adaptation(W1, W2, E, x) if adaptation is not None else None
     feedback = (ca.mtimes(g["Kv"], x.s), ca.mtimes(g["Kp"], x.q2_err))
-    tau1 = W1t + x.K  # (3.5)
-    tau2 = W2t - x.EK - feedback[0] - feedback[1]  # (3.6)
-    tau = assemble(cm.spec, tau1, tau2)
+    tau = hybrid_torque(cm, x, W1t, W2t, feedback)
     signals = (("q", x.q), ("dq", x.dq), ("lam", x.lam), ("q2d", q2d), ("dq2d", dq2d),
                ("ddq2d", ddq2d), ("lam_d", lam_d), ("theta", theta)) + x.force_signals()
     gains = tuple((k, g[k]) for k in gain_names) + x.force_gains
     ce = CertaintyEquivalence(x, theta, W1, W2, E, W1t, W2t, feedback, tau, signals, gains)
     return ce, y
+
+
+def hybrid_torque(cm: ConstrainedModel, x: Measured, W1t: ca.SX, W2t: ca.SX, feedback) -> ca.SX:
+    """(3.5)-(3.6) in robot joint order from W1 theta1 and W2 theta2 (however computed)."""
+    tau1 = W1t + x.K  # (3.5)
+    tau2 = W2t - x.EK - feedback[0] - feedback[1]  # (3.6)
+    return assemble(cm.spec, tau1, tau2)
 
 
 def product_split(cm: ConstrainedModel, ce: CertaintyEquivalence, name: str, doc: str, t):

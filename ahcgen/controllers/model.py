@@ -28,6 +28,28 @@ class Regressors:
     w2: ca.SX  # m x p2
 
 
+def base_torque(cm: ConstrainedModel, theta_b: ca.SX, base: BaseParameters) -> ca.SX:
+    """The joint torques Y(q, dq, v, u) pi at the model's constrained state (3.1)-(3.2) for
+    pi = theta_b at the block's base columns and 0 elsewhere, by the recursion itself
+    (Christoffel factorization, as w1, w2): Y pi = Y_B theta_b exactly, since the block's
+    base regressor is Y's columns B (symbolic/base_parameters.py), without forming Y.  The
+    parameters held at 0 drop out of the recursion (casadi prunes their products)."""
+    from ..symbolic import newton_euler as ne
+    from ..symbolic.chain import chain_links
+    from ..symbolic.reduced import constrained_state
+
+    spec, n = cm.spec, cm.spec.n
+    pi = [ca.SX(0)] * (10 * n + len(spec.friction_columns()))
+    for k, column in enumerate(base.columns):
+        pi[column] = theta_b[k]
+    q, dq, v, a = constrained_state(spec, cm.ck, cm.v, cm.u)  # (2.2), (3.1)
+    tau = ne.torques(chain_links(spec.joints, q), dq, v, a, spec.gravity,
+                     [pi[10 * i:10 * i + 10] for i in range(n)], CHRISTOFFEL)
+    if spec.friction_columns():  # Fv, Fc, Ia columns (docs/theory.md section 10)
+        tau = tau + ca.mtimes(fr.regressor(spec, dq, v, a), ca.vertcat(*pi[10 * n:]))
+    return tau
+
+
 def coulomb_positions(spec, base: BaseParameters) -> list[int]:
     """Positions, among a block's base parameters, of the Coulomb friction columns (those
     read the measured velocity: symbolic/friction.py)."""

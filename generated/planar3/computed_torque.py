@@ -23,7 +23,7 @@ _STATUS = {1: 'a required pointer is NULL', 2: 'a non-finite input or output (Na
 
 
 def _kernel(q, dq, lam, q2d, dq2d, ddq2d, lam_d, theta, kr, Kv, Kp, Kf):
-    """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation).
+    """Computed-torque hybrid controller, (3.4)-(3.6) with a fixed theta: tau, and y = 0 (no adaptation). W theta by the regressor.
 
     operations per call: 100 add, 132 mul, 3 div, 10 fun (245 total)
     """
