@@ -148,9 +148,13 @@ def test_cross_check_counts_the_loops(name, monkeypatch):
     d = derive(spec)
     check = c_cross_check(controller_files(spec, d.regressors, d.controllers, d.force), spec, d.controllers)
     for ctrl in LOOPED:
-        v = check[ctrl]
-        assert v["c_products"]["total"] > 0 and v["c_total"] == v["graph_total"], ctrl
-        assert v["c_kernel"] == d.controllers[ctrl].product_kernel.op_counts(), ctrl
+        v, c = check[ctrl], d.controllers[ctrl]
+        assert v["c_total"] == v["graph_total"], ctrl
+        if ctrl == "computed_torque" and c.stages[1][0] == "recursion":  # no W: one kernel, no loops
+            assert c.product_kernel is None and v["c_products"]["total"] == 0, ctrl
+            continue
+        assert v["c_products"]["total"] > 0, ctrl
+        assert v["c_kernel"] == c.product_kernel.op_counts(), ctrl
     # the table's loops multiply the zeros they store: a row is stored from its first non-zero
     # column rounded down to a multiple of 4, and W2 has zeros inside its rows too (c_total ==
     # graph_total above: the step's arithmetic less these is the full kernel's)
