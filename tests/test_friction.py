@@ -541,3 +541,54 @@ def test_rigid_models_still_take_a_friction_argument(built):
         np.testing.assert_array_equal(a, b)
     with pytest.raises(ValueError, match="without friction columns"):
         md.theta_from_pi(pi, np.ones((md.N_JOINTS, 3)))
+
+
+# ---- friction faster than the tick in the simulated plant ---------------------------------------
+def test_substeps_keep_each_rk4_step_within_the_friction_rate():
+    """integrator.substeps: one step without friction or for slow friction, else the fewest
+    steps with h / k times the rate at most RK4_DAMPING, capped."""
+    from ahcgen.simulate.integrator import MAX_SUBSTEPS, RK4_DAMPING, substeps
+
+    h = 1e-3
+    assert substeps(0.0, h) == 1 and substeps(float("nan"), h) == 1 and substeps(999.0, h) == 1
+    for rate in (1000.0, 1001.0, 3596.5, 7.1e4):
+        k = substeps(rate, h)
+        assert h / k * rate <= RK4_DAMPING < h / (k - 1) * rate if k > 1 else h * rate <= RK4_DAMPING
+    assert substeps(1e12, h) == MAX_SUBSTEPS
+
+
+@pytest.mark.slow
+def test_friction_faster_than_the_tick_is_integrated_not_diverged(tmp_path, monkeypatch):
+    """A URDF's damping on a light joint can damp it far faster than the 1 ms tick (the
+    xArm7's wrist: h Fv / M of about 70), where one RK4 step per tick diverges on the
+    friction alone.  planar3_friction with q3's viscous friction 1500 N m s/rad (h x rate =
+    3.6 > 2.79): the plant's damping rate equals the one read off finite differences of its
+    ddq2 in dq2 at rest, the tick takes 4 RK4 steps, and the closed loop runs; forced to one
+    step per tick it diverges within a few ticks."""
+    from ahcgen import load
+    from ahcgen.build import build, write_build
+    from ahcgen.description.load import load_robot
+    from ahcgen.simulate import Options, SimulationFailure, simulate
+    from ahcgen.simulate import integrator
+    from ahcgen.simulate.plant import Plant
+
+    stiff = {"joints": {"q3": {"viscous": 1500.0, "coulomb": 0.5, "armature": 0.01}}}
+    b = build(load_robot(write_variant(tmp_path, EXAMPLE, stiff, name="stiff_friction")))
+    write_build(b, tmp_path / "out" / "stiff_friction")
+    pkg = load(tmp_path / "out" / "stiff_friction")
+    plant = Plant(b.spec, pkg.model)
+    q2, zero, tau = pkg.model.desired(0.0)[0], np.zeros(b.spec.m), np.zeros(b.spec.n)
+    rate = plant.damping_rate(plant.evaluate(q2, zero, tau))
+    J = np.zeros((b.spec.m, b.spec.m))
+    for j in range(b.spec.m):  # d ddq2 / d dq2 at dq2 = 0: C dq and F dq2 are quadratic there
+        d = np.zeros(b.spec.m)
+        d[j] = 1e-7
+        J[:, j] = (plant.evaluate(q2, d, tau).ddq2 - plant.evaluate(q2, -d, tau).ddq2) / 2e-7
+    assert abs(rate - max(np.linalg.eigvals(-J).real)) < 1e-6 * rate
+    assert integrator.substeps(rate, b.spec.trajectory.dt) == 4
+    opts = Options(controller="lagrange", duration=0.3, backend="python")
+    s = simulate(b.spec, pkg, opts, progress=False, identifiable=False).summary
+    assert s["complete"] and s["q2_err"]["final_over_initial"] < 0.5, s["q2_err"]
+    monkeypatch.setattr(integrator, "substeps", lambda rate, h: 1)
+    with pytest.raises(SimulationFailure, match="diverged"):
+        simulate(b.spec, pkg, opts, progress=False, identifiable=False)

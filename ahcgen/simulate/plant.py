@@ -183,6 +183,27 @@ class Plant:
         lam_joint = (M @ ddq + nle - tau)[self.dep]  # (2.5)
         return PlantState(q, dq, ddq, ddq2, self.measured(q, lam_joint), E, X, M, nle, Mbar, lam_joint)
 
+    def damping_rate(self, st: PlantState) -> float:
+        """The fastest rate (1/s) at which the joint friction damps the reduced plant at
+        ``st``: the largest eigenvalue of Mbar^-1 X' D X, D = d(friction)/d(dq) = diag(Fv +
+        Fc / eps sech^2(dq / eps)) (the smoothed Coulomb law's slope; 0 for sgn).  The
+        integrator keeps its steps below 1 / rate (integrator.RK4_DAMPING): a real URDF's
+        damping on a light joint (h Fv / M of 70 at 1 ms) is far beyond RK4's stable step."""
+        if not self._friction:
+            return 0.0
+        slope = self._fv.copy()
+        if self._eps > 0:
+            slope += self._fc / self._eps / np.cosh(np.minimum(np.abs(st.dq) / self._eps, 350.0)) ** 2
+        if not slope.any():
+            return 0.0
+        try:
+            L = np.linalg.cholesky(st.Mbar)
+        except np.linalg.LinAlgError:
+            return 0.0  # a singular Mbar is the solve's error, reported there
+        B = st.X.T @ (slope[:, None] * st.X)
+        S = np.linalg.solve(L, np.linalg.solve(L, B).T)  # L^-1 B L^-T, symmetric
+        return float(max(np.linalg.eigvalsh(0.5 * (S + S.T))[-1], 0.0))
+
     def friction(self, dq) -> np.ndarray:
         """Fv dq + Fc sgn(dq) (or tanh(dq / eps), robot.yaml friction.coulomb_smoothing)."""
         return self._fv * dq + self._fc * coulomb_law_numeric(dq, self._eps)
