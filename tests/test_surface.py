@@ -425,3 +425,30 @@ def test_surface_computed_torque_is_the_lagrange_torque(built, name):
         assert not np.any(dtheta)
     form = b.controllers["computed_torque"].stages[1][0]
     assert form == {"panda": "recursion", "ur6_plane": "regressor"}.get(name, form), form
+
+
+def test_newton_steps_are_limited_so_a_far_guess_finds_the_near_branch(built, monkeypatch):
+    """planar3_wall's q3 from 0.2 rad at q2 = (0.6, -0.9): J1 is small there, and the full
+    Newton step lands a turn away (q3 = 1.327 - 2 pi); with each step at most
+    NEWTON_MAX_STEP the build's solve reaches the root -0.727 beside the start, and the
+    generated project() does the same in Python and in C (the same limit)."""
+    import ahcgen.symbolic.constraint as constraint
+
+    b, pkg = built("planar3_wall")
+    model = pkg.model
+    ck = b.model.ck
+    start = np.array([0.0, 0.0, 0.2])
+    start[list(model.INDEPENDENT)] = [0.6, -0.9]
+    near = ck.solve(start[list(model.INDEPENDENT)], start)
+    assert abs(near[2] - start[2]) < np.pi and abs(model.phi(near)).max() < 1e-12, near
+    assert rel_err(model.project(start.copy()), near) < 1e-12
+    lib = _clib(pkg)
+    project = getattr(lib, f"{model.NAME}_project")
+    project.restype = ctypes.c_int
+    project.argtypes = [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_int]
+    buf = np.ascontiguousarray(start.copy())
+    assert project(buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), model.PROJECT_TOL, model.PROJECT_MAX_ITER) == 0
+    assert rel_err(buf, near) < 1e-12
+    monkeypatch.setattr(constraint, "NEWTON_MAX_STEP", np.inf)  # the full steps: another branch
+    far = ck.solve(start[list(model.INDEPENDENT)], start)
+    assert abs(far[2] - start[2]) > np.pi and abs(model.phi(far)).max() < 1e-12, far

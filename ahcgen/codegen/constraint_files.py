@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from ..description.schema import RobotSpec
 from ..kernel import Kernel
-from ..symbolic.constraint import NEWTON_MAX_ITER, NEWTON_TOL, ConstraintForm
+from ..symbolic.constraint import NEWTON_MAX_ITER, NEWTON_MAX_STEP, NEWTON_TOL, ConstraintForm
 from .printers import c_statements, literal, ops_comment
 from .render import Artefact, produce
 
@@ -34,7 +34,8 @@ def constraint_artefacts(spec: RobotSpec, ck: ConstraintForm, kernels: dict[str,
            "functions": [_function(kernels[k]) for k in constraint_kernel_names(ck)],
            "project": "newton_step" in kernels and ck.kind == "surface",
            "dependent": list(spec.constraint.dependent),
-           "newton_tol": literal(NEWTON_TOL), "newton_max_iter": NEWTON_MAX_ITER}
+           "newton_tol": literal(NEWTON_TOL), "newton_max_iter": NEWTON_MAX_ITER,
+           "newton_max_step": literal(NEWTON_MAX_STEP)}
     return [Artefact(f"c/{name}_constraint.h", "c/constraint.h.jinja", ctx),
             Artefact(f"c/{name}_constraint.c", "c/constraint.c.jinja", ctx)]
 

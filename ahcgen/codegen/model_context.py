@@ -9,7 +9,7 @@ from ..controllers.model import Regressors
 from ..description.schema import RobotSpec
 from ..gains.resolve import controller_defaults, shared_defaults
 from ..kernel import Kernel
-from ..symbolic.constraint import NEWTON_MAX_ITER, NEWTON_TOL
+from ..symbolic.constraint import NEWTON_MAX_ITER, NEWTON_MAX_STEP, NEWTON_TOL
 from .python import function_context, math_imports
 
 
@@ -85,4 +85,4 @@ def constraint_context(spec: RobotSpec) -> dict:
     if s is None:
         return {"constraint_template": None}
     return {"constraint_template": "_surface.py.jinja", "newton_tol": repr(NEWTON_TOL),
-            "newton_max_iter": NEWTON_MAX_ITER, "contact_frame": s.frame, "contact_point": _pylist(s.point), "guess": _pylist(s.guess)}
+            "newton_max_iter": NEWTON_MAX_ITER, "newton_max_step": repr(NEWTON_MAX_STEP), "contact_frame": s.frame, "contact_point": _pylist(s.point), "guess": _pylist(s.guess)}

@@ -10,10 +10,11 @@ class ProjectionError(ArithmeticError):
     """Newton on q1 (q2 fixed) did not reach the surface: no solution near the given q."""
 
 
-def project(q, newton_step, dependent, n, tol, max_iter):
+def project(q, newton_step, dependent, n, tol, max_iter, max_step=float("inf")):
     """q with its dependent joints q1 solved by Newton from q's own q1, q2 kept:
     q1 <- q1 - J1(q)^-1 phi(q) until max |phi| <= tol, ``newton_step(q)`` giving (phi, the
-    step).  Raises ProjectionError when it does not converge within max_iter steps or
+    step), each step scaled down so that no joint moves by more than ``max_step`` (a step
+    from where J1 is small would land on another branch, turns of a joint away).  Raises ProjectionError when it does not converge within max_iter steps or
     leaves the region where J1 is invertible (never returns a configuration off the
     surface)."""
     q = _np.array(q, dtype=float).reshape(-1)
@@ -34,7 +35,8 @@ def project(q, newton_step, dependent, n, tol, max_iter):
         if residual <= tol:
             return _polished(q, dep, residual, step, newton_step)
         if k < max_iter:
-            q[dep] -= step
+            big = float(_np.abs(step).max())
+            q[dep] -= step * (max_step / big) if big > max_step else step
     raise ProjectionError("project: no point of the surface near q (|phi| = %.3g after %d Newton steps; "
                           "J1 singular or the surface out of reach)" % (residual, k))
 

@@ -32,8 +32,20 @@ from ..functions import to_casadi
 #: Newton on q1 (q2 fixed): tolerance on |phi| and iteration limit (generated project() too)
 NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 50
+#: the largest change of a dependent joint in one Newton step (rad, or m for a prismatic
+#: joint), the whole step scaled down to it (generated project() too): from a guess where
+#: J1 is small, the full step lands on another branch of the solution, turns of a
+#: revolute joint away (an SO-101 elbow from -1.5 rad reached 103 rad)
+NEWTON_MAX_STEP = 0.5
 #: J1's smallest singular value below this (relative to its largest, or absolute) is singular
 SINGULAR = 1e-6
+
+
+def limited(step: np.ndarray) -> np.ndarray:
+    """A Newton step scaled so that no joint moves by more than NEWTON_MAX_STEP (the same
+    arithmetic as the generated project(): step * (max / |step|_inf))."""
+    big = float(np.abs(step).max()) if step.size else 0.0
+    return step * (NEWTON_MAX_STEP / big) if big > NEWTON_MAX_STEP else step
 
 
 class Evaluator:
@@ -235,7 +247,7 @@ class SurfaceConstraint(ConstraintForm):
                 return None, None
             if np.abs(phi).max() <= NEWTON_TOL and np.abs(step).max() <= 1e-9:
                 return q, J1
-            q[dep] -= step.ravel()
+            q[dep] -= limited(step.ravel())
         phi, _, J1 = f(q)
         return (q, J1) if np.abs(phi).max() <= 1e-10 else (None, None)
 

@@ -27461,6 +27461,8 @@ desired = domain_checked(desired)
 #: and iteration limit
 PROJECT_TOL = 1e-12
 PROJECT_MAX_ITER = 50
+#: the largest change of a dependent joint in one Newton step (rad or m)
+PROJECT_MAX_STEP = 0.5
 #: where the contact point sits: frame and the point in it
 CONTACT_FRAME = "tool"
 CONTACT_POINT = _np.array([0.0, 0.0, 0.0])
@@ -27474,10 +27476,11 @@ from . import _surface  # noqa: E402  (the projection and the wrench, shared by 
 
 def project(q, tol=PROJECT_TOL, max_iter=PROJECT_MAX_ITER):
     """q with its dependent joints q1 solved by Newton from q's own q1, q2 kept:
-    q1 <- q1 - J1(q)^-1 phi(q) until max |phi| <= tol.  Raises ProjectionError when it does
+    q1 <- q1 - J1(q)^-1 phi(q) until max |phi| <= tol, each step scaled down so that no
+    dependent joint moves by more than PROJECT_MAX_STEP.  Raises ProjectionError when it does
     not converge within max_iter steps or leaves the region where J1 is invertible (never
     returns a configuration off the surface)."""
-    return _surface.project(q, newton_step, DEPENDENT, 7, tol, max_iter)
+    return _surface.project(q, newton_step, DEPENDENT, 7, tol, max_iter, PROJECT_MAX_STEP)
 
 
 def force_from_wrench(q, wrench, frame="contact"):

@@ -1510,8 +1510,14 @@ int panda_project(double *q, double tol, int max_iter)
         for (i = 0; i < PANDA_N_DEPENDENT; ++i)
             if (fabs(phi[i]) > residual) residual = fabs(phi[i]);
         if (residual <= tol) return PANDA_OK;
-        if (k < max_iter)
+        if (k < max_iter) {
+            double big = 0.0;  /* the step scaled down to PROJECT_MAX_STEP per joint */
+            for (i = 0; i < PANDA_N_DEPENDENT; ++i)
+                if (fabs(step[i]) > big) big = fabs(step[i]);
+            if (big > PANDA_PROJECT_MAX_STEP)
+                for (i = 0; i < PANDA_N_DEPENDENT; ++i) step[i] *= PANDA_PROJECT_MAX_STEP / big;
             for (i = 0; i < PANDA_N_DEPENDENT; ++i) q[dependent[i]] -= step[i];
+        }
     }
     return PANDA_ERR_NO_CONVERGENCE;
 }

@@ -649,8 +649,14 @@ int planar3_wall_project(double *q, double tol, int max_iter)
         for (i = 0; i < PLANAR3_WALL_N_DEPENDENT; ++i)
             if (fabs(phi[i]) > residual) residual = fabs(phi[i]);
         if (residual <= tol) return PLANAR3_WALL_OK;
-        if (k < max_iter)
+        if (k < max_iter) {
+            double big = 0.0;  /* the step scaled down to PROJECT_MAX_STEP per joint */
+            for (i = 0; i < PLANAR3_WALL_N_DEPENDENT; ++i)
+                if (fabs(step[i]) > big) big = fabs(step[i]);
+            if (big > PLANAR3_WALL_PROJECT_MAX_STEP)
+                for (i = 0; i < PLANAR3_WALL_N_DEPENDENT; ++i) step[i] *= PLANAR3_WALL_PROJECT_MAX_STEP / big;
             for (i = 0; i < PLANAR3_WALL_N_DEPENDENT; ++i) q[dependent[i]] -= step[i];
+        }
     }
     return PLANAR3_WALL_ERR_NO_CONVERGENCE;
 }

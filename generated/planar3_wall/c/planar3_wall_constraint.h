@@ -55,6 +55,8 @@ int planar3_wall_F(const double *q, const double *dq2, double *F);
 
 #define PLANAR3_WALL_PROJECT_TOL 1e-12
 #define PLANAR3_WALL_PROJECT_MAX_ITER 50
+/* the largest change of a dependent joint in one Newton step of project() (rad or m) */
+#define PLANAR3_WALL_PROJECT_MAX_STEP 0.5
 
 /* Newton on the dependent joints of q (PLANAR3_WALL_N_JOINTS, in place; q2 kept):
  * q1 <- q1 - J1^-1 phi until max |phi| <= tol, at most max_iter steps.  Returns PLANAR3_WALL_OK,
