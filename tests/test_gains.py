@@ -311,6 +311,14 @@ def test_auto_lowers_the_bandwidth_to_the_sampling_target(tmp_path):
     _, coupled = loop_ratios(np.diag(g.Kv), along.Mbar, d.spec.trajectory.dt)
     assert coupled.max() == pytest.approx(0.5, rel=1e-4)
     assert d.spec.gains.for_controller("newton_euler").rho * d.spec.trajectory.dt == pytest.approx(0.5)
+    # what the build prints: the bandwidths used, read back from the gains themselves
+    # (kr = omega / 2 for the Lagrange-type laws, rho = omega for Newton-Euler)
+    from ahcgen.gains.resolve import bandwidths_used
+
+    line = bandwidths_used(d.spec, along, 5000)
+    w_lg, w_ne = 2 * g.kr, d.spec.gains.for_controller("newton_euler").rho
+    assert f"computed torque at {w_lg:.4g} rad/s (lowered from 5000" in line, line
+    assert f"Newton-Euler at {w_ne:.4g} rad/s (lowered from 5000" in line, line
 
 
 def test_no_auto_no_change():

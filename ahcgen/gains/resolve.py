@@ -57,6 +57,20 @@ def gamma_diagonal(spec: RobotSpec, c) -> np.ndarray:
     return gamma
 
 
+def bandwidths_used(spec: RobotSpec, along, bandwidth) -> str:
+    """The bandwidths the automatic gains were designed at, where the sampled-loop limit
+    lowered the one asked for (docs/gains.md): what `ahcgen build` prints."""
+    from .auto import DEFAULT_BANDWIDTH, lagrange_gains, newton_euler_gains
+
+    asked, h = float(bandwidth or DEFAULT_BANDWIDTH), float(spec.trajectory.dt)
+    parts = []
+    for laws, w in (("Lagrange, table and computed torque", lagrange_gains(along, h, asked)["omega"]),
+                    ("Newton-Euler", newton_euler_gains(h, asked)["omega"])):
+        parts.append(f"{laws} at {w:.4g} rad/s" + ("" if w >= asked else
+                                                   f" (lowered from {asked:g}: the sampled loop at dt = {h:g} s)"))
+    return "automatic gains designed for " + "; ".join(parts)
+
+
 def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None) -> RobotSpec:
     """The spec with ``gains.resolved`` filled (unchanged when robot.yaml has neither
     ``auto`` nor per-controller sections).  ``along``: the derivation's AlongTrajectory with
@@ -83,6 +97,7 @@ def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None
         check_inertia(spec, along)
         auto = auto_gains(spec, along, reg, CONTROLLERS, g.auto.bandwidth)
         _check_auto(spec, auto)
+        progress(f"{spec.name}: {bandwidths_used(spec, along, g.auto.bandwidth)}")
     per = {name: dict(values) for name, values in g.per_controller}
     resolved = []
     for d in CONTROLLERS:
