@@ -44,7 +44,7 @@ def main() -> None:
 
 
 @main.command("build")
-@click.argument("robot", type=click.Path(dir_okay=False))
+@click.argument("robot", type=click.Path())  # the loader says "not a regular file" in its own format
 @click.option("-o", "--outdir", default="generated", show_default=True, type=click.Path(file_okay=False),
               help="Write OUTDIR/<name>/.")
 @click.option("--check", is_flag=True, help="Build in memory and diff against OUTDIR/<name>; exit 1 if stale.")

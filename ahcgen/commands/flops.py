@@ -14,7 +14,7 @@ def _fail(ctx: click.Context, message: str) -> None:
 
 
 @click.command("flops")
-@click.argument("robot", required=False, type=click.Path(dir_okay=False))
+@click.argument("robot", required=False, type=click.Path())  # the loader checks it (one-line error)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("--sweep", "sweep_n", type=int, default=None, metavar="N",
               help="Count chains of n = 2..N joints (spatial and planar families) instead of ROBOT.")

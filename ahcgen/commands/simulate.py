@@ -26,7 +26,7 @@ def _parse_gain(text: str):
 
 
 @click.command("simulate")
-@click.argument("robot", type=click.Path(dir_okay=False))
+@click.argument("robot", type=click.Path())  # the loader says "not a regular file" in its own format
 @click.option("--controller", type=click.Choice([c.cli_name for c in CONTROLLERS]), required=True)
 @click.option("--backend", type=click.Choice(["python", "c"]), default="python", show_default=True)
 @click.option("--duration", type=float, default=None, help="Seconds to simulate [default: the trajectory's].")

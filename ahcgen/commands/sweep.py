@@ -12,7 +12,7 @@ from ahcgen.sweep.design import DESIGNS
 
 
 @click.command("sweep")
-@click.argument("robot", required=False, type=click.Path(dir_okay=False))
+@click.argument("robot", required=False, type=click.Path())  # the loader checks it (one-line error)
 @click.option("--controller", type=click.Choice([c.cli_name for c in CONTROLLERS]), default=None)
 @click.option("--plant", type=click.Choice(["rigid", "mujoco"]), default="rigid", show_default=True)
 @click.option("--force-law", type=click.Choice(["paper", "integral"]), default=None,
