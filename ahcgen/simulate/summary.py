@@ -79,7 +79,9 @@ def _errors(a, basis) -> dict:
     out["dq2_err"] = {"initial": float(dq2n[0]), "max": float(dq2n.max()), "final": float(dq2n[-1])}
     out["lambda_err"] = {"initial": float(lamn[0]), "max": float(lamn.max()), "final": float(lamn[-1]),
                          "steady_max": float(lamn[tail].max()),
-                         "steady_rms": float(np.sqrt(np.mean(lamn[tail] ** 2))), "steady_window_s": [float(0.8 * t[-1]), float(t[-1])]}
+                         "steady_rms": float(np.sqrt(np.mean(lamn[tail] ** 2))), "steady_window_s": [float(0.8 * t[-1]), float(t[-1])],
+                         # the desired force's own size over the same window, for the warning below
+                         "steady_desired_rms": float(np.sqrt(np.mean(norms(a["lam_d"])[tail] ** 2)))}
     out["param_err"] = {"initial": float(a["perr"][0]), "final": float(a["perr"][-1])}
     if basis is not None:
         out["param_err"] |= {"identifiable_initial": float(a["perr_id"][0]),
@@ -142,6 +144,10 @@ def _header_lines(s: dict) -> list[str]:
             f" initial error {s['initial_error']:g} per joint, estimate = parameters of {s['param_scale']:g} x nominal"]
 
 
+#: a steady force error beyond this fraction of the desired force is a warning in the summary
+STEADY_FORCE_WARNING = 0.25
+
+
 def _tracking_lines(s: dict) -> list[str]:
     """The errors of motion, force and estimate, and V against its tolerance."""
     q, d, lm, p, V = s["q2_err"], s["dq2_err"], s["lambda_err"], s["param_err"], s["V"]
@@ -154,6 +160,12 @@ def _tracking_lines(s: dict) -> list[str]:
         f"steady (last 20%) max {lm['steady_max']:.4g}  rms {lm['steady_rms']:.4g}",
         f"  |theta~|  initial {p['initial']:.4g}  final {p['final']:.4g}",
     ]
+    desired = lm["steady_desired_rms"]
+    if desired > 0 and lm["steady_rms"] > STEADY_FORCE_WARNING * desired:
+        unit = " N" if "surface" in s else ""
+        lines.append(f"  warning: the force has not settled: its error over the last 20% (rms "
+                     f"{lm['steady_rms']:.4g}{unit}) is {100 * lm['steady_rms'] / desired:.3g}% of the desired "
+                     f"force (rms {desired:.4g}{unit}); a longer run, or the estimate and gains (docs/simulate.md)")
     if "identifiable_initial" in p:
         lines.append(f"  |theta~| in the {p['identifiable_dimension']} identifiable of {p['dimension']} directions: "
                      f"initial {p['identifiable_initial']:.4g}  final {p['identifiable_final']:.4g}")
