@@ -52,10 +52,25 @@ class Derivation:
                 | {f"controller_{c.name}": c.kernel for c in self.controllers.values()})
 
 
+def friction_line(spec: RobotSpec) -> str | None:
+    """What the build says about the joint friction in the model (None without any): the
+    nonzero viscous and Coulomb coefficients per joint, which a URDF's <dynamics damping
+    friction> gives unless friction.from_urdf is false (docs/theory.md section 10)."""
+    f = spec.friction_nominal()
+    joints = [f"{name} {fv:g}/{fc:g}" for name, (fv, fc, _) in zip(spec.joint_names, f) if fv or fc]
+    if not joints:
+        return None
+    return ("joint friction in the model (viscous N m s/rad / Coulomb N m): " + ", ".join(joints)
+            + " (a URDF's <dynamics damping friction> is read unless friction: {from_urdf: false}; "
+              "robot.yaml's joints override it)")
+
+
 def derive(spec: RobotSpec, progress: Progress = quiet) -> Derivation:
     check_sections(spec)  # gains.<controller> names, before the long part
     progress(f"{spec.name}: deriving the constrained model (n={spec.n}, m={spec.m}, "
              f"{spec.constraint.kind} constraint)")
+    if (line := friction_line(spec)) is not None:
+        progress(f"{spec.name}: {line}")
     model = derive_model(spec)
     progress(f"{spec.name}: reducing the regressors to base parameters")
     reg = base_regressors(model)

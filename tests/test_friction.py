@@ -592,3 +592,15 @@ def test_friction_faster_than_the_tick_is_integrated_not_diverged(tmp_path, monk
     monkeypatch.setattr(integrator, "substeps", lambda rate, h: 1)
     with pytest.raises(SimulationFailure, match="diverged"):
         simulate(b.spec, pkg, opts, progress=False, identifiable=False)
+
+
+def test_the_build_says_which_friction_is_in_the_model():
+    """`ahcgen build` prints the nonzero viscous/Coulomb coefficients per joint (a URDF's
+    <dynamics> is read by default, and a strong one changes what the controllers and the
+    plant do); nothing for a robot without friction."""
+    from ahcgen.derivation import friction_line
+    from ahcgen.description.load import load_robot
+
+    line = friction_line(load_robot(EXAMPLE))
+    assert line.startswith("joint friction in the model") and "q1 0.8/1.5, q2 0.5/1, q3 0.3/0.5" in line, line
+    assert friction_line(load_robot(PLANAR3)) is None
