@@ -604,3 +604,24 @@ def test_the_build_says_which_friction_is_in_the_model():
     line = friction_line(load_robot(EXAMPLE))
     assert line.startswith("joint friction in the model") and "q1 0.8/1.5, q2 0.5/1, q3 0.3/0.5" in line, line
     assert friction_line(load_robot(PLANAR3)) is None
+
+
+def test_the_build_warns_of_viscous_friction_faster_than_the_tick():
+    """gains.sampled.friction_notes: a warning naming the joint where h Fv / Mbar_jj >= 2
+    along the trajectory, none below (planar3_friction's q1: Fv = 0.8 N m s/rad, h = 1 ms,
+    so Mbar_11 = 4e-4 kg m^2 gives 2.0 and 1e-3 gives 0.8)."""
+    from ahcgen.description.load import load_robot
+    from ahcgen.gains.along import AlongTrajectory
+    from ahcgen.gains.sampled import friction_notes
+
+    spec = load_robot(EXAMPLE)
+    names = [spec.joint_names[j] for j in spec.constraint.independent]
+
+    def along(m11):
+        Mbar = np.tile(np.diag([1.0, 1.0]), (3, 1, 1))
+        Mbar[1, 0, 0] = m11
+        return AlongTrajectory(np.array([0.0, 0.5, 1.0]), np.zeros((3, 2)), Mbar)
+
+    assert friction_notes(spec, along(1e-3), names) == []
+    (note,) = friction_notes(spec, along(4e-4), names)
+    assert note.startswith("warning: joint q1's viscous friction") and "= 2 at t = 0.5 s" in note, note

@@ -121,7 +121,29 @@ def check_sampled_loops(spec, along, controllers, origin) -> list[str]:
                                  f"sampling limit 2 (the same on every joint: C2) feeds back rho Mbar_hat s); "
                                  f"rho < {SAMPLING_LIMIT / h:.6g} passes")
             notes.append(f"{d.name}: sampled velocity loop rho h = {r:.3g} on every joint, limit 2")
-    return notes
+    return notes + friction_notes(spec, along, names)
 
 
-__all__ = ["SAMPLING_LIMIT", "check_sampled_loops", "loop_ratios", "passing_gain", "round_down"]
+def friction_notes(spec, along, names) -> list[str]:
+    """A warning where an independent joint's viscous friction damps it faster than the tick,
+    h Fv_j / Mbar_jj >= SAMPLING_LIMIT somewhere along the trajectory: a digital controller
+    compensating Fv dq with the velocity held over the tick destabilizes that joint once its
+    estimate exceeds the true Fv (the plant damps within the tick, the compensation does
+    not), and `ahcgen simulate` integrates such ticks in several RK4 steps (docs/simulate.md).
+    A warning, not an error: the friction is the robot's (a URDF's <dynamics damping>)."""
+    h = float(spec.trajectory.dt)
+    fv = spec.friction_nominal()[list(spec.constraint.independent), 0]
+    if not fv.any():
+        return []
+    ratio = h * fv[None, :] / along.diagonal  # (S, m)
+    k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    r = float(ratio[k, j])
+    if r < SAMPLING_LIMIT:
+        return []
+    return [f"warning: joint {names[j]}'s viscous friction damps it faster than the tick: h Fv / Mbar_jj = "
+            f"{r:.3g} at t = {along.t[k]:.6g} s (>= {SAMPLING_LIMIT:g}); friction compensation that "
+            f"over-estimates Fv destabilizes this joint at h = {h:g} s, and simulate integrates its ticks "
+            f"in several steps (friction: {{from_urdf: false}} or joints.{names[j]}.viscous to change it)"]
+
+
+__all__ = ["SAMPLING_LIMIT", "check_sampled_loops", "friction_notes", "loop_ratios", "passing_gain", "round_down"]
