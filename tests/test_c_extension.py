@@ -359,6 +359,7 @@ def test_concurrent_first_builds_are_safe(robot, tmp_path):
     assert len(files) == 2 and files[1] == "libplanar3.so" and files[0].startswith("_planar3_ext."), files
 
 
+@pytest.mark.slow  # a child process compiling two packages: seconds
 def test_two_builds_in_one_global_symbol_scope_call_their_own_c(robot, tmp_path):
     """With the extensions loaded RTLD_GLOBAL (sys.setdlopenflags, as some embedding
     programs do), the paper-law and the integral-law builds of planar3 define the same C
