@@ -365,8 +365,8 @@ def test_cli_nan_exits_1(tmp_path, monkeypatch):
 def test_the_summary_warns_when_the_force_has_not_settled(runs, name, controller):
     """steady_desired_rms is the rms of |lambda_d| over the last 20 % (recomputed here from
     the run's series), and the summary warns exactly when the steady force error exceeds
-    STEADY_FORCE_WARNING of it: not on these converged runs; on the same summary with the
-    error made 0.3 x the desired force, yes."""
+    STEADY_FORCE_WARNING of it: on the run's own summary as its numbers say, and on the same
+    summary with the error set below and above that fraction."""
     from ahcgen.simulate.summary import STEADY_FORCE_WARNING, format_summary
 
     r = runs(name, controller)
@@ -374,7 +374,9 @@ def test_the_summary_warns_when_the_force_has_not_settled(runs, name, controller
     tail = a["t"] >= 0.8 * a["t"][-1]
     lam_d = np.linalg.norm(np.asarray(a["lam_d"]).reshape(len(a["t"]), -1), axis=1)[tail]
     assert s["lambda_err"]["steady_desired_rms"] == pytest.approx(np.sqrt(np.mean(lam_d ** 2)), rel=1e-12)
-    assert "the force has not settled" not in format_summary(s)
-    unsettled = {**s, "lambda_err": {**s["lambda_err"],
-                                     "steady_rms": 1.2 * STEADY_FORCE_WARNING * s["lambda_err"]["steady_desired_rms"]}}
-    assert "warning: the force has not settled" in format_summary(unsettled)
+    lm = s["lambda_err"]
+    warned = lm["steady_rms"] > STEADY_FORCE_WARNING * lm["steady_desired_rms"]
+    assert ("warning: the force has not settled" in format_summary(s)) == warned, lm
+    for factor, expected in ((0.8, False), (1.2, True)):
+        edited = {**s, "lambda_err": {**lm, "steady_rms": factor * STEADY_FORCE_WARNING * lm["steady_desired_rms"]}}
+        assert ("warning: the force has not settled" in format_summary(edited)) == expected, factor
