@@ -362,7 +362,7 @@ def test_cli_nan_exits_1(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("name, controller", _params())
-def test_the_summary_warns_when_the_force_has_not_settled(runs, name, controller):
+def test_the_summary_warns_when_the_force_or_the_motion_has_not_settled(runs, name, controller):
     """steady_desired_rms is the rms of |lambda_d| over the last 20 % (recomputed here from
     the run's series), and the summary warns exactly when the steady force error exceeds
     STEADY_FORCE_WARNING of it: on the run's own summary as its numbers say, and on the same
@@ -380,3 +380,11 @@ def test_the_summary_warns_when_the_force_has_not_settled(runs, name, controller
     for factor, expected in ((0.8, False), (1.2, True)):
         edited = {**s, "lambda_err": {**lm, "steady_rms": factor * STEADY_FORCE_WARNING * lm["steady_desired_rms"]}}
         assert ("warning: the force has not settled" in format_summary(edited)) == expected, factor
+    # the motion's warning the same way: final |q2~| over POSITION_WARNING of the initial
+    from ahcgen.simulate.summary import POSITION_WARNING
+
+    q = s["q2_err"]
+    assert ("warning: the motion has not converged" in format_summary(s)) == (q["final_over_initial"] > POSITION_WARNING)
+    for ratio, expected in ((0.9 * POSITION_WARNING, False), (1.1 * POSITION_WARNING, True)):
+        edited = {**s, "q2_err": {**q, "final_over_initial": ratio}}
+        assert ("warning: the motion has not converged" in format_summary(edited)) == expected, ratio

@@ -146,6 +146,8 @@ def _header_lines(s: dict) -> list[str]:
 
 #: a steady force error beyond this fraction of the desired force is a warning in the summary
 STEADY_FORCE_WARNING = 0.25
+#: a final position error beyond this fraction of the initial one is a warning in the summary
+POSITION_WARNING = 0.5
 
 
 def _tracking_lines(s: dict) -> list[str]:
@@ -160,6 +162,10 @@ def _tracking_lines(s: dict) -> list[str]:
         f"steady (last 20%) max {lm['steady_max']:.4g}  rms {lm['steady_rms']:.4g}",
         f"  |theta~|  initial {p['initial']:.4g}  final {p['final']:.4g}",
     ]
+    if ratio is not None and ratio > POSITION_WARNING:
+        lines.append(f"  warning: the motion has not converged: the final position error is "
+                     f"{100 * ratio:.3g}% of the initial one; a longer run, or the estimate, gains and "
+                     f"friction (docs/simulate.md)")
     desired = lm["steady_desired_rms"]
     if desired > 0 and lm["steady_rms"] > STEADY_FORCE_WARNING * desired:
         unit = " N" if "surface" in s else ""
