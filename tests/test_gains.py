@@ -304,8 +304,11 @@ def test_auto_lowers_the_bandwidth_to_the_sampling_target(tmp_path):
     """A bandwidth far beyond 1/h: the automatic gains keep the coupled loop at 0.5."""
     from ahcgen.gains import along_trajectory, loop_ratios
 
+    from ahcgen.derivation import derive
+
     path = _write(tmp_path, PLANAR3, {"auto": {"bandwidth": 5000}})
-    d = _derive(path)
+    printed: list[str] = []
+    d = derive(load_robot(path), progress=printed.append)
     along = along_trajectory(d.spec, d.model)
     g = d.spec.gains.for_controller("lagrange")
     _, coupled = loop_ratios(np.diag(g.Kv), along.Mbar, d.spec.trajectory.dt)
@@ -313,9 +316,7 @@ def test_auto_lowers_the_bandwidth_to_the_sampling_target(tmp_path):
     assert d.spec.gains.for_controller("newton_euler").rho * d.spec.trajectory.dt == pytest.approx(0.5)
     # what the build prints: the bandwidths used, read back from the gains themselves
     # (kr = omega / 2 for the Lagrange-type laws, rho = omega for Newton-Euler)
-    from ahcgen.gains.resolve import bandwidths_used
-
-    line = bandwidths_used(d.spec, along, 5000)
+    (line,) = [s for s in printed if "automatic gains designed for" in s]
     w_lg, w_ne = 2 * g.kr, d.spec.gains.for_controller("newton_euler").rho
     assert f"computed torque at {w_lg:.4g} rad/s (lowered from 5000" in line, line
     assert f"Newton-Euler at {w_ne:.4g} rad/s (lowered from 5000" in line, line

@@ -218,6 +218,17 @@ def _call(lib, fn, ins, out_sizes):
     return status, outs
 
 
+def _c_project(lib, model, q):
+    """The generated C <name>_project on a copy of q, with the model's tolerance and
+    iteration limit: (status, the projected q)."""
+    project = getattr(lib, f"{model.NAME}_project")
+    project.restype = ctypes.c_int
+    project.argtypes = [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_int]
+    buf = np.ascontiguousarray(np.array(q, dtype=float))
+    status = project(buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), model.PROJECT_TOL, model.PROJECT_MAX_ITER)
+    return status, buf
+
+
 @pytest.mark.parametrize("name", ["planar3_wall", "ur6_groove"])
 def test_c_constraint_functions_equal_python(built, name):
     _, pkg = built(name)
@@ -238,16 +249,10 @@ def test_c_constraint_functions_equal_python(built, name):
                 assert rel_err(o, np.asarray(p).reshape(-1)) < 1e-12, fn
         p = q.copy()
         p[list(model.DEPENDENT)] += 0.01
-        buf = np.ascontiguousarray(p)
-        project = getattr(lib, f"{pre}_project")
-        project.restype = ctypes.c_int
-        project.argtypes = [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_int]
-        assert project(buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), model.PROJECT_TOL,
-                                     model.PROJECT_MAX_ITER) == 0
+        status, buf = _c_project(lib, model, p)
+        assert status == 0
         assert rel_err(buf, model.project(p)) < 1e-12
-    buf = np.ascontiguousarray(unreachable(model))
-    assert project(buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), model.PROJECT_TOL,
-                                 model.PROJECT_MAX_ITER) == 11  # ..._ERR_NO_CONVERGENCE
+    assert _c_project(lib, model, unreachable(model))[0] == 11  # ..._ERR_NO_CONVERGENCE
     assert m == len(model.INDEPENDENT)
 
 
@@ -442,12 +447,8 @@ def test_newton_steps_are_limited_so_a_far_guess_finds_the_near_branch(built, mo
     near = ck.solve(start[list(model.INDEPENDENT)], start)
     assert abs(near[2] - start[2]) < np.pi and abs(model.phi(near)).max() < 1e-12, near
     assert rel_err(model.project(start.copy()), near) < 1e-12
-    lib = _clib(pkg)
-    project = getattr(lib, f"{model.NAME}_project")
-    project.restype = ctypes.c_int
-    project.argtypes = [ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_int]
-    buf = np.ascontiguousarray(start.copy())
-    assert project(buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), model.PROJECT_TOL, model.PROJECT_MAX_ITER) == 0
+    status, buf = _c_project(_clib(pkg), model, start)
+    assert status == 0
     assert rel_err(buf, near) < 1e-12
     monkeypatch.setattr(constraint, "NEWTON_MAX_STEP", np.inf)  # the full steps: another branch
     far = ck.solve(start[list(model.INDEPENDENT)], start)

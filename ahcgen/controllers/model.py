@@ -35,16 +35,13 @@ def base_torque(cm: ConstrainedModel, theta_b: ca.SX, base: BaseParameters) -> c
     base regressor is Y's columns B (symbolic/base_parameters.py), without forming Y.  The
     parameters held at 0 drop out of the recursion (casadi prunes their products)."""
     from ..symbolic import newton_euler as ne
-    from ..symbolic.chain import chain_links
-    from ..symbolic.reduced import constrained_state
 
     spec, n = cm.spec, cm.spec.n
     pi = [ca.SX(0)] * (10 * n + len(spec.friction_columns()))
     for k, column in enumerate(base.columns):
         pi[column] = theta_b[k]
-    q, dq, v, a = constrained_state(spec, cm.ck, cm.v, cm.u)  # (2.2), (3.1)
-    tau = ne.torques(chain_links(spec.joints, q), dq, v, a, spec.gravity,
-                     [pi[10 * i:10 * i + 10] for i in range(n)], CHRISTOFFEL)
+    links, dq, v, a = cm.chain  # the constrained state of w1, w2 (2.2), (3.1)
+    tau = ne.torques(links, dq, v, a, spec.gravity, [pi[10 * i:10 * i + 10] for i in range(n)], CHRISTOFFEL)
     if spec.friction_columns():  # Fv, Fc, Ia columns (docs/theory.md section 10)
         tau = tau + ca.mtimes(fr.regressor(spec, dq, v, a), ca.vertcat(*pi[10 * n:]))
     return tau

@@ -136,10 +136,13 @@ def gamma_diagonal(W: np.ndarray, Mbar: np.ndarray, ref: np.ndarray, kr: float, 
     return c / ref ** 2
 
 
-def auto_gains(spec, along: AlongTrajectory, reg, controllers, bandwidth: float | None) -> dict[str, dict]:
+def auto_gains(spec, along: AlongTrajectory, reg, controllers,
+               bandwidth: float | None) -> tuple[dict[str, dict], dict[str, float]]:
     """{controller name: {gain: value}} of ``gains: auto`` for every adaptive or
     Kv-fed controller of the registry (``controllers``: its ControllerDefs), picked by the
-    gains it takes, never by its name; Kf and sigma are not automatic."""
+    gains it takes, never by its name; Kf and sigma are not automatic.  With it the
+    bandwidths the two families were designed at, {"lagrange": omega, "newton_euler":
+    omega}, each lowered from ``bandwidth`` where the sampled loop needs it."""
     omega = float(bandwidth or DEFAULT_BANDWIDTH)
     h = float(spec.trajectory.dt)
     from ..symbolic import friction as fr
@@ -166,7 +169,7 @@ def auto_gains(spec, along: AlongTrajectory, reg, controllers, bandwidth: float 
                 vals["Gamma"] = gamma_diagonal(along.W, along.Mbar, base_reference(T, pi, ref), lg["kr"],
                                                lambda k: stiff, lg["omega"])
         out[d.name] = {k: _round(v) for k, v in vals.items()}
-    return out
+    return out, {"lagrange": lg["omega"], "newton_euler": ne["omega"]}
 
 
 __all__ = ["auto_gains", "lagrange_gains", "newton_euler_gains", "gamma_diagonal", "standard_reference",

@@ -57,15 +57,16 @@ def gamma_diagonal(spec: RobotSpec, c) -> np.ndarray:
     return gamma
 
 
-def bandwidths_used(spec: RobotSpec, along, bandwidth) -> str:
-    """The bandwidths the automatic gains were designed at, where the sampled-loop limit
-    lowered the one asked for (docs/gains.md): what `ahcgen build` prints."""
-    from .auto import DEFAULT_BANDWIDTH, lagrange_gains, newton_euler_gains
+def bandwidths_used(spec: RobotSpec, designed: dict[str, float], bandwidth) -> str:
+    """The bandwidths the automatic gains were designed at (``designed``: auto_gains'
+    second result), where the sampled-loop limit lowered the one asked for (docs/gains.md):
+    what `ahcgen build` prints."""
+    from .auto import DEFAULT_BANDWIDTH
 
     asked, h = float(bandwidth or DEFAULT_BANDWIDTH), float(spec.trajectory.dt)
     parts = []
-    for laws, w in (("Lagrange, table and computed torque", lagrange_gains(along, h, asked)["omega"]),
-                    ("Newton-Euler", newton_euler_gains(h, asked)["omega"])):
+    for laws, w in (("Lagrange, table and computed torque", designed["lagrange"]),
+                    ("Newton-Euler", designed["newton_euler"])):
         parts.append(f"{laws} at {w:.4g} rad/s" + ("" if w >= asked else
                                                    f" (lowered from {asked:g}: the sampled loop at dt = {h:g} s)"))
     return "automatic gains designed for " + "; ".join(parts)
@@ -95,9 +96,9 @@ def resolve_gains(spec: RobotSpec, cm, reg, progress=lambda _m: None, along=None
         from .along import check_inertia
 
         check_inertia(spec, along)
-        auto = auto_gains(spec, along, reg, CONTROLLERS, g.auto.bandwidth)
+        auto, designed = auto_gains(spec, along, reg, CONTROLLERS, g.auto.bandwidth)
         _check_auto(spec, auto)
-        progress(f"{spec.name}: {bandwidths_used(spec, along, g.auto.bandwidth)}")
+        progress(f"{spec.name}: {bandwidths_used(spec, designed, g.auto.bandwidth)}")
     per = {name: dict(values) for name, values in g.per_controller}
     resolved = []
     for d in CONTROLLERS:

@@ -43,6 +43,9 @@ class ConstrainedModel:
     # column per friction/armature parameter (spec.friction_columns(), symbolic/friction.py)
     w1_std: ca.SX
     w2_std: ca.SX
+    #: the chain at the constrained state (3.1): its links at q(config), and dq = X dq2,
+    #: v_full = X v, a_full = X u + [F v; 0] in robot order (what w1_std, w2_std are built on)
+    chain: tuple = ()
 
     @property
     def E(self) -> ca.SX:
@@ -112,4 +115,5 @@ def derive(spec: RobotSpec) -> ConstrainedModel:
     if spec.friction_columns():
         Y = ca.horzcat(Y, fr.regressor(spec, dqc, vc, ac))
     w1_std, w2_std = split_rows(spec, Y)
-    return ConstrainedModel(spec, ck.config, ck.dq2, v, u, ck, X, q, dq, M, C, G, Mbar, Cbar, Gbar, w1_std, w2_std)
+    return ConstrainedModel(spec, ck.config, ck.dq2, v, u, ck, X, q, dq, M, C, G, Mbar, Cbar, Gbar, w1_std, w2_std,
+                            (links_c, dqc, vc, ac))

@@ -10,7 +10,8 @@ The shared library is built from every c/*.c of this package except the example 
 with ``$CC`` (default ``gcc``) ``-std=c99 -O2 -fPIC -shared`` plus the flags in
 ``$AHCGEN_CFLAGS``, linked on ELF systems with ``-Wl,-Bsymbolic`` (a library's calls to its
 own functions bind to its own definitions, even when another build of the same robot,
-with the same symbol names, was loaded into the process's global scope first), and cached in ``$AHCGEN_CACHE`` (default ``~/.cache/ahcgen``) under
+with the same symbol names, was loaded into the process's global scope first), and
+cached in ``$AHCGEN_CACHE`` (default ``~/.cache/ahcgen``) under
 ``<sha256 of the sources, compiler and flags>/lib<NAME>.so``.  The compiler writes to a
 temporary name in that directory which is then renamed into place, so concurrent processes
 are safe; each process loads the library once.
